@@ -1,0 +1,7 @@
+"""cuf_gym: control-uncertainty fields, planners and Gymnasium environments for
+differential-drive robots (after Kanarat, Virginia Tech, 2004)."""
+
+from .geometry import Robot, Workspace
+
+__version__ = "0.1.0"
+__all__ = ["Robot", "Workspace", "__version__"]

@@ -1,0 +1,342 @@
+"""Compiled (Numba) geometry kernels: static and continuous collision, CCU bisection.
+
+Everything here works on plain arrays so that it can be compiled; the typed public API is
+in :mod:`cuf_gym.geometry.collision` and :mod:`cuf_gym.lcu.exact`.
+
+Conventions (SPEC §1-2): ``verts`` ``(M, 2)`` robot polygon, body frame, counter-clockwise;
+``segs`` ``(N, 2, 2)`` workspace segments ``(P, Q)``, world frame; closed sets, so touching
+counts as collision. Continuous collision follows SPEC §2: the first contact of a convex
+polygon moving on an arc with a segment is a robot vertex touching the segment or a
+segment endpoint touching a robot edge; robot vertices move on circles about the
+instantaneous centre of rotation (ICR), segment endpoints seen from the robot move on
+circles about it too, so every test is an exact circle-arc (or segment, for straight
+motion) against segment intersection. No time stepping.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+TWO_PI = 2.0 * math.pi
+# |w T| [rad] below which a motion is treated as straight. The arc then deviates from its
+# chord by at most |v T| |w T| / 8, below 1e-10 unit for any motion in this project.
+STRAIGHT_SWEEP = 1e-10
+
+
+@njit(cache=True, inline="always")
+def _cross(ax: float, ay: float, bx: float, by: float) -> float:
+    return ax * by - ay * bx
+
+
+@njit(cache=True)
+def seg_seg_intersect(ax, ay, bx, by, cx, cy, dx, dy) -> bool:
+    """Closed segments ``AB`` and ``CD`` share a point."""
+    d1 = _cross(dx - cx, dy - cy, ax - cx, ay - cy)
+    d2 = _cross(dx - cx, dy - cy, bx - cx, by - cy)
+    d3 = _cross(bx - ax, by - ay, cx - ax, cy - ay)
+    d4 = _cross(bx - ax, by - ay, dx - ax, dy - ay)
+    if ((d1 > 0.0 and d2 < 0.0) or (d1 < 0.0 and d2 > 0.0)) and (
+        (d3 > 0.0 and d4 < 0.0) or (d3 < 0.0 and d4 > 0.0)
+    ):
+        return True
+    if d1 == 0.0 and _on_segment(cx, cy, dx, dy, ax, ay):
+        return True
+    if d2 == 0.0 and _on_segment(cx, cy, dx, dy, bx, by):
+        return True
+    if d3 == 0.0 and _on_segment(ax, ay, bx, by, cx, cy):
+        return True
+    if d4 == 0.0 and _on_segment(ax, ay, bx, by, dx, dy):
+        return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def _on_segment(ax, ay, bx, by, px, py) -> bool:
+    """Collinear point P lies within the bounding box of AB."""
+    return min(ax, bx) <= px <= max(ax, bx) and min(ay, by) <= py <= max(ay, by)
+
+
+@njit(cache=True)
+def arc_seg_intersect(cx, cy, px, py, sweep, ax, ay, bx, by) -> bool:
+    """Point ``P`` rotated about ``C`` by every angle in ``[0, sweep]`` (signed, rad) touches
+    the closed segment ``AB``."""
+    rx = px - cx
+    ry = py - cy
+    ex = bx - ax
+    ey = by - ay
+    fx = ax - cx
+    fy = ay - cy
+    a = ex * ex + ey * ey
+    b = 2.0 * (fx * ex + fy * ey)
+    c = fx * fx + fy * fy - (rx * rx + ry * ry)
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        return False
+    sq = math.sqrt(disc)
+    full = abs(sweep) >= TWO_PI
+    for j in range(2):
+        s = (-b - sq) / (2.0 * a) if j == 0 else (-b + sq) / (2.0 * a)
+        if s < 0.0 or s > 1.0:
+            continue
+        if full:
+            return True
+        ix = fx + s * ex
+        iy = fy + s * ey
+        ang = math.atan2(rx * iy - ry * ix, rx * ix + ry * iy)
+        if sweep > 0.0:
+            if ang < 0.0:
+                ang += TWO_PI
+            if ang <= sweep:
+                return True
+        else:
+            if ang > 0.0:
+                ang -= TWO_PI
+            if ang >= sweep:
+                return True
+    return False
+
+
+@njit(cache=True)
+def place(verts, x, y, th, out) -> None:
+    """Write the world-frame polygon at pose ``(x, y, th)`` into ``out`` ``(M, 2)``."""
+    c = math.cos(th)
+    s = math.sin(th)
+    for i in range(verts.shape[0]):
+        out[i, 0] = x + c * verts[i, 0] - s * verts[i, 1]
+        out[i, 1] = y + s * verts[i, 0] + c * verts[i, 1]
+
+
+@njit(cache=True)
+def poly_seg_overlap(poly, ax, ay, bx, by) -> bool:
+    """Closed convex polygon ``poly`` (world, counter-clockwise) and segment ``AB`` overlap
+    (separating axis theorem, seed appendix A)."""
+    m = poly.shape[0]
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        nx = poly[j, 1] - poly[i, 1]  # outward normal of a counter-clockwise edge
+        ny = -(poly[j, 0] - poly[i, 0])
+        lim = nx * poly[i, 0] + ny * poly[i, 1]
+        if nx * ax + ny * ay > lim and nx * bx + ny * by > lim:
+            return False
+    nx = -(by - ay)
+    ny = bx - ax
+    ref = nx * ax + ny * ay
+    lo = math.inf
+    hi = -math.inf
+    for i in range(m):
+        p = nx * poly[i, 0] + ny * poly[i, 1]
+        lo = min(lo, p)
+        hi = max(hi, p)
+    return lo <= ref <= hi
+
+
+@njit(cache=True)
+def point_seg_dist(px, py, ax, ay, bx, by) -> float:
+    """Euclidean distance from ``P`` to the closed segment ``AB``."""
+    ex = bx - ax
+    ey = by - ay
+    t = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+    t = min(1.0, max(0.0, t))
+    return math.hypot(ax + t * ex - px, ay + t * ey - py)
+
+
+@njit(cache=True)
+def sweep_hits_segment(poly, x, y, th, v, w, T, ax, ay, bx, by) -> bool:
+    """The polygon ``poly`` (world, at pose ``(x, y, th)``) moving with ``(v, w)`` for
+    ``T`` seconds touches segment ``AB`` at some ``t in (0, T]`` through a boundary event.
+
+    The overlap at ``t = 0`` is not tested here (see :func:`poly_seg_overlap`)."""
+    m = poly.shape[0]
+    sweep = w * T
+    if abs(sweep) < STRAIGHT_SWEEP:
+        dx = v * T * math.cos(th)
+        dy = v * T * math.sin(th)
+        for i in range(m):
+            if seg_seg_intersect(
+                poly[i, 0], poly[i, 1], poly[i, 0] + dx, poly[i, 1] + dy, ax, ay, bx, by
+            ):
+                return True
+        for i in range(m):
+            j = i + 1 if i + 1 < m else 0
+            if seg_seg_intersect(
+                ax, ay, ax - dx, ay - dy, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]
+            ):
+                return True
+            if seg_seg_intersect(
+                bx, by, bx - dx, by - dy, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]
+            ):
+                return True
+        return False
+    r = v / w
+    cx = x - r * math.sin(th)
+    cy = y + r * math.cos(th)
+    for i in range(m):
+        if arc_seg_intersect(cx, cy, poly[i, 0], poly[i, 1], sweep, ax, ay, bx, by):
+            return True
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        if arc_seg_intersect(cx, cy, ax, ay, -sweep, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]):
+            return True
+        if arc_seg_intersect(cx, cy, bx, by, -sweep, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]):
+            return True
+    return False
+
+
+@njit(cache=True)
+def _near_order(segs, x, y):
+    """Segment indices sorted by distance from ``(x, y)``, and the sorted distances."""
+    n = segs.shape[0]
+    dist = np.empty(n)
+    for k in range(n):
+        dist[k] = point_seg_dist(x, y, segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1])
+    order = np.argsort(dist)
+    return order, dist[order]
+
+
+@njit(cache=True)
+def _static_hit(poly, segs, order, dist, lc) -> bool:
+    for k in range(order.shape[0]):
+        if dist[k] > lc:
+            break
+        s = order[k]
+        if poly_seg_overlap(poly, segs[s, 0, 0], segs[s, 0, 1], segs[s, 1, 0], segs[s, 1, 1]):
+            return True
+    return False
+
+
+@njit(cache=True)
+def _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T) -> bool:
+    """Boundary-event collision of one control against the segments that it can reach."""
+    reach = lc + (abs(v) + abs(w) * lc) * T  # no body point moves farther within T
+    for k in range(order.shape[0]):
+        if dist[k] > reach:
+            break
+        s = order[k]
+        if sweep_hits_segment(
+            poly, x, y, th, v, w, T, segs[s, 0, 0], segs[s, 0, 1], segs[s, 1, 0], segs[s, 1, 1]
+        ):
+            return True
+    return False
+
+
+@njit(cache=True)
+def swept_collides_one(verts, segs, x, y, th, v, w, T) -> bool:
+    """Collision (closed sets) of the robot moving with ``(v, w)`` for ``T`` from ``q``."""
+    poly = np.empty_like(verts)
+    place(verts, x, y, th, poly)
+    lc = 0.0
+    for i in range(verts.shape[0]):
+        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
+    order, dist = _near_order(segs, x, y)
+    if _static_hit(poly, segs, order, dist, lc):
+        return True
+    return _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T)
+
+
+@njit(cache=True, parallel=True)
+def swept_collides_batch(verts, segs, qs, v, w, T):
+    """``swept_collides_one`` for every row: ``qs`` ``(K, 3)``, ``v`` and ``w`` ``(K,)``."""
+    out = np.empty(qs.shape[0], dtype=np.bool_)
+    for i in prange(qs.shape[0]):
+        out[i] = swept_collides_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], v[i], w[i], T)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def static_collides_batch(verts, segs, qs):
+    """Overlap (closed sets) of the robot at each ``qs[i]`` with any segment."""
+    out = np.empty(qs.shape[0], dtype=np.bool_)
+    for i in prange(qs.shape[0]):
+        poly = np.empty_like(verts)
+        place(verts, qs[i, 0], qs[i, 1], qs[i, 2], poly)
+        hit = False
+        for s in range(segs.shape[0]):
+            if poly_seg_overlap(poly, segs[s, 0, 0], segs[s, 0, 1], segs[s, 1, 0], segs[s, 1, 1]):
+                hit = True
+                break
+        out[i] = hit
+    return out
+
+
+def box_offsets(n_side: int) -> np.ndarray:
+    """Unit-square boundary points ``(4 n_side, 2)`` in ``[-1, 1]^2``: corners first, then
+    each side refined coarse-to-fine, so that a colliding control tends to be met early."""
+    ts = [0.0]
+    level = 2
+    while len(ts) < n_side:
+        for k in range(1, level, 2):
+            ts.append(k / level)
+        level *= 2
+    ts = ts[:n_side]
+    pts = []
+    for t in ts:
+        s = -1.0 + 2.0 * t
+        pts += [(s, -1.0), (1.0, s), (-s, 1.0), (-1.0, -s)]
+    return np.array(pts, dtype=np.float64)
+
+
+@njit(cache=True)
+def _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u, T, B, offsets, first):
+    """All sampled controls on the boundary of the box at ``u`` are collision-free.
+
+    ``first[0]`` holds the sample that collided last and is tried first (it usually
+    collides again); it is updated in place."""
+    n = offsets.shape[0]
+    for j in range(n):
+        idx = (first[0] + j) % n
+        r = vr + offsets[idx, 0] * abs(vr) * u
+        lft = vl + offsets[idx, 1] * abs(vl) * u
+        if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (r + lft), (r - lft) / B, T):
+            first[0] = idx
+            return False
+    return True
+
+
+@njit(cache=True)
+def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, offsets) -> float:
+    """Exact CCU (SPEC §2) at one configuration by bisection on ``u`` to ``tol``.
+
+    Returns the largest bracket value known safe (a lower bound within ``tol``)."""
+    poly = np.empty_like(verts)
+    place(verts, x, y, th, poly)
+    lc = 0.0
+    for i in range(verts.shape[0]):
+        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
+    order, dist = _near_order(segs, x, y)
+    if _static_hit(poly, segs, order, dist, lc):
+        return 0.0
+    if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
+        return 0.0
+    first = np.zeros(1, dtype=np.int64)
+    if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u_max, T, B, offsets, first):
+        return u_max
+    lo = 0.0
+    hi = u_max
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, mid, T, B, offsets, first):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def ccu_batch(verts, segs, qs, vr, vl, T, B, u_max, tol, offsets):
+    """``ccu_one`` for each row, on one core: ``qs`` ``(K, 3)``, ``vr``, ``vl`` ``(K,)``."""
+    out = np.empty(qs.shape[0])
+    for i in range(qs.shape[0]):
+        out[i] = ccu_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], vr[i], vl[i], T, B, u_max, tol, offsets)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def ccu_batch_parallel(verts, segs, qs, vr, vl, T, B, u_max, tol, offsets):
+    """``ccu_batch`` on all cores (Numba threads)."""
+    out = np.empty(qs.shape[0])
+    for i in prange(qs.shape[0]):
+        out[i] = ccu_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], vr[i], vl[i], T, B, u_max, tol, offsets)
+    return out

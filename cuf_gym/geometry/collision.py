@@ -1,0 +1,54 @@
+"""Static and continuous (swept-arc) collision of a robot with a workspace (SPEC §1-2).
+
+Closed sets: touching counts as collision. Poses ``q = (x, y, theta)`` are world-frame
+[unit, unit, rad]; controls ``(v, w)`` [unit/s, rad/s] held for ``T`` seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _kernels
+from .robot import Robot
+from .workspace import Workspace
+
+__all__ = ["collides", "swept_collides"]
+
+
+def as_configs(q: ArrayLike) -> tuple[NDArray[np.float64], bool]:
+    """``q`` as a contiguous ``(K, 3)`` float array and whether it was a single ``(3,)``."""
+    arr = np.asarray(q, dtype=np.float64)
+    single = arr.ndim == 1
+    arr = np.ascontiguousarray(arr.reshape(-1, 3) if single else arr)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"configurations must have shape (3,) or (K, 3), got {np.shape(q)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("configurations must be finite (found NaN or inf)")
+    return arr, single
+
+
+def collides(robot: Robot, workspace: Workspace, q: ArrayLike) -> bool | NDArray[np.bool_]:
+    """Robot at ``q`` ``(3,)`` or ``(K, 3)`` overlaps or touches a segment."""
+    qs, single = as_configs(q)
+    out = _kernels.static_collides_batch(robot.vertices, workspace.segments, qs)
+    return bool(out[0]) if single else out
+
+
+def swept_collides(
+    robot: Robot, workspace: Workspace, q: ArrayLike, v: ArrayLike, w: ArrayLike, T: float
+) -> bool | NDArray[np.bool_]:
+    """Continuous collision over ``[0, T]`` of the exact arc of ``(v, w)`` from ``q``.
+
+    ``q`` ``(3,)`` or ``(K, 3)``; ``v`` and ``w`` broadcast to ``(K,)``. Includes the
+    overlap at ``t = 0``. Exact up to floating point: no time stepping (SPEC §2).
+    """
+    qs, single = as_configs(q)
+    v_arr = np.broadcast_to(np.asarray(v, dtype=np.float64), (len(qs),)).copy()
+    w_arr = np.broadcast_to(np.asarray(w, dtype=np.float64), (len(qs),)).copy()
+    if not (np.all(np.isfinite(v_arr)) and np.all(np.isfinite(w_arr))):
+        raise ValueError("controls must be finite")
+    if not (np.isfinite(T) and T >= 0):
+        raise ValueError(f"T must be a finite non-negative duration [s], got {T}")
+    out = _kernels.swept_collides_batch(robot.vertices, workspace.segments, qs, v_arr, w_arr, float(T))
+    return bool(out[0]) if single else out

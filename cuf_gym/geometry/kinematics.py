@@ -1,0 +1,50 @@
+"""Differential-drive kinematics in closed form (SPEC §1, seed (3.1)-(3.2)).
+
+World frame: ``q = (x, y, theta)`` [unit, unit, rad]. A control ``(v, w)`` [unit/s, rad/s]
+held for ``t`` seconds moves the robot on an exact circular arc (a straight line when
+``w = 0``). Every function broadcasts over leading axes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["integrate_arc", "vw_to_wheels", "wheels_to_vw", "wrap_angle"]
+
+
+def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
+    """Wrap angles [rad] to ``(-pi, pi]``."""
+    a = np.asarray(a, dtype=np.float64)
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def wheels_to_vw(v_r: ArrayLike, v_l: ArrayLike, wheelbase: float) -> tuple[NDArray, NDArray]:
+    """Wheel speeds [unit/s] to ``(v, w) = ((v_r + v_l)/2, (v_r - v_l)/B)``."""
+    v_r, v_l = np.asarray(v_r, dtype=np.float64), np.asarray(v_l, dtype=np.float64)
+    return 0.5 * (v_r + v_l), (v_r - v_l) / wheelbase
+
+
+def vw_to_wheels(v: ArrayLike, w: ArrayLike, wheelbase: float) -> tuple[NDArray, NDArray]:
+    """``(v, w)`` to wheel speeds ``(v_r, v_l) = (v + w B/2, v - w B/2)`` [unit/s]."""
+    v, w = np.asarray(v, dtype=np.float64), np.asarray(w, dtype=np.float64)
+    return v + 0.5 * wheelbase * w, v - 0.5 * wheelbase * w
+
+
+def integrate_arc(q: ArrayLike, v: ArrayLike, w: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
+    """Pose after holding ``(v, w)`` for ``t`` seconds from ``q``, in closed form.
+
+    Uses the chord form ``d = v t sinc(w t / 2)`` along heading ``theta + w t / 2``, which is
+    exact for arcs and stable as ``w -> 0``. The returned heading is not wrapped.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    v, w, t = (np.asarray(a, dtype=np.float64) for a in (v, w, t))
+    half = 0.5 * w * t
+    chord = v * t * np.sinc(half / np.pi)
+    mid = q[..., 2] + half
+    return np.stack(
+        np.broadcast_arrays(
+            q[..., 0] + chord * np.cos(mid), q[..., 1] + chord * np.sin(mid), q[..., 2] + 2 * half
+        ),
+        axis=-1,
+    )
