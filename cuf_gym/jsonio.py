@@ -37,8 +37,9 @@ def write_json_atomic(path: str | os.PathLike, kind: str, version: int, body: di
     payload = {"format": kind, "version": version, **body}
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.chmod(tmp, 0o644)
         with os.fdopen(fd, "w") as fh:
-            json.dump(payload, fh, indent=1)
+            json.dump(payload, fh)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -1,0 +1,373 @@
+"""Smooth planar reference paths and orthogonal projection onto them (SPEC §5).
+
+A :class:`ReferencePath` is stored as dense samples taken every ``spacing`` units of
+true arc length: ``s`` [unit], world-frame position ``x, y`` [unit], tangent heading
+``theta`` [rad, unwrapped along the path] and signed curvature ``kappa`` [1/unit,
+positive when the path turns left / counter-clockwise]. Between samples every
+quantity is interpolated linearly in ``s`` (the heading through its unwrapped value).
+
+Path frame (SPEC §5): at the reference point ``R`` (the orthogonal projection of the
+robot position on the path), ``+x`` along the path direction (increasing ``s``) and
+``+y`` to its left. ``y_e > 0`` means the robot is on the left of the path;
+``theta_e = theta - theta_R`` wrapped to ``(-pi, pi]``.
+
+Construction:
+
+- :meth:`ReferencePath.from_waypoints`: an interpolating cubic spline through the
+  waypoints, parametrized by chord length (scipy ``make_interp_spline``, not-a-knot
+  ends; degree ``min(3, P - 1)``, so two waypoints give a straight line), resampled by
+  true arc length. Heading and curvature are evaluated analytically from the spline.
+- :meth:`ReferencePath.from_samples`: a dense polyline, taken as is; heading and
+  curvature by finite differences.
+- :meth:`ReferencePath.from_function`: a parametric curve ``t -> (x, y)`` sampled
+  densely, resampled by arc length, then as :meth:`from_samples`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from .geometry.kinematics import wrap_angle
+
+__all__ = ["DEFAULT_SPACING", "DEFAULT_WINDOW", "Projection", "ReferencePath"]
+
+#: Default arc-length spacing of the stored samples [unit].
+DEFAULT_SPACING = 0.02
+#: Default half-width of the arc-length search window of a hinted projection [unit].
+#: The robot moves at most ``v_max * T = 0.5`` unit per control period (Table 6.1), so
+#: 5 units (10 periods, a quarter of the robot's length) follows any realistic motion
+#: between two calls while excluding far branches of the path that pass nearby.
+DEFAULT_WINDOW = 5.0
+
+_FORMAT_WAYPOINTS = "waypoints"
+_FORMAT_SAMPLES = "samples"
+
+
+class Projection(NamedTuple):
+    """Orthogonal projection of one position on a path.
+
+    :ivar s: arc length of the reference point ``R`` [unit], in ``[0, length]``.
+    :ivar y_e: signed lateral offset of the position from ``R`` [unit], positive on the
+        left of the path direction.
+    :ivar theta_R: path tangent heading at ``R`` [rad], wrapped to ``(-pi, pi]``.
+    :ivar kappa_R: signed path curvature at ``R`` [1/unit] (positive = turning left).
+    :ivar point: world-frame position of ``R`` ``(2,)`` [unit].
+    """
+
+    s: float
+    y_e: float
+    theta_R: float
+    kappa_R: float
+    point: NDArray[np.float64]
+
+
+@njit(cache=True)
+def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no cover - numba
+    """Nearest point of the polyline pieces overlapping ``[s_lo, s_hi]`` to ``(px, py)``.
+
+    Returns ``(s_R, y_e, theta_R (unwrapped), kappa_R, x_R, y_R)``.
+    """
+    n = s.shape[0]
+    i0 = np.searchsorted(s, s_lo, side="right") - 1
+    i1 = np.searchsorted(s, s_hi, side="left")
+    if i0 < 0:
+        i0 = 0
+    if i1 > n - 1:
+        i1 = n - 1
+    if i1 <= i0:
+        i1 = i0 + 1
+    best = np.inf
+    bi = i0
+    bt = 0.0
+    for i in range(i0, i1):
+        x0 = x[i]
+        y0 = y[i]
+        dx = x[i + 1] - x0
+        dy = y[i + 1] - y0
+        l2 = dx * dx + dy * dy
+        t = 0.0
+        if l2 > 0.0:
+            t = ((px - x0) * dx + (py - y0) * dy) / l2
+            if t < 0.0:
+                t = 0.0
+            elif t > 1.0:
+                t = 1.0
+        ex = x0 + t * dx - px
+        ey = y0 + t * dy - py
+        d2 = ex * ex + ey * ey
+        if d2 < best:
+            best = d2
+            bi = i
+            bt = t
+    # Keep the reference point inside the window when the window cuts a piece.
+    s_r = s[bi] + bt * (s[bi + 1] - s[bi])
+    if s_r < s_lo or s_r > s_hi:
+        s_c = min(max(s_r, s_lo), s_hi)
+        ds = s[bi + 1] - s[bi]
+        bt = (s_c - s[bi]) / ds if ds > 0.0 else 0.0
+        s_r = s_c
+    xr = x[bi] + bt * (x[bi + 1] - x[bi])
+    yr = y[bi] + bt * (y[bi + 1] - y[bi])
+    th = theta[bi] + bt * (theta[bi + 1] - theta[bi])
+    ka = kappa[bi] + bt * (kappa[bi + 1] - kappa[bi])
+    ox = px - xr
+    oy = py - yr
+    cross = np.cos(th) * oy - np.sin(th) * ox
+    dist = np.sqrt(ox * ox + oy * oy)
+    y_e = dist if cross >= 0.0 else -dist
+    return s_r, y_e, th, ka, xr, yr
+
+
+def _finite_difference_heading_curvature(
+    s: NDArray[np.float64], xy: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    order = 2 if len(s) >= 3 else 1  # second order at the ends too
+    dx = np.gradient(xy[:, 0], s, edge_order=order)
+    dy = np.gradient(xy[:, 1], s, edge_order=order)
+    theta = np.unwrap(np.arctan2(dy, dx))
+    if len(s) >= 3:
+        kappa = np.gradient(theta, s, edge_order=2)
+    else:
+        kappa = np.zeros_like(s)
+    return theta, kappa
+
+
+def _as_points(points: ArrayLike, what: str, minimum: int = 2) -> NDArray[np.float64]:
+    pts = np.array(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < minimum:
+        raise ValueError(f"{what} must have shape (P, 2) with P >= {minimum}, got {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError(f"{what} must be finite (found NaN or inf)")
+    steps = np.hypot(*np.diff(pts, axis=0).T)
+    if np.any(steps <= 1e-12):
+        k = int(np.argmax(steps <= 1e-12))
+        raise ValueError(f"{what}: points {k} and {k + 1} coincide ({pts[k].tolist()})")
+    return pts
+
+
+class ReferencePath:
+    """A planar reference path, densely sampled by arc length (see module docstring).
+
+    Build with :meth:`from_waypoints`, :meth:`from_samples` or :meth:`from_function`
+    rather than calling the constructor. Arrays are read-only ``float64`` of shape
+    ``(n,)``: :attr:`s` [unit], :attr:`x`, :attr:`y` [unit], :attr:`theta` [rad,
+    unwrapped], :attr:`kappa` [1/unit].
+    """
+
+    __slots__ = ("_source", "kappa", "s", "theta", "x", "y")
+
+    def __init__(
+        self,
+        s: ArrayLike,
+        x: ArrayLike,
+        y: ArrayLike,
+        theta: ArrayLike,
+        kappa: ArrayLike,
+        source: dict[str, Any],
+    ) -> None:
+        arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (s, x, y, theta, kappa)]
+        n = arrays[0].shape
+        if len(n) != 1 or n[0] < 2 or any(a.shape != n for a in arrays):
+            raise ValueError("path arrays must all have shape (n,) with n >= 2")
+        if not all(np.all(np.isfinite(a)) for a in arrays):
+            raise ValueError("path arrays must be finite")
+        if np.any(np.diff(arrays[0]) <= 0) or arrays[0][0] != 0.0:
+            raise ValueError("arc length s must start at 0 and increase strictly")
+        for a in arrays:
+            a.setflags(write=False)
+        self.s, self.x, self.y, self.theta, self.kappa = arrays
+        self._source = source
+
+    # ------------------------------------------------------------------ builders
+    @classmethod
+    def from_waypoints(cls, points: ArrayLike, spacing: float = DEFAULT_SPACING) -> ReferencePath:
+        """Cubic spline through ``points`` ``(P, 2)`` [unit], ``P >= 2``, parametrized by
+        chord length and resampled evenly by true arc length, every
+        ``length / ceil(length / spacing)`` <= ``spacing`` [unit]."""
+        from scipy.interpolate import make_interp_spline
+
+        pts = _as_points(points, "waypoints")
+        if not (np.isfinite(spacing) and spacing > 0):
+            raise ValueError(f"spacing must be a positive length [unit], got {spacing}")
+        chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        spline = make_interp_spline(chord, pts, k=min(3, len(pts) - 1))
+        # Arc length by a fine polyline in the spline parameter (error O(h^2), h = spacing/8).
+        n_fine = int(np.ceil(chord[-1] / (spacing / 8.0))) + 1
+        u_fine = np.linspace(0.0, chord[-1], n_fine)
+        p_fine = spline(u_fine)
+        s_fine = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p_fine, axis=0).T))])
+        length = s_fine[-1]
+        n = max(int(np.ceil(length / spacing)), 1) + 1
+        s = np.linspace(0.0, length, n)
+        u = np.interp(s, s_fine, u_fine)
+        xy = spline(u)
+        d1 = spline(u, 1)
+        d2 = spline(u, 2) if spline.k >= 2 else np.zeros_like(d1)
+        theta = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
+        speed2 = d1[:, 0] ** 2 + d1[:, 1] ** 2
+        kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed2**1.5
+        source = {"type": _FORMAT_WAYPOINTS, "points": pts.tolist(), "spacing": float(spacing)}
+        return cls(s, xy[:, 0], xy[:, 1], theta, kappa, source)
+
+    @classmethod
+    def from_samples(cls, xy: ArrayLike) -> ReferencePath:
+        """A dense polyline ``xy`` ``(n, 2)`` [unit] taken as the samples; ``s`` is the
+        cumulative chord length, heading and curvature come from finite differences
+        (``numpy.gradient``), so sample densely (e.g. every 0.02 unit)."""
+        pts = _as_points(xy, "path samples")
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        theta, kappa = _finite_difference_heading_curvature(s, pts)
+        source = {"type": _FORMAT_SAMPLES, "xy": pts.tolist()}
+        return cls(s, pts[:, 0], pts[:, 1], theta, kappa, source)
+
+    @classmethod
+    def from_function(
+        cls,
+        func: Callable[[NDArray[np.float64]], ArrayLike],
+        t0: float,
+        t1: float,
+        spacing: float = DEFAULT_SPACING,
+        n_fine: int = 20001,
+    ) -> ReferencePath:
+        """Parametric curve ``func(t) -> (len(t), 2)`` [unit] for ``t`` in ``[t0, t1]``,
+        sampled at ``n_fine`` parameters, resampled every ~``spacing`` unit of arc length
+        and then treated as :meth:`from_samples` (so :meth:`to_dict` stores the samples)."""
+        t = np.linspace(float(t0), float(t1), int(n_fine))
+        fine = np.asarray(func(t), dtype=np.float64)
+        if fine.shape != (len(t), 2):
+            raise ValueError(f"func(t) must return shape ({len(t)}, 2), got {fine.shape}")
+        s_fine = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(fine, axis=0).T))])
+        n = max(int(np.ceil(s_fine[-1] / spacing)), 1) + 1
+        t_s = np.interp(np.linspace(0.0, s_fine[-1], n), s_fine, t)
+        return cls.from_samples(np.asarray(func(t_s), dtype=np.float64))
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def length(self) -> float:
+        """Total arc length [unit]."""
+        return float(self.s[-1])
+
+    @property
+    def start(self) -> NDArray[np.float64]:
+        """Pose ``(x, y, theta)`` at ``s = 0``."""
+        return self.pose(0.0)
+
+    @property
+    def end(self) -> NDArray[np.float64]:
+        """Pose ``(x, y, theta)`` at ``s = length``."""
+        return self.pose(self.length)
+
+    def _interp(self, s: ArrayLike, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        s = np.clip(np.asarray(s, dtype=np.float64), 0.0, self.s[-1])
+        return np.interp(s, self.s, values)
+
+    def point(self, s: ArrayLike) -> NDArray[np.float64]:
+        """World position ``(..., 2)`` [unit] at arc length ``s`` (clipped to ``[0, length]``)."""
+        return np.stack([self._interp(s, self.x), self._interp(s, self.y)], axis=-1)
+
+    def heading(self, s: ArrayLike) -> NDArray[np.float64]:
+        """Tangent heading [rad] at ``s``, wrapped to ``(-pi, pi]``."""
+        return wrap_angle(self._interp(s, self.theta))
+
+    def curvature(self, s: ArrayLike) -> NDArray[np.float64]:
+        """Signed curvature [1/unit] at ``s`` (positive = turning left)."""
+        return self._interp(s, self.kappa)
+
+    def pose(self, s: ArrayLike) -> NDArray[np.float64]:
+        """Pose ``(..., 3)`` = ``(x, y, theta)`` of the path at ``s`` (heading wrapped)."""
+        return np.stack([self._interp(s, self.x), self._interp(s, self.y), self.heading(s)], axis=-1)
+
+    def sample_every(self, ds: float) -> NDArray[np.float64]:
+        """Poses ``(K, 3)`` at ``s = 0, ds, 2 ds, ...`` and finally ``s = length``
+        (the end is always included; a last gap shorter than ``1e-9 ds`` is dropped)."""
+        if not (np.isfinite(ds) and ds > 0):
+            raise ValueError(f"ds must be a positive length [unit], got {ds}")
+        s = np.arange(0.0, self.length, ds)
+        if self.length - s[-1] > 1e-9 * ds:
+            s = np.append(s, self.length)
+        else:
+            s[-1] = self.length
+        return self.pose(s)
+
+    def project(self, xy: ArrayLike, s_hint: float | None = None, window: float | None = None) -> Projection:
+        """Orthogonal projection of one world position ``xy`` ``(2,)`` [unit].
+
+        Without ``s_hint``: the globally nearest point of the sampled polyline (ties go
+        to the smaller ``s``). With ``s_hint`` [unit]: the nearest point with ``s`` in
+        ``[s_hint - window, s_hint + window]`` (``window`` defaults to
+        :data:`DEFAULT_WINDOW` = 5 unit), so that the reference point does not jump to a
+        distant part of the path that passes close by. Pass the previous projection's
+        ``s`` as the hint when following the path. Past the path ends the reference
+        point is the end point and ``|y_e|`` is the distance to it.
+        """
+        px, py = float(xy[0]), float(xy[1])  # type: ignore[index]
+        if s_hint is None:
+            lo, hi = -1.0, self.s[-1] + 1.0
+        else:
+            w = DEFAULT_WINDOW if window is None else float(window)
+            if not w > 0:
+                raise ValueError(f"window must be positive [unit], got {window}")
+            h = min(max(float(s_hint), 0.0), float(self.s[-1]))
+            lo, hi = h - w, h + w
+        s_r, y_e, th, ka, xr, yr = _project_kernel(
+            self.s, self.x, self.y, self.theta, self.kappa, px, py, lo, hi
+        )
+        return Projection(float(s_r), float(y_e), float(wrap_angle(th)), float(ka), np.array([xr, yr]))
+
+    def errors(
+        self, q: ArrayLike, s_hint: float | None = None, window: float | None = None
+    ) -> tuple[float, float, float, float]:
+        """Path-following errors of pose ``q = (x, y, theta)``: ``(s, y_e, theta_e, kappa_R)``
+        with ``theta_e = theta - theta_R`` wrapped to ``(-pi, pi]`` (SPEC §5, (6.1))."""
+        p = self.project(q, s_hint, window)  # type: ignore[arg-type]
+        theta_e = float(wrap_angle(float(q[2]) - p.theta_R))  # type: ignore[index]
+        return p.s, p.y_e, theta_e, p.kappa_R
+
+    # ------------------------------------------------------------------ transforms, io
+    def reversed(self) -> ReferencePath:
+        """The same geometry traversed the other way: ``s' = length - s``, heading
+        ``+ pi``, curvature negated."""
+        L = self.s[-1]
+        s = L - self.s[::-1]
+        s[0] = 0.0
+        src = dict(self._source)
+        key = "points" if src["type"] == _FORMAT_WAYPOINTS else "xy"
+        src[key] = src[key][::-1]
+        return ReferencePath(s, self.x[::-1], self.y[::-1], self.theta[::-1] + np.pi, -self.kappa[::-1], src)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready source: ``{"type": "waypoints", "points": [[x, y], ...],
+        "spacing": ds}`` or ``{"type": "samples", "xy": [[x, y], ...]}``."""
+        out = dict(self._source)
+        key = "points" if out["type"] == _FORMAT_WAYPOINTS else "xy"
+        out[key] = [list(p) for p in out[key]]
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ReferencePath:
+        """Inverse of :meth:`to_dict`; ``ValueError`` on a malformed mapping."""
+        if not isinstance(data, dict) or "type" not in data:
+            raise ValueError("a path needs a 'type' ('waypoints' or 'samples')")
+        try:
+            if data["type"] == _FORMAT_WAYPOINTS:
+                return cls.from_waypoints(data["points"], float(data.get("spacing", DEFAULT_SPACING)))
+            if data["type"] == _FORMAT_SAMPLES:
+                return cls.from_samples(data["xy"])
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"bad path data ({exc!r})") from exc
+        raise ValueError(f"unknown path type {data['type']!r}; expected 'waypoints' or 'samples'")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ReferencePath):
+            return NotImplemented
+        return self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"ReferencePath({self._source['type']}, length={self.length:.3f}, n={len(self.s)})"
