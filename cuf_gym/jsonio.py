@@ -18,14 +18,14 @@ def read_json(path: str | os.PathLike, kind: str, version: int) -> dict[str, Any
     """
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc})") from exc
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not valid UTF-8 JSON ({exc})") from exc
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a JSON object at the top level")
     if data.get("format") != kind:
         raise ValueError(f"{path}: expected format {kind!r}, found {data.get('format')!r}")
-    if data.get("version") != version:
+    if type(data.get("version")) is not int or data["version"] != version:
         raise ValueError(f"{path}: unsupported {kind} version {data.get('version')!r}")
     return data
 

@@ -155,19 +155,13 @@ def sweep_hits_segment(poly, x, y, th, v, w, T, ax, ay, bx, by) -> bool:
         dx = v * T * math.cos(th)
         dy = v * T * math.sin(th)
         for i in range(m):
-            if seg_seg_intersect(
-                poly[i, 0], poly[i, 1], poly[i, 0] + dx, poly[i, 1] + dy, ax, ay, bx, by
-            ):
+            if seg_seg_intersect(poly[i, 0], poly[i, 1], poly[i, 0] + dx, poly[i, 1] + dy, ax, ay, bx, by):
                 return True
         for i in range(m):
             j = i + 1 if i + 1 < m else 0
-            if seg_seg_intersect(
-                ax, ay, ax - dx, ay - dy, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]
-            ):
+            if seg_seg_intersect(ax, ay, ax - dx, ay - dy, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]):
                 return True
-            if seg_seg_intersect(
-                bx, by, bx - dx, by - dy, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]
-            ):
+            if seg_seg_intersect(bx, by, bx - dx, by - dy, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]):
                 return True
         return False
     r = v / w
@@ -210,7 +204,8 @@ def _static_hit(poly, segs, order, dist, lc) -> bool:
 @njit(cache=True)
 def _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T) -> bool:
     """Boundary-event collision of one control against the segments that it can reach."""
-    reach = lc + (abs(v) + abs(w) * lc) * T  # no body point moves farther within T
+    # Body points stay within lc of the axle centre, which moves at most |v| T.
+    reach = lc + abs(v) * T
     for k in range(order.shape[0]):
         if dist[k] > reach:
             break
@@ -261,45 +256,85 @@ def static_collides_batch(verts, segs, qs):
     return out
 
 
-def box_offsets(n_side: int) -> np.ndarray:
-    """Unit-square boundary points ``(4 n_side, 2)`` in ``[-1, 1]^2``: corners first, then
-    each side refined coarse-to-fine, so that a colliding control tends to be met early."""
+def box_params(n_side: int) -> np.ndarray:
+    """Perimeter parameters ``p in [0, 4)`` of ``4 n_side`` evenly spaced points on the
+    boundary of the unit box (see :func:`box_offset`), corners first, then each side refined
+    coarse-to-fine, so that a colliding control tends to be met early."""
     ts = [0.0]
     level = 2
     while len(ts) < n_side:
-        for k in range(1, level, 2):
-            ts.append(k / level)
+        ts += [k / level for k in range(1, level, 2)]
         level *= 2
-    ts = ts[:n_side]
-    pts = []
-    for t in ts:
-        s = -1.0 + 2.0 * t
-        pts += [(s, -1.0), (1.0, s), (-s, 1.0), (-1.0, -s)]
-    return np.array(pts, dtype=np.float64)
+    return np.array([side + t for t in ts[:n_side] for side in range(4)], dtype=np.float64)
+
+
+@njit(cache=True, inline="always")
+def box_offset(p):
+    """Point ``(a, b)`` on the boundary of ``[-1, 1]^2`` at perimeter parameter ``p``
+    (one unit per side, counter-clockwise from the corner ``(-1, -1)``)."""
+    p = p % 4.0
+    side = int(p)
+    s = -1.0 + 2.0 * (p - side)
+    if side == 0:
+        return s, -1.0
+    if side == 1:
+        return 1.0, s
+    if side == 2:
+        return -s, 1.0
+    return -1.0, -s
 
 
 @njit(cache=True)
-def _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u, T, B, offsets, first):
+def _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, p, u, T, B) -> bool:
+    """The box-boundary control at perimeter parameter ``p`` and size ``u`` collides."""
+    a, b = box_offset(p)
+    r = vr + a * abs(vr) * u
+    lft = vl + b * abs(vl) * u
+    return _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (r + lft), (r - lft) / B, T)
+
+
+@njit(cache=True)
+def _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u, T, B, params, first):
     """All sampled controls on the boundary of the box at ``u`` are collision-free.
 
     ``first[0]`` holds the sample that collided last and is tried first (it usually
     collides again); it is updated in place."""
-    n = offsets.shape[0]
+    n = params.shape[0]
     for j in range(n):
         idx = (first[0] + j) % n
-        r = vr + offsets[idx, 0] * abs(vr) * u
-        lft = vl + offsets[idx, 1] * abs(vl) * u
-        if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (r + lft), (r - lft) / B, T):
+        if _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, params[idx], u, T, B):
             first[0] = idx
             return False
     return True
 
 
 @njit(cache=True)
-def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, offsets) -> float:
-    """Exact CCU (SPEC §2) at one configuration by bisection on ``u`` to ``tol``.
+def _ray_first_hit(poly, segs, order, dist, lc, x, y, th, vr, vl, p, hi, T, B, tol) -> float:
+    """Bisection for the smallest ``u <= hi`` at which the control on the ray of ``p``
+    collides (``hi`` if it is free there)."""
+    if not _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, p, hi, T, B):
+        return hi
+    lo = 0.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, p, mid, T, B):
+            hi = mid
+        else:
+            lo = mid
+    return lo
 
-    Returns the largest bracket value known safe (a lower bound within ``tol``)."""
+
+@njit(cache=True)
+def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, params) -> float:
+    """Exact CCU (SPEC §2) at one configuration.
+
+    1. Bisection on ``u`` over the boxes, testing the sampled boundary ``params``.
+    2. The first-collision ``u`` along the box-boundary rays has sharp V-shaped minima in
+       the perimeter parameter, so the sample that bounded step 1 is refined: three zoom
+       levels of eight rays each, each ray's first collision found by bisection. This
+       resolves the minimum 64 times finer than the samples at a fraction of the cost.
+
+    Returns a value known safe on the sampled boundary, within ``tol`` of the bound."""
     poly = np.empty_like(verts)
     place(verts, x, y, th, poly)
     lc = 0.0
@@ -311,32 +346,48 @@ def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, offsets) -> float:
     if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
         return 0.0
     first = np.zeros(1, dtype=np.int64)
-    if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u_max, T, B, offsets, first):
+    if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u_max, T, B, params, first):
         return u_max
     lo = 0.0
     hi = u_max
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, mid, T, B, offsets, first):
+        if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, mid, T, B, params, first):
             lo = mid
         else:
             hi = mid
-    return lo
+    centre = params[first[0]]
+    half = 4.0 / params.shape[0]
+    best = lo
+    for _level in range(3):
+        step = half / 4.0
+        best_p = centre
+        for k in range(-4, 5):
+            if k == 0:
+                continue
+            p = centre + k * step
+            g = _ray_first_hit(poly, segs, order, dist, lc, x, y, th, vr, vl, p, hi, T, B, tol)
+            if g < best:
+                best = g
+                best_p = p
+        centre = best_p
+        half = step
+    return best
 
 
 @njit(cache=True)
-def ccu_batch(verts, segs, qs, vr, vl, T, B, u_max, tol, offsets):
+def ccu_batch(verts, segs, qs, vr, vl, T, B, u_max, tol, params):
     """``ccu_one`` for each row, on one core: ``qs`` ``(K, 3)``, ``vr``, ``vl`` ``(K,)``."""
     out = np.empty(qs.shape[0])
     for i in range(qs.shape[0]):
-        out[i] = ccu_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], vr[i], vl[i], T, B, u_max, tol, offsets)
+        out[i] = ccu_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], vr[i], vl[i], T, B, u_max, tol, params)
     return out
 
 
 @njit(cache=True, parallel=True)
-def ccu_batch_parallel(verts, segs, qs, vr, vl, T, B, u_max, tol, offsets):
+def ccu_batch_parallel(verts, segs, qs, vr, vl, T, B, u_max, tol, params):
     """``ccu_batch`` on all cores (Numba threads)."""
     out = np.empty(qs.shape[0])
     for i in prange(qs.shape[0]):
-        out[i] = ccu_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], vr[i], vl[i], T, B, u_max, tol, offsets)
+        out[i] = ccu_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], vr[i], vl[i], T, B, u_max, tol, params)
     return out

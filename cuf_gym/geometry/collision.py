@@ -19,8 +19,8 @@ __all__ = ["collides", "swept_collides"]
 def as_configs(q: ArrayLike) -> tuple[NDArray[np.float64], bool]:
     """``q`` as a contiguous ``(K, 3)`` float array and whether it was a single ``(3,)``."""
     arr = np.asarray(q, dtype=np.float64)
-    single = arr.ndim == 1
-    arr = np.ascontiguousarray(arr.reshape(-1, 3) if single else arr)
+    single = arr.shape == (3,)
+    arr = np.ascontiguousarray(arr.reshape(1, 3) if single else arr)
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"configurations must have shape (3,) or (K, 3), got {np.shape(q)}")
     if not np.all(np.isfinite(arr)):

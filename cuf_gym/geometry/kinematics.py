@@ -16,7 +16,9 @@ __all__ = ["integrate_arc", "vw_to_wheels", "wheels_to_vw", "wrap_angle"]
 def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
     """Wrap angles [rad] to ``(-pi, pi]``."""
     a = np.asarray(a, dtype=np.float64)
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    out = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    # np.mod can round up to exactly 2 pi for arguments just above pi
+    return np.where(out <= -np.pi, out + 2.0 * np.pi, out)
 
 
 def wheels_to_vw(v_r: ArrayLike, v_l: ArrayLike, wheelbase: float) -> tuple[NDArray, NDArray]:

@@ -51,9 +51,7 @@ class Workspace:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Workspace):
             return NotImplemented
-        return self.segments.shape == other.segments.shape and bool(
-            np.all(self.segments == other.segments)
-        )
+        return self.segments.shape == other.segments.shape and bool(np.all(self.segments == other.segments))
 
     __hash__ = None  # type: ignore[assignment]
 

@@ -1,5 +1,7 @@
 """Linear and circular control uncertainty: exact computation and the estimated field."""
 
 from .exact import exact_ccu, exact_lcu
+from .field import LCUField
+from .templates import TemplateGrid, TemplateSet, load_templates
 
-__all__ = ["exact_ccu", "exact_lcu"]
+__all__ = ["LCUField", "TemplateGrid", "TemplateSet", "exact_ccu", "exact_lcu", "load_templates"]

@@ -32,8 +32,8 @@ DEFAULT_N_SIDE = 32
 
 
 @lru_cache(maxsize=8)
-def _offsets(n_side: int) -> NDArray[np.float64]:
-    return _kernels.box_offsets(n_side)
+def _params(n_side: int) -> NDArray[np.float64]:
+    return _kernels.box_params(n_side)
 
 
 def exact_ccu(
@@ -81,7 +81,7 @@ def exact_ccu(
         robot.wheelbase,
         float(u_max),
         float(tol),
-        _offsets(int(n_side)),
+        _params(int(n_side)),
     )
     return float(out[0]) if single else out
 

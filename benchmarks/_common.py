@@ -1,0 +1,71 @@
+"""Shared helpers of the benchmark scripts: free-configuration sampling, timing, results."""
+
+from __future__ import annotations
+
+import json
+import platform
+import sys
+import time
+from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from cuf_gym.geometry import collides
+from cuf_gym.scenarios import Scenario
+
+RESULTS_DIR = Path(__file__).resolve().parent / "results"
+
+
+def free_configurations(
+    scenario: Scenario, n: int, rng: np.random.Generator, margin: float = 0.0
+) -> np.ndarray:
+    """``n`` collision-free configurations ``(n, 3)`` drawn uniformly over the workspace's
+    bounding box (grown by ``margin``) and all headings."""
+    xmin, ymin, xmax, ymax = scenario.workspace.bounds
+    found: list[np.ndarray] = []
+    count = 0
+    while count < n:
+        q = rng.uniform(
+            [xmin - margin, ymin - margin, -np.pi], [xmax + margin, ymax + margin, np.pi], (4 * n, 3)
+        )
+        q = q[~collides(scenario.robot, scenario.workspace, q)]
+        found.append(q)
+        count += len(q)
+    return np.concatenate(found)[:n]
+
+
+def median_time(fn: Callable[[], object], repeats: int) -> float:
+    """Median wall time [s] of ``repeats`` calls of ``fn`` (after one warm-up call)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def environment() -> dict:
+    """Versions and platform, recorded with every result."""
+    versions = {}
+    for pkg in ("cuf_gym", "numpy", "numba", "pymunk", "gymnasium", "stable-baselines3", "torch"):
+        try:
+            versions[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            versions[pkg] = None
+    return {
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "versions": versions,
+    }
+
+
+def save_results(name: str, results: dict) -> Path:
+    """Write ``results`` with the environment to ``benchmarks/results/<name>.json``."""
+    RESULTS_DIR.mkdir(parents=True, exist_ok=True)
+    path = RESULTS_DIR / f"{name}.json"
+    path.write_text(json.dumps({"benchmark": name, **results, "environment": environment()}, indent=2))
+    return path

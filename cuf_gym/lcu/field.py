@@ -1,0 +1,230 @@
+"""Estimated LCU field over a workspace (seed chapter 5, SPEC §3).
+
+For each segment the robot's configuration is expressed in the segment frame (origin at
+the midpoint, +X along ``P -> Q``, +Y toward the free side) and looked up in the
+templates of :mod:`cuf_gym.lcu.templates` by linear interpolation (5.2):
+
+* a segment longer than ``2 R`` (``R`` the template reach) takes the maximum of its Left
+  End and Right End sub-templates, each continued by the Line sub-template over the
+  segment's interior (5.1). This is exact up to interpolation, because the robot cannot
+  reach both ends within one period;
+* a shorter segment is covered by ``ceil(l / L_j)`` overlapping Piece templates of the
+  largest length ``L_j <= l`` (a segment shorter than every piece takes one piece of the
+  smallest length centred on it, a conservative choice); its LCU is the minimum over the
+  pieces, exact for a union of obstacles;
+* the field is the minimum over segments (5.3); segments farther than ``R`` from the
+  axle centre cost one distance test.
+
+Poses are world-frame ``(x, y, theta)`` [unit, unit, rad]; values are dimensionless
+fractions of the wheel speeds, capped at ``u_max``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..geometry.collision import as_configs
+from ..geometry.robot import Robot
+from ..geometry.workspace import Workspace
+from . import _field_kernels as fk
+from .templates import TemplateGrid, TemplateSet, axes, load_templates
+
+__all__ = ["LCUField"]
+
+
+def _segment_table(segments: NDArray[np.float64], templates: TemplateSet):
+    """Per-segment rows for the kernel (see :mod:`cuf_gym.lcu._field_kernels`)."""
+    lengths = np.asarray(templates.grid.piece_lengths)
+    long_min = 2.0 * templates.reach
+    rows, starts, centres = [], [], []
+    for (px, py), (qx, qy) in segments:
+        length = math.hypot(qx - px, qy - py)
+        tx, ty = (qx - px) / length, (qy - py) / length
+        if length >= long_min:
+            kind, cs = -1, []
+        else:
+            kind = int(max(np.searchsorted(lengths, length, side="right") - 1, 0))
+            piece = lengths[kind]
+            n = max(1, math.ceil(length / piece - 1e-9))
+            cs = [0.0] if n == 1 else list(np.linspace(-(length - piece) / 2, (length - piece) / 2, n))
+        starts.append(len(centres))
+        centres.extend(cs)
+        rows.append([(px + qx) / 2, (py + qy) / 2, tx, ty, length, math.atan2(ty, tx), kind, len(cs)])
+    return (
+        np.asarray(rows, dtype=np.float64).reshape(-1, 8),
+        np.asarray(starts, dtype=np.int64),
+        np.asarray(centres + [0.0], dtype=np.float64),
+    )
+
+
+class LCUField:
+    """Estimated LCU field of ``robot`` in ``workspace`` for nominal speed ``V`` and
+    period ``T``.
+
+    :param robot: the robot.
+    :param workspace: the segments.
+    :param V: nominal speed magnitude [unit/s]; forward uses ``V``, backward ``-V``.
+    :param T: control period [s].
+    :param conservative: use the minimum of the enclosing grid cell's values instead of
+        linear interpolation, which bounds over-estimates (see
+        ``benchmarks/field_accuracy.py``).
+    :param templates: a prebuilt :class:`TemplateSet` (otherwise loaded or built, cached).
+    :param grid: template grid when loading.
+    :param cache: template cache directory.
+
+    >>> from cuf_gym import scenarios
+    >>> sc = scenarios.load("passage90")
+    >>> field = LCUField(sc.robot, sc.workspace)
+    >>> float(field(sc.start)) > 0
+    True
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        workspace: Workspace,
+        V: float = 1.0,
+        T: float = 0.5,
+        *,
+        conservative: bool = False,
+        templates: TemplateSet | None = None,
+        grid: TemplateGrid | None = None,
+        cache: str | Path | None = None,
+        u_max: float = 10.0,
+    ) -> None:
+        if templates is None:
+            templates = load_templates(robot, V, T, grid=grid, cache=cache, u_max=u_max)
+        elif not (math.isclose(templates.V, V) and math.isclose(templates.T, T)):
+            raise ValueError(f"templates were built for V={templates.V}, T={templates.T}")
+        self.robot = robot
+        self.workspace = workspace
+        self.templates = templates
+        self.V = float(V)
+        self.T = float(T)
+        self.conservative = bool(conservative)
+        self.u_max = templates.u_max
+        g = templates.grid
+        ax = axes(g, templates.reach)
+        self._grid = np.array(
+            [
+                ax["y"][0],
+                g.dx,
+                g.dy,
+                g.n_theta,
+                g.line_dy,
+                g.line_n_theta,
+                templates.u_max,
+                1.0 if conservative else 0.0,
+                ax["line_y"][0],
+                templates.reach,
+            ]
+        )
+        self._ny = templates.left.shape[2]
+        self._seg, self._starts, self._centres = _segment_table(workspace.segments, templates)
+        self._tpl3, self._meta3, self._line = [], [], []
+        for d in range(2):
+            blocks = [templates.left[d], templates.right[d], *(p[d] for p in templates.pieces)]
+            x0s = [ax["end_x"][0]] * 2 + [ax[f"piece{j}_x"][0] for j in range(len(g.piece_lengths))]
+            offsets = np.cumsum([0] + [b.size for b in blocks[:-1]])
+            self._tpl3.append(np.concatenate([b.ravel() for b in blocks]))
+            self._meta3.append(
+                np.array(
+                    [[o, b.shape[0], x0, 0.0] for o, b, x0 in zip(offsets, blocks, x0s, strict=True)],
+                    dtype=np.float64,
+                )
+            )
+            self._line.append(np.ascontiguousarray(templates.line[d]))
+        self._line_pair = np.ascontiguousarray(templates.line)
+        self._features_out = np.empty(6)
+
+    def _args(self, direction: int):
+        if direction not in (1, -1):
+            raise ValueError(f"direction must be +1 (forward) or -1 (backward), got {direction}")
+        d = 0 if direction == 1 else 1
+        return (
+            self._seg,
+            self._starts,
+            self._centres,
+            self._tpl3[d],
+            self._meta3[d],
+            self._line[d],
+            self._grid,
+            self._ny,
+        )
+
+    def evaluate(self, q: ArrayLike, direction: int = 1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Estimated LCU ``(K,)`` and its gradient ``(K, 2)`` [1/unit] at ``q`` ``(K, 3)``."""
+        qs, _ = as_configs(q)
+        out = np.empty(len(qs))
+        grad = np.empty((len(qs), 2))
+        fk.field_batch(*self._args(direction), qs, out, grad)
+        return out, grad
+
+    def __call__(self, q: ArrayLike, direction: int = 1) -> float | NDArray[np.float64]:
+        """Estimated LCU at ``q`` ``(3,)`` (a float) or ``(K, 3)`` (an array);
+        ``direction=-1`` uses the backward templates."""
+        single = np.ndim(q) == 1
+        values, _ = self.evaluate(q, direction)
+        return float(values[0]) if single else values
+
+    def gradient(self, q: ArrayLike, direction: int = 1) -> NDArray[np.float64]:
+        """``(dLCU/dx, dLCU/dy)`` [1/unit] at fixed heading: ``(2,)`` or ``(K, 2)``."""
+        single = np.ndim(q) == 1
+        _, grad = self.evaluate(q, direction)
+        return grad[0] if single else grad
+
+    def max_over_theta(
+        self, xy: ArrayLike, direction: int = 1, n_scan: int | None = None
+    ) -> tuple[float | NDArray[np.float64], float | NDArray[np.float64]]:
+        """Maximum of the field over heading at positions ``xy`` ``(2,)`` or ``(K, 2)`` and
+        the heading ``theta_m`` [rad] that attains it (SPEC §5, recovery).
+
+        Scans ``n_scan`` headings (default twice the template resolution) and refines the
+        best by golden-section search."""
+        pts = np.asarray(xy, dtype=np.float64)
+        single = pts.ndim == 1
+        pts = np.ascontiguousarray(pts.reshape(-1, 2))
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("positions must be finite")
+        n = int(n_scan or 2 * self.templates.grid.n_theta)
+        out = np.empty(len(pts))
+        theta_m = np.empty(len(pts))
+        fk.max_theta_batch(*self._args(direction), pts, n, out, theta_m)
+        if single:
+            return float(out[0]), float(theta_m[0])
+        return out, theta_m
+
+    #: Names of the entries of :meth:`features`.
+    FEATURES = ("lcu_forward", "lcu_backward", "grad_x", "grad_y", "max_over_theta", "theta_m")
+
+    def features(self, q: ArrayLike, n_scan: int = 32) -> NDArray[np.float64]:
+        """All field features at one pose ``q`` ``(3,)`` in one compiled call (for
+        environments): ``[LCU forward, LCU backward, dLCU/dx, dLCU/dy (forward) [1/unit],
+        forward maximum over heading, its heading theta_m [rad]]``. The maximum uses a
+        coarser scan (``n_scan`` headings plus golden-section refinement) than
+        :meth:`max_over_theta`. Returns a new array."""
+        x, y, th = (float(v) for v in q)
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
+            raise ValueError("pose must be finite")
+        fk.features_point(
+            self._seg,
+            self._starts,
+            self._centres,
+            self._line_pair,
+            self._grid,
+            self._ny,
+            self._tpl3[0],
+            self._meta3[0],
+            self._tpl3[1],
+            self._meta3[1],
+            x,
+            y,
+            th,
+            int(n_scan),
+            self._features_out,
+        )
+        return self._features_out.copy()

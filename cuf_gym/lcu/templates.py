@@ -1,0 +1,338 @@
+"""LCUF templates of a single segment (seed chapter 5, SPEC §3): build, cache, ship.
+
+Segment frame: origin at the segment's midpoint, +X along ``P -> Q``, +Y toward the free
+side. A template is a grid of exact LCU values of the robot at ``(x, y, theta)`` in that
+frame, for one robot, one nominal speed ``V`` and one period ``T``:
+
+* **Line** ``(y, theta)``: an infinite line (seed's Line sub-template).
+* **Left End** ``(x - X_P, y, theta)``: the half-line that starts at ``P`` and runs through
+  ``Q`` to infinity; **Right End** ``(x - X_Q, y, theta)``: the half-line that ends at
+  ``Q``. Both extend beside, above and *behind* the supporting line (``y < 0``).
+* **Pieces** ``(x, y, theta)``: whole segments of a few fixed lengths ``L_j``. The seed's
+  max-of-end-templates rule (5.1) is exact only when the robot cannot reach both ends
+  within one period (segments longer than ``2 R``, ``R`` the reach below); a shorter
+  segment is the union of ``ceil(l / L_j)`` overlapping pieces, so its LCU is exactly
+  the minimum over them (SPEC §2: LCU of a union is the minimum). This is how the field
+  stays accurate on maps drawn with many short segments.
+
+Every grid spans ``|y| <= R`` and ``R`` beyond each end, where ``R = l_c + (1 + u_max)
+|V| T`` is the farthest any body point can move in one period under the largest
+perturbation box: outside it the LCU is ``u_max``. Templates are built for forward
+(``V``) and backward (``-V``) motion in one file.
+
+Cache: ``$CUF_GYM_CACHE`` or ``~/.cache/cuf_gym/templates``, one ``.npz`` per key (a hash of
+robot geometry, ``V``, ``T``, ``u_max``, exact-LCU options, grid and format version),
+written atomically. A file that fails validation (unreadable, other key, wrong shape,
+values out of range) is rebuilt with a warning. Templates for ``Robot.default()`` at the
+default options ship in ``cuf_gym/lcu/data``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+import warnings
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm.auto import tqdm
+
+from ..geometry.robot import Robot
+from ..geometry.workspace import Workspace
+from .exact import DEFAULT_N_SIDE, exact_lcu
+
+__all__ = ["TemplateGrid", "TemplateSet", "build_templates", "cache_dir", "load_templates"]
+
+FORMAT_VERSION = 1
+#: Bumped whenever the exact-LCU kernel changes its results, so old caches are rebuilt.
+KERNEL_VERSION = 1
+_SHIPPED_DIR = Path(__file__).with_name("data")
+#: Templates already loaded in this process, by (key, cache directory); read-only arrays.
+_MEMO: dict[tuple[str, str], TemplateSet] = {}
+_HALF_LINE = 1.0e4  # [unit] length standing in for "infinite" in Line and End templates
+
+
+@dataclass(frozen=True)
+class TemplateGrid:
+    """Grid spacing of the templates.
+
+    :param dx: spacing along the segment in End and Piece templates [unit].
+    :param dy: spacing across the segment in End and Piece templates [unit].
+    :param n_theta: headings per turn in End and Piece templates.
+    :param line_dy: spacing across the line in the Line template [unit].
+    :param line_n_theta: headings per turn in the Line template.
+    :param piece_lengths: lengths of the Piece templates [unit], increasing.
+    """
+
+    dx: float = 0.5
+    dy: float = 0.25
+    n_theta: int = 64
+    line_dy: float = 0.0625
+    line_n_theta: int = 256
+    piece_lengths: tuple[float, ...] = (1.5, 4.5, 13.5)
+
+    def __post_init__(self) -> None:
+        if min(self.dx, self.dy, self.line_dy) <= 0 or min(self.n_theta, self.line_n_theta) < 4:
+            raise ValueError("grid spacings must be positive and n_theta >= 4")
+        if not self.piece_lengths or any(
+            b <= a for a, b in zip(self.piece_lengths[:-1], self.piece_lengths[1:], strict=True)
+        ):
+            raise ValueError("piece_lengths must be a non-empty increasing tuple")
+        object.__setattr__(self, "piece_lengths", tuple(float(v) for v in self.piece_lengths))
+
+
+@dataclass(frozen=True)
+class TemplateSet:
+    """Templates of one robot for one ``(V, T)``; arrays indexed ``[direction]`` with
+    direction 0 = forward (``V``), 1 = backward (``-V``).
+
+    Axes (see :func:`axes`): ``line[d, iy, it]`` over ``(y, theta)``; ``left[d, ix, iy, it]``
+    and ``right[...]`` over ``(x - X_end, y, theta)``; ``pieces[j][d, ix, iy, it]`` over
+    ``(x, y, theta)`` in the piece's frame. Spatial axes are multiples of the spacing
+    covering ``[-R, R]`` (and ``L_j/2`` more along a piece); headings are
+    ``-pi + k 2 pi / n``.
+    """
+
+    key: str
+    V: float
+    T: float
+    u_max: float
+    reach: float
+    grid: TemplateGrid
+    line: NDArray[np.float32]
+    left: NDArray[np.float32]
+    right: NDArray[np.float32]
+    pieces: tuple[NDArray[np.float32], ...]
+
+
+def reach_radius(robot: Robot, V: float, T: float, u_max: float) -> float:
+    """Farthest distance [unit] a body point can move from the axle centre's start in one
+    period under the box at ``u_max``: ``l_c + (1 + u_max) |V| T``."""
+    return robot.characteristic_length + (1.0 + u_max) * abs(V) * T
+
+
+def _axis(half: float, step: float) -> NDArray[np.float64]:
+    """Grid ``step * (-n..n)`` with ``n = ceil(half / step)``: covers ``[-half, half]`` and
+    puts nodes on multiples of ``step`` from the template origin."""
+    n = int(math.ceil(half / step - 1e-9))
+    return step * np.arange(-n, n + 1)
+
+
+def template_key(
+    robot: Robot, V: float, T: float, u_max: float, tol: float, n_side: int, grid: TemplateGrid
+) -> str:
+    """Hash of everything the templates depend on (and the format version)."""
+    desc = {
+        "format": FORMAT_VERSION,
+        "kernel": KERNEL_VERSION,
+        "robot": robot.geometry_key,
+        "V": float(V),
+        "T": float(T),
+        "u_max": float(u_max),
+        "tol": float(tol),
+        "n_side": int(n_side),
+        "grid": asdict(grid),
+    }
+    return hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def cache_dir() -> Path:
+    """Directory of the on-disk template cache (``$CUF_GYM_CACHE`` overrides)."""
+    env = os.environ.get("CUF_GYM_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "cuf_gym" / "templates"
+
+
+def axes(grid: TemplateGrid, reach: float) -> dict[str, NDArray[np.float64]]:
+    """Grid axes: ``line_y``, ``line_theta``, ``y``, ``theta``, ``end_x``, ``piece{j}_x``."""
+    out = {
+        "line_y": _axis(reach, grid.line_dy),
+        "line_theta": -np.pi + 2 * np.pi / grid.line_n_theta * np.arange(grid.line_n_theta),
+        "y": _axis(reach, grid.dy),
+        "theta": -np.pi + 2 * np.pi / grid.n_theta * np.arange(grid.n_theta),
+        "end_x": _axis(reach, grid.dx),
+    }
+    for j, length in enumerate(grid.piece_lengths):
+        out[f"piece{j}_x"] = _axis(length / 2 + reach, grid.dx)
+    return out
+
+
+def _shapes(grid: TemplateGrid, reach: float) -> dict[str, tuple[int, ...]]:
+    ax = axes(grid, reach)
+    ny, nt = len(ax["y"]), grid.n_theta
+    shapes = {"line": (2, len(ax["line_y"]), grid.line_n_theta), "left": (2, len(ax["end_x"]), ny, nt)}
+    shapes["right"] = shapes["left"]
+    for j in range(len(grid.piece_lengths)):
+        shapes[f"piece{j}"] = (2, len(ax[f"piece{j}_x"]), ny, nt)
+    return shapes
+
+
+def _jobs(grid: TemplateGrid, reach: float):
+    """(name, workspace in the segment frame, grid configurations) for each template."""
+    ax = axes(grid, reach)
+    th_line, th, ys_line, ys, xs_end = (ax[k] for k in ("line_theta", "theta", "line_y", "y", "end_x"))
+    y, t = np.meshgrid(ys_line, th_line, indexing="ij")
+    yield (
+        "line",
+        Workspace([[[-_HALF_LINE, 0.0], [_HALF_LINE, 0.0]]]),
+        np.stack([np.zeros(y.size), y.ravel(), t.ravel()], 1),
+    )
+    ends = {"left": [[0.0, 0.0], [_HALF_LINE, 0.0]], "right": [[-_HALF_LINE, 0.0], [0.0, 0.0]]}
+    for name, seg in ends.items():
+        x, y, t = np.meshgrid(xs_end, ys, th, indexing="ij")
+        yield name, Workspace([seg]), np.stack([x.ravel(), y.ravel(), t.ravel()], 1)
+    for j, length in enumerate(grid.piece_lengths):
+        x, y, t = np.meshgrid(ax[f"piece{j}_x"], ys, th, indexing="ij")
+        seg = [[-length / 2, 0.0], [length / 2, 0.0]]
+        yield f"piece{j}", Workspace([seg]), np.stack([x.ravel(), y.ravel(), t.ravel()], 1)
+
+
+def build_templates(
+    robot: Robot,
+    V: float = 1.0,
+    T: float = 0.5,
+    *,
+    u_max: float = 10.0,
+    tol: float = 1e-3,
+    n_side: int = DEFAULT_N_SIDE,
+    grid: TemplateGrid | None = None,
+    chunk: int = 20_000,
+    progress: bool = True,
+) -> dict[str, NDArray[np.float32]]:
+    """Compute every template array with :func:`exact_lcu` on all cores (progress bar)."""
+    grid = grid or TemplateGrid()
+    reach = reach_radius(robot, V, T, u_max)
+    jobs = list(_jobs(grid, reach))
+    total = 2 * sum(len(q) for _, _, q in jobs)
+    out: dict[str, NDArray[np.float32]] = {}
+    with tqdm(total=total, desc="LCU templates", unit="cfg", disable=not progress) as bar:
+        for name, ws, qs in jobs:
+            values = np.empty((2, len(qs)), dtype=np.float32)
+            for d, speed in enumerate((V, -V)):
+                for a in range(0, len(qs), chunk):
+                    values[d, a : a + chunk] = exact_lcu(
+                        robot,
+                        ws,
+                        qs[a : a + chunk],
+                        speed,
+                        T,
+                        u_max=u_max,
+                        tol=tol,
+                        n_side=n_side,
+                        parallel=True,
+                    )
+                    bar.update(len(qs[a : a + chunk]))
+            out[name] = values
+    shapes = _shapes(grid, reach)
+    return {name: arr.reshape(shapes[name]) for name, arr in out.items()}
+
+
+def _validate(arrays, key: str, grid: TemplateGrid, reach: float, u_max: float) -> str | None:
+    """Why a loaded file cannot be used, or None."""
+    if str(arrays.get("key", "")) != key:
+        return "it was built for another robot, speed, period or grid"
+    for name, shape in _shapes(grid, reach).items():
+        arr = arrays.get(name)
+        if arr is None:
+            return f"array {name!r} is missing"
+        if arr.shape != shape:
+            return f"array {name!r} has shape {arr.shape}, expected {shape}"
+        if not np.all(np.isfinite(arr)) or arr.min() < 0 or arr.max() > u_max * (1 + 1e-6):
+            return f"array {name!r} has values outside [0, u_max]"
+    return None
+
+
+def _read(path: Path) -> dict:
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def _write_atomic(path: Path, arrays: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        os.chmod(tmp, 0o644)
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_templates(
+    robot: Robot,
+    V: float = 1.0,
+    T: float = 0.5,
+    *,
+    u_max: float = 10.0,
+    tol: float = 1e-3,
+    n_side: int = DEFAULT_N_SIDE,
+    grid: TemplateGrid | None = None,
+    cache: Path | str | None = None,
+    progress: bool = True,
+    reuse: bool = True,
+) -> TemplateSet:
+    """Templates from the shipped data, the cache, or a fresh build (then cached).
+
+    :param cache: cache directory (default :func:`cache_dir`); ``V > 0`` [unit/s],
+        ``T > 0`` [s]. A corrupt or mismatched cache file is rebuilt with a warning.
+    :param reuse: return the set already loaded in this process for the same key and
+        cache directory instead of reading the file again.
+    """
+    if not (np.isfinite(V) and V > 0 and np.isfinite(T) and T > 0):
+        raise ValueError(f"need V > 0 [unit/s] and T > 0 [s], got V={V}, T={T}")
+    grid = grid or TemplateGrid()
+    reach = reach_radius(robot, V, T, u_max)
+    key = template_key(robot, V, T, u_max, tol, n_side, grid)
+    directory = Path(cache) if cache is not None else cache_dir()
+    memo_key = (key, str(directory))
+    if reuse and memo_key in _MEMO:
+        return _MEMO[memo_key]
+    arrays = None
+    for path in (_SHIPPED_DIR / f"{key}.npz", directory / f"{key}.npz"):
+        if not path.exists():
+            continue
+        try:
+            candidate = _read(path)
+            problem = _validate(candidate, key, grid, reach, u_max)
+        except Exception as exc:  # unreadable: truncated zip, bad header, ...
+            problem = f"it cannot be read ({type(exc).__name__}: {exc})"
+        if problem is None:
+            arrays = candidate
+            break
+        warnings.warn(f"LCU template file {path} is unusable ({problem}); rebuilding", stacklevel=2)
+    if arrays is None:
+        arrays = build_templates(
+            robot, V, T, u_max=u_max, tol=tol, n_side=n_side, grid=grid, progress=progress
+        )
+        arrays["key"] = np.array(key)
+        _write_atomic(directory / f"{key}.npz", arrays)
+    n_pieces = len(grid.piece_lengths)
+
+    def frozen(name: str) -> NDArray[np.float32]:
+        arr = np.ascontiguousarray(arrays[name], dtype=np.float32)
+        arr.setflags(write=False)
+        return arr
+
+    _MEMO[memo_key] = TemplateSet(
+        key=key,
+        V=float(V),
+        T=float(T),
+        u_max=float(u_max),
+        reach=reach,
+        grid=grid,
+        line=frozen("line"),
+        left=frozen("left"),
+        right=frozen("right"),
+        pieces=tuple(frozen(f"piece{j}") for j in range(n_pieces)),
+    )
+    return _MEMO[memo_key]

@@ -1,0 +1,239 @@
+"""Estimated LCU field: templates, interpolation, combination rules, gradient, cache."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from cuf_gym import Robot, Workspace
+from cuf_gym.lcu import LCUField, exact_lcu
+from cuf_gym.lcu import templates as tpl
+from cuf_gym.lcu.templates import TemplateGrid, load_templates
+
+U_MAX = 3.0  # a small cap keeps the reach, and so the template grids, small
+GRID = TemplateGrid(dx=0.5, dy=0.5, n_theta=16, line_dy=0.25, line_n_theta=32, piece_lengths=(1.0, 3.0))
+
+
+@pytest.fixture(scope="module")
+def robot() -> Robot:
+    return Robot(np.array([[-1.0, -1.0], [3.0, -1.0], [3.0, 1.0], [-1.0, 1.0]]), wheelbase=2.0)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("templates")
+
+
+@pytest.fixture(scope="module")
+def templates(robot, cache):
+    return load_templates(robot, grid=GRID, u_max=U_MAX, cache=cache, progress=False)
+
+
+def field_for(robot, templates, segments, **kw) -> LCUField:
+    return LCUField(robot, Workspace(np.asarray(segments, dtype=float)), templates=templates, **kw)
+
+
+def grid_nodes(templates, rng, n, x_half):
+    """Random template grid nodes (x, y, theta) with |x| <= x_half, in the segment frame."""
+    g = templates.grid
+    ax = tpl.axes(g, templates.reach)
+    xs = np.arange(-np.floor(x_half / g.dx), np.floor(x_half / g.dx) + 1) * g.dx
+    ys, th = ax["y"], ax["theta"]
+    return np.stack([rng.choice(xs, n), rng.choice(ys, n), rng.choice(th, n)], axis=1)
+
+
+def exact(robot, segments, q, direction=1):
+    ws = Workspace(np.asarray(segments, dtype=float))
+    return exact_lcu(robot, ws, q, float(direction), u_max=U_MAX)
+
+
+@pytest.mark.parametrize(
+    "segments",
+    [
+        [[[-1.5, 0.0], [1.5, 0.0]]],  # one piece of 3.0
+        [[[-1.0, 0.0], [1.0, 0.0]]],  # two pieces of 1.0 centred at -0.5 and 0.5
+        [[[-20.0, 0.0], [20.0, 0.0]]],  # long: End / Line rule
+    ],
+    ids=["one-piece", "two-pieces", "long"],
+)
+@pytest.mark.parametrize("direction", [1, -1])
+def test_exact_at_grid_nodes(robot, templates, segments, direction):
+    """At grid nodes interpolation is exact, so the combination rules must reproduce the
+    exact LCU: the Piece union-minimum for short segments and (5.1) for long ones."""
+    rng = np.random.default_rng(3)
+    q = grid_nodes(templates, rng, 300, 8.0)
+    est = field_for(robot, templates, segments)(q, direction=direction)
+    # within the bisection tolerance: grid nodes put robot vertices exactly on segment
+    # endpoints, where touching tests of the union and of its pieces can round differently
+    np.testing.assert_allclose(est, exact(robot, segments, q, direction), atol=2e-3)
+
+
+def test_rotated_and_shifted_segment(robot, templates):
+    """The segment frame is applied correctly: a segment moved rigidly with the robot
+    gives the same estimate."""
+    rng = np.random.default_rng(4)
+    q = rng.uniform([-6, -5, -np.pi], [6, 5, np.pi], (200, 3))
+    base = [[[-1.5, 0.0], [1.5, 0.0]]]
+    ang, shift = 0.7, np.array([3.0, -2.0])
+    rot = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
+    moved = (np.asarray(base) @ rot.T + shift).tolist()
+    qm = np.c_[q[:, :2] @ rot.T + shift, q[:, 2] + ang]
+    np.testing.assert_allclose(
+        field_for(robot, templates, moved)(qm), field_for(robot, templates, base)(q), atol=1e-4
+    )
+
+
+def test_small_grid_accuracy_in_a_corridor(robot, templates):
+    """Off the grid nodes, a coarse grid still tracks the exact LCU of a corridor made of
+    many short segments (mean relative error under 15 % with this 0.5-unit grid)."""
+    top = np.c_[np.linspace(12, -12, 17), 3.0 + 0.3 * np.sin(np.linspace(0, 5, 17))]
+    bottom = np.array([[-12.0, -3.0], [12.0, -3.0]])
+    segs = np.concatenate([np.stack([top[:-1], top[1:]], 1), bottom[None]])
+    rng = np.random.default_rng(5)
+    q = rng.uniform([-8, -2.5, -np.pi], [8, 2.5, np.pi], (600, 3))
+    ex = exact(robot, segs, q)
+    est = field_for(robot, templates, segs)(q)
+    mask = (ex >= 0.05) & (ex < U_MAX)
+    assert mask.sum() > 100
+    rel = np.abs(est[mask] - ex[mask]) / ex[mask]
+    assert rel.mean() < 0.15
+    # in collision the estimate stays small: only cells that straddle contact interpolate up
+    assert np.mean(est[ex == 0]) < 0.1
+
+
+def test_conservative_never_above_interpolated(robot, templates):
+    segs = [[[-1.0, 0.0], [1.0, 0.0]], [[4.0, -3.0], [4.0, 3.0]]]
+    rng = np.random.default_rng(6)
+    q = rng.uniform([-6, -5, -np.pi], [6, 5, np.pi], (500, 3))
+    lin = field_for(robot, templates, segs)(q)
+    low = field_for(robot, templates, segs, conservative=True)(q)
+    assert np.all(low <= lin + 1e-6)
+    assert np.any(low < lin - 1e-3)
+
+
+def test_gradient_matches_finite_differences(robot, templates):
+    segs = [[[-6.0, -2.0], [6.0, -2.0]], [[6.0, 2.5], [-6.0, 2.5]]]
+    f = field_for(robot, templates, segs)
+    rng = np.random.default_rng(7)
+    q = rng.uniform([-4, -1.5, -np.pi], [4, 1.5, np.pi], (300, 3))
+    h = 1e-5
+    grad = f.gradient(q)
+    fd = np.stack(
+        [(f(q + [h, 0, 0]) - f(q - [h, 0, 0])) / (2 * h), (f(q + [0, h, 0]) - f(q - [0, h, 0])) / (2 * h)], 1
+    )
+    close = np.all(np.abs(grad - fd) <= 1e-3 * (1 + np.abs(fd)), axis=1)
+    # piecewise-linear interpolant: only points within h of a cell edge or a min/max switch differ
+    assert close.mean() > 0.97
+    assert np.any(np.abs(grad) > 0.05)  # the field is not flat here
+
+
+def test_max_over_theta_matches_brute_force(robot, templates):
+    segs = [[[-6.0, -2.0], [6.0, -2.0]], [[6.0, 2.5], [-6.0, 2.5]], [[1.0, 0.5], [2.0, 1.0]]]
+    f = field_for(robot, templates, segs)
+    rng = np.random.default_rng(8)
+    xy = rng.uniform([-4, -1.5], [4, 2.0], (40, 2))
+    value, theta_m = f.max_over_theta(xy)
+    thetas = np.linspace(-np.pi, np.pi, 4096, endpoint=False)
+    for i, p in enumerate(xy):
+        brute = f(np.c_[np.tile(p, (len(thetas), 1)), thetas]).max()
+        assert value[i] <= brute + 2e-3
+        assert value[i] >= brute - 0.02 * max(brute, 0.1)
+        assert f(np.r_[p, theta_m[i]]) == pytest.approx(value[i], abs=1e-9)
+
+
+def test_features_agree_with_separate_calls(robot, templates):
+    segs = [[[-6.0, -2.0], [6.0, -2.0]], [[6.0, 2.5], [-6.0, 2.5]]]
+    f = field_for(robot, templates, segs)
+    q = np.array([0.5, 0.3, 0.2])
+    feats = f.features(q, n_scan=64)
+    assert feats[0] == pytest.approx(f(q))
+    assert feats[1] == pytest.approx(f(q, direction=-1))
+    np.testing.assert_allclose(feats[2:4], f.gradient(q))
+    value, theta_m = f.max_over_theta(q[:2], n_scan=64)
+    assert feats[4] == pytest.approx(value)
+    assert feats[5] == pytest.approx(theta_m)
+
+
+def test_far_from_every_segment_is_the_cap(robot, templates):
+    f = field_for(robot, templates, [[[-1.0, 0.0], [1.0, 0.0]]])
+    assert f(np.array([50.0, 50.0, 0.3])) == U_MAX
+
+
+def test_cache_round_trip(robot, templates, cache, monkeypatch):
+    def no_build(*args, **kwargs):
+        raise AssertionError("templates were rebuilt although the cache is valid")
+
+    monkeypatch.setattr(tpl, "build_templates", no_build)
+    again = load_templates(robot, grid=GRID, u_max=U_MAX, cache=cache, reuse=False)
+    assert again.key == templates.key
+    for a, b in zip(
+        [again.line, again.left, again.right, *again.pieces],
+        [templates.line, templates.left, templates.right, *templates.pieces],
+        strict=True,
+    ):
+        np.testing.assert_array_equal(a, b)
+
+
+def _rebuild_counter(monkeypatch):
+    calls = []
+    real = tpl.build_templates
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(tpl, "build_templates", counting)
+    return calls
+
+
+def test_corrupt_cache_file_is_rebuilt(robot, templates, tmp_path, monkeypatch):
+    path = tmp_path / f"{templates.key}.npz"
+    path.write_bytes(b"this is not a zip archive")
+    calls = _rebuild_counter(monkeypatch)
+    with pytest.warns(UserWarning, match="unusable"):
+        fresh = load_templates(robot, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False, progress=False)
+    assert calls == [1]
+    np.testing.assert_array_equal(fresh.left, templates.left)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the rewritten file is valid now
+        load_templates(robot, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False)
+
+
+def test_cache_of_another_robot_is_rejected(robot, templates, cache, tmp_path, monkeypatch):
+    other = Robot(np.array([[-1.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-1.0, 1.0]]), wheelbase=2.0)
+    other_key = tpl.template_key(other, 1.0, 0.5, U_MAX, 1e-3, tpl.DEFAULT_N_SIDE, GRID)
+    # a file of `robot` placed under `other`'s name must not be used for `other`
+    (tmp_path / f"{other_key}.npz").write_bytes((cache / f"{templates.key}.npz").read_bytes())
+    calls = _rebuild_counter(monkeypatch)
+    with pytest.warns(UserWarning, match="another robot"):
+        load_templates(other, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False, progress=False)
+    assert calls == [1]
+
+
+def test_tampered_values_are_rejected(robot, templates, tmp_path, monkeypatch):
+    arrays = {
+        "key": np.array(templates.key),
+        "line": templates.line,
+        "left": templates.left,
+        "right": -np.asarray(templates.right),
+    }
+    arrays.update({f"piece{j}": p for j, p in enumerate(templates.pieces)})
+    np.savez(tmp_path / f"{templates.key}.npz", **arrays)
+    calls = _rebuild_counter(monkeypatch)
+    with pytest.warns(UserWarning, match="outside"):
+        load_templates(robot, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False, progress=False)
+    assert calls == [1]
+
+
+def test_bad_arguments(robot, templates):
+    f = field_for(robot, templates, [[[-1.0, 0.0], [1.0, 0.0]]])
+    with pytest.raises(ValueError, match="direction"):
+        f(np.zeros(3), direction=0)
+    with pytest.raises(ValueError, match="finite"):
+        f(np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="templates were built"):
+        LCUField(robot, Workspace([[[0.0, 0.0], [1.0, 0.0]]]), V=0.5, templates=templates)
+    with pytest.raises(ValueError, match="increasing"):
+        TemplateGrid(piece_lengths=(3.0, 1.0))
