@@ -1,15 +1,17 @@
 """Geometry kernel: robot, workspace, kinematics and collision (pure NumPy/Numba)."""
 
-from .collision import collides, swept_collides
-from .kinematics import integrate_arc, vw_to_wheels, wheels_to_vw, wrap_angle
+from .collision import clearance, collides, swept_collides
+from .kinematics import integrate_arc, limit_command, vw_to_wheels, wheels_to_vw, wrap_angle
 from .robot import Robot
 from .workspace import Workspace
 
 __all__ = [
     "Robot",
     "Workspace",
+    "clearance",
     "collides",
     "integrate_arc",
+    "limit_command",
     "swept_collides",
     "vw_to_wheels",
     "wheels_to_vw",

@@ -391,3 +391,41 @@ def ccu_batch_parallel(verts, segs, qs, vr, vl, T, B, u_max, tol, params):
     for i in prange(qs.shape[0]):
         out[i] = ccu_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], vr[i], vl[i], T, B, u_max, tol, params)
     return out
+
+
+@njit(cache=True)
+def box_safe_one(verts, segs, x, y, th, vr, vl, u, T, B, params) -> bool:
+    """No sampled control of the box at ``u`` around ``(vr, vl)`` (nor the nominal, nor the
+    pose itself) collides within ``T``: one step of :func:`ccu_one`'s bisection."""
+    poly = np.empty_like(verts)
+    place(verts, x, y, th, poly)
+    lc = 0.0
+    for i in range(verts.shape[0]):
+        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
+    order, dist = _near_order(segs, x, y)
+    if _static_hit(poly, segs, order, dist, lc):
+        return False
+    if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
+        return False
+    first = np.zeros(1, dtype=np.int64)
+    return _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u, T, B, params, first)
+
+
+@njit(cache=True)
+def clearance_one(verts, segs, x, y, th) -> float:
+    """Distance between the robot at ``(x, y, th)`` and the nearest segment (0 on overlap):
+    for disjoint convex sets it is attained between a vertex of one and an edge of the other."""
+    poly = np.empty_like(verts)
+    place(verts, x, y, th, poly)
+    m = poly.shape[0]
+    best = math.inf
+    for k in range(segs.shape[0]):
+        ax, ay, bx, by = segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1]
+        if poly_seg_overlap(poly, ax, ay, bx, by):
+            return 0.0
+        for i in range(m):
+            j = i + 1 if i + 1 < m else 0
+            best = min(best, point_seg_dist(poly[i, 0], poly[i, 1], ax, ay, bx, by))
+            best = min(best, point_seg_dist(ax, ay, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
+            best = min(best, point_seg_dist(bx, by, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
+    return best

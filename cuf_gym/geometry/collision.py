@@ -13,7 +13,7 @@ from . import _kernels
 from .robot import Robot
 from .workspace import Workspace
 
-__all__ = ["collides", "swept_collides"]
+__all__ = ["clearance", "collides", "swept_collides"]
 
 
 def as_configs(q: ArrayLike) -> tuple[NDArray[np.float64], bool]:
@@ -52,3 +52,10 @@ def swept_collides(
         raise ValueError(f"T must be a finite non-negative duration [s], got {T}")
     out = _kernels.swept_collides_batch(robot.vertices, workspace.segments, qs, v_arr, w_arr, float(T))
     return bool(out[0]) if single else out
+
+
+def clearance(robot: Robot, workspace: Workspace, q: ArrayLike) -> float:
+    """Euclidean distance [unit] between the robot polygon at ``q`` ``(3,)`` and the
+    nearest segment; 0 when they touch or overlap."""
+    qs, _ = as_configs(q)
+    return float(_kernels.clearance_one(robot.vertices, workspace.segments, qs[0, 0], qs[0, 1], qs[0, 2]))

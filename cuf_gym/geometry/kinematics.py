@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["integrate_arc", "vw_to_wheels", "wheels_to_vw", "wrap_angle"]
+from .robot import Robot
+
+__all__ = ["integrate_arc", "limit_command", "vw_to_wheels", "wheels_to_vw", "wrap_angle"]
 
 
 def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
@@ -50,3 +52,14 @@ def integrate_arc(q: ArrayLike, v: ArrayLike, w: ArrayLike, t: ArrayLike) -> NDA
         ),
         axis=-1,
     )
+
+
+def limit_command(
+    v: float, w: float, v_prev: float, w_prev: float, robot: Robot, T: float
+) -> tuple[float, float]:
+    """Clip ``(v, w)`` [unit/s, rad/s] to the robot's velocity limits and to the
+    acceleration limits over one period ``T`` [s] from the previous command."""
+    dv, dw = robot.a_max * T, robot.alpha_max * T
+    v = min(max(v, v_prev - dv, -robot.v_max), v_prev + dv, robot.v_max)
+    w = min(max(w, w_prev - dw, -robot.w_max), w_prev + dw, robot.w_max)
+    return float(v), float(w)

@@ -1,0 +1,24 @@
+"""Agents for cuf_gym environments: the seed's robust follower, classical baselines and
+stable-baselines3 policies, all behind one interface (:class:`agents.base.Agent`)."""
+
+from .base import Agent, ClassicalAgent
+from .conventional import ConventionalFollower, ConventionalFollowerParams
+from .pure_pursuit import RegulatedPurePursuit, RegulatedPurePursuitParams
+from .robust_follower import Mode, RobustFollower, RobustFollowerParams
+from .rollout import Episode, run_episode
+from .sb3_policy import SB3Agent
+
+__all__ = [
+    "Agent",
+    "ClassicalAgent",
+    "ConventionalFollower",
+    "ConventionalFollowerParams",
+    "Episode",
+    "Mode",
+    "RegulatedPurePursuit",
+    "RegulatedPurePursuitParams",
+    "RobustFollower",
+    "RobustFollowerParams",
+    "SB3Agent",
+    "run_episode",
+]

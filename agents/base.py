@@ -1,0 +1,78 @@
+"""The interface every agent meets, classical or learned.
+
+An agent is built from an environment, is reset with a seed at the start of every
+episode and maps an observation to an action in the env's action space::
+
+    agent = RobustFollower(env)
+    obs, info = env.reset(seed=0)
+    agent.reset(seed=0)
+    while True:
+        obs, reward, terminated, truncated, info = env.step(agent.act(obs))
+        if terminated or truncated:
+            break
+
+:func:`agents.rollout.run_episode` runs exactly this loop. Classical agents may read the
+scenario's map and path from the env (the seed's controller knows its workspace) but
+take the robot's state only from the observation (the noisy, sensed pose), never from
+``info``.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Agent", "ClassicalAgent"]
+
+
+class Agent(abc.ABC):
+    """Maps observations of one env to actions of its action space."""
+
+    #: Short name used in benchmark tables.
+    name: str = "agent"
+
+    def reset(self, seed: int | None = None) -> None:  # noqa: B027 - stateless agents need nothing
+        """Start a new episode; every random choice of the agent flows from ``seed``."""
+
+    @abc.abstractmethod
+    def act(self, observation: Any) -> NDArray[np.float32]:
+        """The action for ``observation``."""
+
+
+class ClassicalAgent(Agent):
+    """Base of the model-based agents: keeps the env's robot, scenario, estimated field and
+    control period, and converts ``(v, w)`` commands to actions.
+
+    :param env: a ``cuf_gym`` environment (wrapped or not).
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        base = env.unwrapped
+        for attr in ("robot", "scenario", "field", "T", "decode_observation", "action_from_vw"):
+            if not hasattr(base, attr):
+                raise TypeError(f"{type(base).__name__} is not a cuf_gym environment (no {attr!r})")
+        self.env = base
+        self.robot = base.robot
+        self.T = float(base.T)
+
+    @property
+    def scenario(self):
+        """The env's current scenario (it may change at reset, e.g. ``scenario="random"``)."""
+        return self.env.scenario
+
+    @property
+    def field(self):
+        """The env's estimated LCU field of the current workspace."""
+        return self.env.field
+
+    def sensed_pose(self, observation: Any) -> NDArray[np.float64]:
+        """The observed (noisy) pose ``(x, y, theta)`` carried by ``observation``."""
+        return np.asarray(self.env.decode_observation(observation)["pose"], dtype=np.float64)
+
+    def to_action(self, v: float, w: float) -> NDArray[np.float32]:
+        """The action that commands ``(v, w)`` [unit/s, rad/s]."""
+        return self.env.action_from_vw(v, w)

@@ -1,0 +1,75 @@
+"""The path-following control law and safe speed of the seed's chapter 6 (SPEC §5).
+
+Path frame at the reference point R (the projection of the robot on the path): ``y_e``
+lateral offset [unit], positive on the left of the path direction; ``theta_e`` heading
+error [rad]; ``kappa_R`` path curvature at R [1/unit]. All functions take plain floats.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "commanded_curvature",
+    "k2_from_sensing",
+    "lyapunov",
+    "omega_error",
+    "required_lcu",
+    "safe_speed",
+]
+
+
+def omega_error(v: float, y_e: float, theta_e: float, k1: float, k2: float, l_c: float) -> float:
+    """Control law (6.6): ``w_e = -(k1 v / l_c) atan(y_e / l_c) - k2 |v| theta_e`` [rad/s]."""
+    return -(k1 * v / l_c) * math.atan(y_e / l_c) - k2 * abs(v) * theta_e
+
+
+def commanded_curvature(
+    y_e: float, theta_e: float, kappa_r: float, direction: int, k1: float, k2: float, l_c: float
+) -> float:
+    """Curvature ``w / v`` [1/unit] of ``w = w_R + w_e`` with (6.4) and (6.6).
+
+    Both terms are proportional to ``v``, so the curvature depends only on the errors,
+    the gains and the sign of ``v`` (6.17): ``kappa_R cos(theta_e) / (1 - kappa_R y_e)
+    - (k1 / l_c) atan(y_e / l_c) - direction k2 theta_e``.
+    """
+    denom = 1.0 - kappa_r * y_e
+    ref = kappa_r * math.cos(theta_e) / denom if denom > 1e-6 else 0.0
+    return ref - (k1 / l_c) * math.atan(y_e / l_c) - direction * k2 * theta_e
+
+
+def lyapunov(y_e: float, theta_e: float, k1: float, l_c: float) -> float:
+    """Lyapunov function (6.7): ``k1 [r atan r - ln(1 + r^2) / 2] + 1 - cos theta_e``,
+    ``r = y_e / l_c``; non-increasing along noise-free closed-loop motion (6.11)."""
+    r = y_e / l_c
+    return k1 * (r * math.atan(r) - 0.5 * math.log1p(r * r)) + 1.0 - math.cos(theta_e)
+
+
+def k2_from_sensing(k1: float, l_c: float, dy: float, dtheta: float, margin: float = 1.001) -> float:
+    """Gain ``k2`` that satisfies (6.16) for sensing errors bounded by ``dy`` [unit] and
+    ``dtheta`` [rad]: ``k2 > k1 |atan(y^/l_c) - atan(y/l_c)| / |theta^|``. The largest
+    change of ``atan(y / l_c)`` over an interval of width ``dy`` is ``2 atan(dy / (2 l_c))``
+    (the interval centred on 0), and ``|theta^|`` is taken at its bound ``dtheta``; ``margin``
+    makes the inequality strict. (Seed: ``dy = 1``, ``dtheta = 0.1``, ``l_c = 10``,
+    ``k1 = 10`` give ``k2 > 9.99``; the seed used 10.)"""
+    if min(k1, l_c, dy, dtheta) <= 0:
+        raise ValueError("k1, l_c, dy and dtheta must be positive")
+    return margin * k1 * 2.0 * math.atan(dy / (2.0 * l_c)) / dtheta
+
+
+def required_lcu(kappa: float, wheelbase: float, cu_robot: float) -> float:
+    """LCU needed to follow curvature ``kappa`` [1/unit] with control uncertainty
+    ``cu_robot`` (6.21)-(6.23): ``(|kappa| B + 2 CU) / (2 + |kappa| B CU)``; equals ``CU``
+    for a straight line and tends to ``1 / CU`` as ``|kappa|`` grows."""
+    kb = abs(kappa) * wheelbase
+    return (kb + 2.0 * cu_robot) / (2.0 + kb * cu_robot)
+
+
+def safe_speed(lcu: float, lcu_required: float, V: float, safety_factor: float) -> float:
+    """Speed magnitude (6.24) [unit/s]: ``V LCU_V / (SF LCU_req)``, at most ``V``.
+
+    LCU roughly doubles when the speed halves (SPEC §2: ``LCU(q; cV, T) = LCU(q; V, cT)``),
+    so running at this speed gives the robot about ``SF`` times the required LCU."""
+    if lcu <= 0.0:
+        return 0.0
+    return min(V, V * lcu / (safety_factor * lcu_required))

@@ -1,0 +1,65 @@
+"""The "conventional path follower" the seed contrasts with (chapter 6).
+
+Control law (6.6) with ``w = w_R + w_e`` at a constant speed: no LCU, no safe speed, no
+recovery. The same gains as :class:`agents.RobustFollower` (Table 6.1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from cuf_gym.geometry import limit_command
+
+from .base import ClassicalAgent
+from .control_law import commanded_curvature
+
+__all__ = ["ConventionalFollower", "ConventionalFollowerParams"]
+
+
+@dataclass(frozen=True)
+class ConventionalFollowerParams:
+    """:param k1: lateral gain. :param k2: heading gain. :param l_c: characteristic length
+    [unit]. :param V: constant speed magnitude [unit/s]. :param direction: ``+1`` forward,
+    ``-1`` backward, ``None`` the env's."""
+
+    k1: float = 10.0
+    k2: float = 5.0
+    l_c: float = 14.32
+    V: float = 1.0
+    direction: int | None = None
+
+
+class ConventionalFollower(ClassicalAgent):
+    """Law (6.6) at constant speed ``V``, within the velocity and acceleration limits."""
+
+    name = "ConventionalFollower"
+
+    def __init__(
+        self, env: gym.Env, params: ConventionalFollowerParams | None = None, **overrides: Any
+    ) -> None:
+        super().__init__(env)
+        self.params = replace(params or ConventionalFollowerParams(), **overrides)
+        self.reset()
+
+    def reset(self, seed: int | None = None) -> None:
+        p = self.params
+        self.direction = p.direction if p.direction is not None else int(getattr(self.env, "direction", 1))
+        self._s_hint: float | None = None
+        self._v = 0.0
+        self._w = 0.0
+
+    def act(self, observation: Any) -> NDArray[np.float32]:
+        p = self.params
+        q = self.sensed_pose(observation)
+        s, y_e, theta_e, kappa_r = self.scenario.path.errors(q, self._s_hint)
+        self._s_hint = s
+        kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
+        v, _ = limit_command(self.direction * p.V, 0.0, self._v, self._w, self.robot, self.T)
+        v, w = limit_command(v, kappa * v, self._v, self._w, self.robot, self.T)
+        self._v, self._w = v, w
+        return self.to_action(v, w)

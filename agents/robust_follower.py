@@ -1,0 +1,261 @@
+"""LCUF-based robust path following (seed chapter 6, Algorithm 6.2; SPEC §5).
+
+Every period:
+
+1. sense the pose, project it on the path (errors ``y_e, theta_e, kappa_R``, (6.1));
+2. estimate the LCU at the sensed pose for the direction of motion from the field;
+3. below ``lcu_min``, recover (Algorithm 6.1): turn toward ``theta_m``, the heading of
+   maximum LCU at the current position; pick a temporary target ``R_temp`` by the field
+   gradient (6.25) or geometrically (6.26); stabilize to the line through ``R_temp`` with
+   heading ``theta_m`` by (6.6) with the recovery gains, cycling the speed between ``-V``
+   and ``+V``, until ``lcu_max`` is exceeded or the cycle budget is spent; repeat;
+4. otherwise command the curvature of ``w = w_R + w_e`` (6.4), (6.6) at the safe speed
+   (6.19)-(6.24), within the velocity and acceleration limits.
+
+Addition to the seed (``verify_commands``, on by default): before a command is sent it is
+checked with the exact swept collision of its whole perturbation box (``cu_robot``) and a
+robot grown by the sensing error (:class:`agents.command_check.CommandCheck`); an unsafe
+command is replaced by the nearest verified slower one within the acceleration limits,
+or by the hardest braking. The seed's controller relies on the safety factor alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from enum import Enum
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from cuf_gym.geometry import limit_command, wrap_angle
+
+from .base import ClassicalAgent
+from .command_check import CommandCheck
+from .control_law import commanded_curvature, k2_from_sensing, required_lcu, safe_speed
+
+__all__ = ["Mode", "RobustFollower", "RobustFollowerParams"]
+
+
+class Mode(Enum):
+    """What the follower is doing this period."""
+
+    FOLLOWING = "following"
+    TURNING = "turning"  # Algorithm 6.1 step (1)
+    STABILIZING = "stabilizing"  # Algorithm 6.1 step (3)
+
+
+@dataclass(frozen=True)
+class RobustFollowerParams:
+    """Parameters; defaults are the seed's Table 6.1.
+
+    :param k1: lateral gain of (6.6).
+    :param k2: heading gain of (6.6); replaced by (6.16) when ``sensing`` is given.
+    :param l_c: characteristic length of (6.6) [unit].
+    :param k1_recov: lateral gain while recovering.
+    :param k2_recov: heading gain while recovering.
+    :param k3: temporary-target distance factor of (6.25)/(6.26).
+    :param cu_robot: the robot's control uncertainty (fraction of the wheel speeds).
+    :param lcu_min: LCU below which recovery starts.
+    :param lcu_max: LCU above which recovery ends.
+    :param safety_factor: ``SF > 1`` of (6.24).
+    :param V: nominal speed magnitude [unit/s].
+    :param direction: ``+1`` forward along the path, ``-1`` backward (toward its start,
+        heading along the tangent); ``None`` takes the env's ``direction`` (default +1).
+    :param recovery_target: ``"gradient"`` (6.25) or ``"geometric"`` (6.26).
+    :param sensing: ``(Dy [unit], Dtheta [rad])`` bounds of the sensing error; when given,
+        ``k2`` is set by (6.16).
+    :param turn_tolerance: heading error to ``theta_m`` that ends the turn [rad].
+    :param max_turn_periods: a turn that does not converge ends after this many periods.
+    :param leg_periods: periods of each forward or backward leg while stabilizing.
+    :param recovery_cycles: forward-backward cycles before re-checking ``lcu_min``.
+    :param verify_commands: check each command with the exact swept collision.
+    :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
+        from the env's sensor-noise bounds (``e_p + l_c e_theta``).
+    """
+
+    k1: float = 10.0
+    k2: float = 5.0
+    l_c: float = 14.32
+    k1_recov: float = 2.0
+    k2_recov: float = 1.0
+    k3: float = 0.33
+    cu_robot: float = 0.2
+    lcu_min: float = 0.2
+    lcu_max: float = 1.0
+    safety_factor: float = 1.5
+    V: float = 1.0
+    direction: int | None = None
+    recovery_target: Literal["gradient", "geometric"] = "gradient"
+    sensing: tuple[float, float] | None = None
+    turn_tolerance: float = 0.1
+    max_turn_periods: int = 40
+    leg_periods: int = 4
+    recovery_cycles: int = 2
+    verify_commands: bool = True
+    sensing_margin: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("k1", "k2", "l_c", "k1_recov", "k2_recov", "V"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive")
+        if not 0 < self.lcu_min < self.lcu_max:
+            raise ValueError("need 0 < lcu_min < lcu_max")
+        if self.safety_factor <= 1:
+            raise ValueError("safety_factor must exceed 1")
+        if self.direction not in (None, 1, -1):
+            raise ValueError("direction must be +1, -1 or None")
+        if self.recovery_target not in ("gradient", "geometric"):
+            raise ValueError("recovery_target must be 'gradient' or 'geometric'")
+
+
+class RobustFollower(ClassicalAgent):
+    """The seed's robust path follower as an agent.
+
+    :param env: a ``cuf_gym/PathFollowing-v0`` environment.
+    :param params: :class:`RobustFollowerParams` (defaults: Table 6.1).
+
+    State for plots: :attr:`mode`, :attr:`recovery_count`, :attr:`lcu` (estimated LCU at
+    the sensed pose last period), :attr:`target` (``R_temp`` while recovering).
+    """
+
+    name = "RobustFollower"
+
+    def __init__(self, env: gym.Env, params: RobustFollowerParams | None = None, **overrides: Any) -> None:
+        super().__init__(env)
+        params = replace(params or RobustFollowerParams(), **overrides)
+        if params.sensing is not None:
+            params = replace(params, k2=k2_from_sensing(params.k1, params.l_c, *params.sensing))
+        self.params = params
+        self.reset()
+
+    # -- episode state ---------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> None:
+        p = self.params
+        self.direction = p.direction if p.direction is not None else int(getattr(self.env, "direction", 1))
+        self.mode = Mode.FOLLOWING
+        self.recovery_count = 0
+        self.unverified_steps = 0
+        self.lcu = math.nan
+        self.target: NDArray[np.float64] | None = None
+        self._theta_m = 0.0
+        self._s_hint: float | None = None
+        self._v = 0.0
+        self._w = 0.0
+        self._periods = 0
+        self._check: CommandCheck | None = None
+        self._workspace = None
+
+    def _checker(self) -> CommandCheck:
+        ws = self.scenario.workspace
+        if self._check is None or self._workspace is not ws:
+            margin = self.params.sensing_margin
+            if margin is None:
+                dx, dy, dth = getattr(self.env, "sensor_noise", (0.0, 0.0, 0.0))
+                margin = math.hypot(dx, dy) + self.robot.characteristic_length * dth
+            self._check = CommandCheck(self.robot, ws, self.params.cu_robot, margin, self.T)
+            self._workspace = ws
+        return self._check
+
+    # -- control -----------------------------------------------------------------------
+    def act(self, observation: Any) -> NDArray[np.float32]:
+        q = self.sensed_pose(observation)
+        s, y_e, theta_e, kappa_r = self.scenario.path.errors(q, self._s_hint)
+        self._s_hint = s
+        self.lcu = self.field(q, direction=self.direction)
+        command = None
+        for _ in range(4):  # each handler either commands or moves to another mode
+            if self.mode is Mode.FOLLOWING:
+                command = self._follow(y_e, theta_e, kappa_r)
+            elif self.mode is Mode.TURNING:
+                command = self._turn(q, y_e)
+            else:
+                command = self._stabilize(q)
+            if command is not None:
+                break
+        v, w = self._limit(*(command or (0.0, 0.0)), q)
+        self._v, self._w = v, w
+        return self.to_action(v, w)
+
+    def _speed(self, q: NDArray[np.float64], kappa: float, sign: int) -> float:
+        """Signed safe speed (6.24) for curvature ``kappa`` moving in direction ``sign``."""
+        p = self.params
+        lcu = self.lcu if sign == self.direction else self.field(q, direction=sign)
+        lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
+        return sign * safe_speed(lcu, lcu_req, p.V, p.safety_factor)
+
+    def _follow(self, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
+        """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24)."""
+        p = self.params
+        if self.lcu < p.lcu_min:
+            self.mode = Mode.TURNING
+            self.recovery_count += 1
+            self._periods = 0
+            return None
+        kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
+        lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
+        v = self.direction * safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
+        return v, kappa * v
+
+    def _turn(self, q: NDArray[np.float64], y_e: float) -> tuple[float, float] | None:
+        """Algorithm 6.1 (1): turn in place toward ``theta_m``; then pick ``R_temp`` (2)."""
+        _, self._theta_m = self.field.max_over_theta(q[:2], direction=self.direction)
+        err = float(wrap_angle(self._theta_m - q[2]))
+        self._periods += 1
+        if abs(err) > self.params.turn_tolerance and self._periods <= self.params.max_turn_periods:
+            return 0.0, err / self.T
+        self.target = self._temporary_target(q, y_e)
+        self.mode = Mode.STABILIZING
+        self._periods = 0
+        return None
+
+    def _temporary_target(self, q: NDArray[np.float64], y_e: float) -> NDArray[np.float64]:
+        """``R_temp`` by the gradient (6.25) or geometrically (6.26)."""
+        p = self.params
+        theta_r = float(self.scenario.path.heading(self._s_hint))
+        y_hat = np.array([-math.sin(theta_r), math.cos(theta_r)])
+        g = self.field.gradient(q, direction=self.direction)
+        norm = float(np.hypot(*g))
+        if p.recovery_target == "gradient" and norm > 1e-9:
+            g = g / norm
+            return q[:2] - p.k3 * y_e * math.copysign(1.0, float(g @ y_hat)) * g
+        return q[:2] - p.k3 * y_e * y_hat
+
+    def _stabilize(self, q: NDArray[np.float64]) -> tuple[float, float] | None:
+        """Algorithm 6.1 (3): (6.6) toward the line through ``R_temp`` at ``theta_m``,
+        forward and backward legs of ``leg_periods`` each, until ``lcu_max`` or the cycle
+        budget; then back to following, or to step (1) while below ``lcu_min``."""
+        p = self.params
+        leg = self._periods // p.leg_periods
+        if self.lcu > p.lcu_max or leg >= 2 * p.recovery_cycles:
+            self.target = None
+            self._periods = 0
+            self.mode = Mode.TURNING if self.lcu < p.lcu_min else Mode.FOLLOWING
+            return None
+        self._periods += 1
+        sign = self.direction if leg % 2 == 0 else -self.direction
+        c, s = math.cos(self._theta_m), math.sin(self._theta_m)
+        y_l = -(q[0] - self.target[0]) * s + (q[1] - self.target[1]) * c
+        th_l = float(wrap_angle(q[2] - self._theta_m))
+        kappa = commanded_curvature(y_l, th_l, 0.0, sign, p.k1_recov, p.k2_recov, p.l_c)
+        v = self._speed(q, kappa, sign)
+        return v, kappa * v
+
+    def _limit(self, v: float, w: float, q: NDArray[np.float64]) -> tuple[float, float]:
+        """Velocity and acceleration limits, then (optionally) the command check."""
+
+        def clip(a: float, b: float) -> tuple[float, float]:
+            return limit_command(a, b, self._v, self._w, self.robot, self.T)
+
+        command = clip(v, w)
+        if not self.params.verify_commands:
+            return command
+        brake = clip(0.0, 0.0)
+        candidates = [command, clip(0.5 * command[0], 0.5 * command[1]), clip(0.0, command[1]), brake]
+        safe = self._checker().first_safe(q, candidates)
+        if safe is None:
+            self.unverified_steps += 1
+            return brake
+        return safe
