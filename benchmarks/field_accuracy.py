@@ -20,9 +20,10 @@ import argparse
 
 import numpy as np
 
-from _common import free_configurations, save_results
 from cuf_gym import scenarios
 from cuf_gym.lcu import LCUField, exact_lcu
+
+from _common import free_configurations, save_results
 
 LOW = 0.05
 

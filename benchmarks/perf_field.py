@@ -17,9 +17,10 @@ import time
 
 import numpy as np
 
-from _common import free_configurations, median_time, save_results
 from cuf_gym import scenarios
 from cuf_gym.lcu import LCUField, exact_lcu
+
+from _common import free_configurations, median_time, save_results
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -15,10 +15,11 @@ import argparse
 import time
 
 import numpy as np
-from _common import free_configurations, save_results
 
 from cuf_gym import scenarios
 from cuf_gym.lcu import exact_ccu, exact_lcu
+
+from _common import free_configurations, save_results
 
 
 def per_query_times(fn, qs: np.ndarray) -> np.ndarray:
