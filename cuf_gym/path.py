@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from .geometry.kinematics import wrap_angle
+from .geometry.kinematics import wrap, wrap_angle
 
 __all__ = ["DEFAULT_SPACING", "DEFAULT_WINDOW", "Projection", "ReferencePath"]
 
@@ -317,7 +317,7 @@ class ReferencePath:
         s_r, y_e, th, ka, xr, yr = _project_kernel(
             self.s, self.x, self.y, self.theta, self.kappa, px, py, lo, hi
         )
-        return Projection(float(s_r), float(y_e), float(wrap_angle(th)), float(ka), np.array([xr, yr]))
+        return Projection(float(s_r), float(y_e), wrap(th), float(ka), np.array([xr, yr]))
 
     def errors(
         self, q: ArrayLike, s_hint: float | None = None, window: float | None = None
@@ -325,7 +325,7 @@ class ReferencePath:
         """Path-following errors of pose ``q = (x, y, theta)``: ``(s, y_e, theta_e, kappa_R)``
         with ``theta_e = theta - theta_R`` wrapped to ``(-pi, pi]`` (SPEC §5, (6.1))."""
         p = self.project(q, s_hint, window)  # type: ignore[arg-type]
-        theta_e = float(wrap_angle(float(q[2]) - p.theta_R))  # type: ignore[index]
+        theta_e = wrap(float(q[2]) - p.theta_R)  # type: ignore[index]
         return p.s, p.y_e, theta_e, p.kappa_R
 
     # ------------------------------------------------------------------ transforms, io

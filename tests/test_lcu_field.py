@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -147,7 +148,7 @@ def test_features_agree_with_separate_calls(robot, templates):
     segs = [[[-6.0, -2.0], [6.0, -2.0]], [[6.0, 2.5], [-6.0, 2.5]]]
     f = field_for(robot, templates, segs)
     q = np.array([0.5, 0.3, 0.2])
-    feats = f.features(q, n_scan=64)
+    feats = f.features(q, n_scan=64, n_refine=12)
     assert feats[0] == pytest.approx(f(q))
     assert feats[1] == pytest.approx(f(q, direction=-1))
     np.testing.assert_allclose(feats[2:4], f.gradient(q))
@@ -237,3 +238,21 @@ def test_bad_arguments(robot, templates):
         LCUField(robot, Workspace([[[0.0, 0.0], [1.0, 0.0]]]), V=0.5, templates=templates)
     with pytest.raises(ValueError, match="increasing"):
         TemplateGrid(piece_lengths=(3.0, 1.0))
+
+
+def test_lower_bound_pruning_changes_nothing(robot, templates):
+    """Stopping the minimum over segments early (lower bounds by distance) must give the
+    same values as visiting every near segment."""
+    top = np.c_[np.linspace(12, -12, 25), 3.0 + 0.4 * np.cos(np.linspace(0, 7, 25))]
+    segs = np.concatenate([np.stack([top[:-1], top[1:]], 1), [[[-12.0, -3.0], [12.0, -3.0]]]])
+    f = field_for(robot, templates, segs)
+    rng = np.random.default_rng(9)
+    q = rng.uniform([-10, -4, -np.pi], [10, 4, np.pi], (2000, 3))
+    pruned, grad = f.evaluate(q)
+    unpruned = LCUField(
+        robot, f.workspace, templates=replace(templates, lower_bound=np.zeros_like(templates.lower_bound))
+    )
+    full, full_grad = unpruned.evaluate(q)
+    np.testing.assert_array_equal(pruned, full)
+    np.testing.assert_array_equal(grad, full_grad)
+    assert np.all(np.diff(templates.lower_bound, axis=1) >= 0)  # non-decreasing with distance

@@ -1,7 +1,7 @@
 """Geometry kernel: robot, workspace, kinematics and collision (pure NumPy/Numba)."""
 
 from .collision import clearance, collides, swept_collides
-from .kinematics import integrate_arc, limit_command, vw_to_wheels, wheels_to_vw, wrap_angle
+from .kinematics import integrate_arc, limit_command, vw_to_wheels, wheels_to_vw, wrap, wrap_angle
 from .robot import Robot
 from .workspace import Workspace
 
@@ -15,5 +15,6 @@ __all__ = [
     "swept_collides",
     "vw_to_wheels",
     "wheels_to_vw",
+    "wrap",
     "wrap_angle",
 ]

@@ -7,12 +7,14 @@ held for ``t`` seconds moves the robot on an exact circular arc (a straight line
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .robot import Robot
 
-__all__ = ["integrate_arc", "limit_command", "vw_to_wheels", "wheels_to_vw", "wrap_angle"]
+__all__ = ["arc_pose", "integrate_arc", "limit_command", "vw_to_wheels", "wheels_to_vw", "wrap", "wrap_angle"]
 
 
 def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
@@ -21,6 +23,12 @@ def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
     out = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
     # np.mod can round up to exactly 2 pi for arguments just above pi
     return np.where(out <= -np.pi, out + 2.0 * np.pi, out)
+
+
+def wrap(a: float) -> float:
+    """Wrap one angle [rad] to ``(-pi, pi]`` (the scalar :func:`wrap_angle`, for hot loops)."""
+    out = math.pi - ((math.pi - a) % (2.0 * math.pi))  # the same operations as wrap_angle
+    return out + 2.0 * math.pi if out <= -math.pi else out
 
 
 def wheels_to_vw(v_r: ArrayLike, v_l: ArrayLike, wheelbase: float) -> tuple[NDArray, NDArray]:
@@ -52,6 +60,18 @@ def integrate_arc(q: ArrayLike, v: ArrayLike, w: ArrayLike, t: ArrayLike) -> NDA
         ),
         axis=-1,
     )
+
+
+def arc_pose(x: float, y: float, theta: float, v: float, w: float, t: float) -> tuple[float, float, float]:
+    """Scalar twin of :func:`integrate_arc` on Python floats (for per-substep loops):
+    the same operations (chord ``v t sinc(w t / 2)`` along ``theta + w t / 2``, NumPy's
+    ``sinc`` convention), bit-identical results without array overhead. Heading not wrapped.
+    """
+    half = 0.5 * w * t
+    arg = math.pi * (half / math.pi) if half != 0.0 else math.pi * 1.0e-20
+    chord = v * t * (math.sin(arg) / arg)
+    mid = theta + half
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), theta + 2.0 * half
 
 
 def limit_command(

@@ -12,8 +12,10 @@ Layout of the arrays (built by :class:`cuf_gym.lcu.field.LCUField`):
   rows 2.. Pieces; all 3-D templates share ``ny, y0 = -R, dy, n_theta``.
 * ``line`` ``(ny_line, n_theta_line)`` float32.
 * ``grid`` float64 ``[y0, dx, dy, n_theta, line_dy, line_n_theta, u_max, conservative,
-  line_y0, reach]``: ``y0`` and ``line_y0`` are the first grid ``y`` of the 3-D and Line
-  templates, ``reach`` the distance beyond which a segment cannot matter.
+  line_y0, reach, lb_step]``: ``y0`` and ``line_y0`` are the first grid ``y`` of the 3-D and
+  Line templates, ``reach`` the distance beyond which a segment cannot matter.
+* ``lb`` ``(n_bins,)``: a lower bound of every template value at distance ``>= b lb_step``
+  from the template's obstacle (:func:`cuf_gym.lcu.templates.lower_bounds`).
 """
 
 from __future__ import annotations
@@ -105,22 +107,44 @@ def _interp3(tpl3, meta3, t, grid, ny, x, y, th):
 
 
 @njit(cache=True)
-def _segment_lcu(seg, starts, centres, tpl3, meta3, line, grid, ny, k, x, y, th):
-    """Estimated LCU from segment ``k`` and its gradient in the segment frame."""
+def near_segments(seg, grid, x, y, idx, xs, ys, ds):
+    """Segments within reach of ``(x, y)``: their indices, the position in each segment's
+    frame and the distance to it, sorted by distance (insertion sort: a few tens at most)
+    into the scratch arrays; returns their number."""
     reach = grid[9]
+    n = 0
+    for k in range(seg.shape[0]):
+        ex = x - seg[k, 0]
+        ey = y - seg[k, 1]
+        tx = seg[k, 2]
+        ty = seg[k, 3]
+        a = ex * tx + ey * ty
+        b = -ex * ty + ey * tx
+        ax = abs(a) - 0.5 * seg[k, 4]
+        d = abs(b) if ax <= 0.0 else math.hypot(ax, b)
+        if d > reach:
+            continue
+        j = n
+        while j > 0 and ds[j - 1] > d:
+            idx[j] = idx[j - 1]
+            xs[j] = xs[j - 1]
+            ys[j] = ys[j - 1]
+            ds[j] = ds[j - 1]
+            j -= 1
+        idx[j] = k
+        xs[j] = a
+        ys[j] = b
+        ds[j] = d
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths):
+    """Estimated LCU from segment ``k`` at ``(xs, ys, ths)`` in its frame, and its gradient
+    in that frame."""
     u_max = grid[6]
-    ex = x - seg[k, 0]
-    ey = y - seg[k, 1]
-    tx = seg[k, 2]
-    ty = seg[k, 3]
     half = 0.5 * seg[k, 4]
-    xs = ex * tx + ey * ty
-    ys = -ex * ty + ey * tx
-    ax = abs(xs) - half
-    d = abs(ys) if ax <= 0.0 else math.hypot(ax, ys)
-    if d > reach:
-        return u_max, 0.0, 0.0
-    ths = th - seg[k, 5]
     kind = int(seg[k, 6])
     if kind < 0:  # long segment: max of the Left and Right End sub-templates (5.1)
         window = -meta3[0, 2]  # End templates span [-window, window] >= [-reach, reach]
@@ -158,14 +182,24 @@ def _segment_lcu(seg, starts, centres, tpl3, meta3, line, grid, ny, k, x, y, th)
 
 
 @njit(cache=True)
-def field_point(seg, starts, centres, tpl3, meta3, line, grid, ny, x, y, th):
-    """Estimated LCU at one configuration (minimum over segments, (5.3)) and its world-frame
-    gradient ``(d/dx, d/dy)`` (that of the minimizing segment)."""
+def min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, th):
+    """Minimum over the near segments (5.3) at heading ``th`` and the world-frame gradient
+    of the minimizing one. Segments are visited by increasing distance and the loop stops
+    once the lower bound ``lb`` of the template values at that distance cannot beat the
+    best value so far."""
     best = grid[6]
     gx = 0.0
     gy = 0.0
-    for k in range(seg.shape[0]):
-        v, sx, sy = _segment_lcu(seg, starts, centres, tpl3, meta3, line, grid, ny, k, x, y, th)
+    step = grid[10]
+    nb = lb.shape[0]
+    for i in range(n):
+        b = int(ds[i] / step)
+        if lb[b if b < nb else nb - 1] >= best:
+            break
+        k = idx[i]
+        v, sx, sy = _segment_value(
+            seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs[i], ys[i], th - seg[k, 5]
+        )
         if v < best:
             best = v
             gx = sx * seg[k, 2] - sy * seg[k, 3]
@@ -174,11 +208,17 @@ def field_point(seg, starts, centres, tpl3, meta3, line, grid, ny, x, y, th):
 
 
 @njit(cache=True)
-def field_batch(seg, starts, centres, tpl3, meta3, line, grid, ny, qs, out, grad):
-    """:func:`field_point` for every row of ``qs`` ``(K, 3)`` into ``out`` and ``grad``."""
+def field_batch(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, qs, out, grad):
+    """Estimated LCU and its world-frame gradient ``(d/dx, d/dy)`` at every row of ``qs``."""
+    n_seg = seg.shape[0]
+    idx = np.empty(n_seg, dtype=np.int64)
+    xs = np.empty(n_seg)
+    ys = np.empty(n_seg)
+    ds = np.empty(n_seg)
     for i in range(qs.shape[0]):
-        v, gx, gy = field_point(
-            seg, starts, centres, tpl3, meta3, line, grid, ny, qs[i, 0], qs[i, 1], qs[i, 2]
+        n = near_segments(seg, grid, qs[i, 0], qs[i, 1], idx, xs, ys, ds)
+        v, gx, gy = min_over_near(
+            seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, qs[i, 2]
         )
         out[i] = v
         grad[i, 0] = gx
@@ -186,58 +226,109 @@ def field_batch(seg, starts, centres, tpl3, meta3, line, grid, ny, qs, out, grad
 
 
 @njit(cache=True)
-def max_theta_batch(seg, starts, centres, tpl3, meta3, line, grid, ny, xy, n_scan, out, theta_m):
-    """Maximum over headings at each ``xy[i]``: scan ``n_scan`` headings, then refine the
-    best by golden-section search within one scan step on either side."""
+def _max_theta(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, n_scan, n_refine):
+    """Maximum over heading of :func:`min_over_near`: scan ``n_scan`` headings, then refine
+    the best by ``n_refine`` golden-section steps within one scan step on either side."""
     step = TWO_PI / n_scan
     invphi = (math.sqrt(5.0) - 1.0) / 2.0
-    for i in range(xy.shape[0]):
-        x = xy[i, 0]
-        y = xy[i, 1]
-        best = -1.0
-        best_t = 0.0
-        for s in range(n_scan):
-            t = -math.pi + s * step
-            v, _, _ = field_point(seg, starts, centres, tpl3, meta3, line, grid, ny, x, y, t)
-            if v > best:
-                best = v
-                best_t = t
-        a = best_t - step
-        b = best_t + step
-        for _ in range(12):
-            c = b - invphi * (b - a)
-            d = a + invphi * (b - a)
-            vc, _, _ = field_point(seg, starts, centres, tpl3, meta3, line, grid, ny, x, y, c)
-            vd, _, _ = field_point(seg, starts, centres, tpl3, meta3, line, grid, ny, x, y, d)
-            if vc >= vd:
-                b = d
-                if vc > best:
-                    best = vc
-                    best_t = c
-            else:
-                a = c
-                if vd > best:
-                    best = vd
-                    best_t = d
-        out[i] = best
-        theta_m[i] = math.atan2(math.sin(best_t), math.cos(best_t))
+    best = -1.0
+    best_t = 0.0
+    for s in range(n_scan):
+        t = -math.pi + s * step
+        v, _, _ = min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, t)
+        if v > best:
+            best = v
+            best_t = t
+    a = best_t - step
+    b = best_t + step
+    for _ in range(n_refine):
+        c = b - invphi * (b - a)
+        d = a + invphi * (b - a)
+        vc, _, _ = min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, c)
+        vd, _, _ = min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, d)
+        if vc >= vd:
+            b = d
+            if vc > best:
+                best = vc
+                best_t = c
+        else:
+            a = c
+            if vd > best:
+                best = vd
+                best_t = d
+    return best, math.atan2(math.sin(best_t), math.cos(best_t))
 
 
 @njit(cache=True)
-def features_point(seg, starts, centres, line, grid, ny, tpl_f, meta_f, tpl_b, meta_b, x, y, th, n_scan, out):
+def max_theta_batch(
+    seg, starts, centres, tpl3, meta3, line, grid, ny, lb, xy, n_scan, n_refine, out, theta_m
+):
+    """Maximum over heading at each ``xy[i]`` and the heading that attains it."""
+    n_seg = seg.shape[0]
+    idx = np.empty(n_seg, dtype=np.int64)
+    xs = np.empty(n_seg)
+    ys = np.empty(n_seg)
+    ds = np.empty(n_seg)
+    for i in range(xy.shape[0]):
+        n = near_segments(seg, grid, xy[i, 0], xy[i, 1], idx, xs, ys, ds)
+        out[i], theta_m[i] = _max_theta(
+            seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, n_scan, n_refine
+        )
+
+
+@njit(cache=True)
+def features_point(
+    seg,
+    starts,
+    centres,
+    line,
+    grid,
+    ny,
+    tpl_f,
+    meta_f,
+    lb_f,
+    tpl_b,
+    meta_b,
+    lb_b,
+    x,
+    y,
+    th,
+    n_scan,
+    n_refine,
+    out,
+):
     """Observation features at one pose into ``out`` ``(6,)``: forward LCU, backward LCU,
     forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading."""
-    v, gx, gy = field_point(seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, x, y, th)
-    out[0] = v
-    out[2] = gx
-    out[3] = gy
-    vb, _, _ = field_point(seg, starts, centres, tpl_b, meta_b, line[1], grid, ny, x, y, th)
-    out[1] = vb
-    xy = np.empty((1, 2))
-    xy[0, 0] = x
-    xy[0, 1] = y
-    m = np.empty(1)
-    t = np.empty(1)
-    max_theta_batch(seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, xy, n_scan, m, t)
-    out[4] = m[0]
-    out[5] = t[0]
+    n_seg = seg.shape[0]
+    idx = np.empty(n_seg, dtype=np.int64)
+    xs = np.empty(n_seg)
+    ys = np.empty(n_seg)
+    ds = np.empty(n_seg)
+    n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
+    out[0], out[2], out[3] = min_over_near(
+        seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, th
+    )
+    out[1], _, _ = min_over_near(
+        seg, starts, centres, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, th
+    )
+    out[4], out[5] = _max_theta(
+        seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, n_scan, n_refine
+    )
+
+
+@njit(cache=True)
+def pair_point(seg, starts, centres, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, x, y, th):
+    """Forward and backward estimated LCU at one pose."""
+    n_seg = seg.shape[0]
+    idx = np.empty(n_seg, dtype=np.int64)
+    xs = np.empty(n_seg)
+    ys = np.empty(n_seg)
+    ds = np.empty(n_seg)
+    n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
+    f, _, _ = min_over_near(
+        seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, th
+    )
+    b, _, _ = min_over_near(
+        seg, starts, centres, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, th
+    )
+    return f, b

@@ -31,7 +31,7 @@ from ..geometry.collision import as_configs
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from . import _field_kernels as fk
-from .templates import TemplateGrid, TemplateSet, axes, load_templates
+from .templates import LOWER_BOUND_STEP, TemplateGrid, TemplateSet, axes, load_templates
 
 __all__ = ["LCUField"]
 
@@ -110,51 +110,20 @@ class LCUField:
         g = templates.grid
         ax = axes(g, templates.reach)
         self._grid = np.array(
-            [
-                ax["y"][0],
-                g.dx,
-                g.dy,
-                g.n_theta,
-                g.line_dy,
-                g.line_n_theta,
-                templates.u_max,
-                1.0 if conservative else 0.0,
-                ax["line_y"][0],
-                templates.reach,
-            ]
-        )
-        self._ny = templates.left.shape[2]
+            [ax["y"][0], g.dx, g.dy, g.n_theta, g.line_dy, g.line_n_theta, templates.u_max,
+             float(conservative), ax["line_y"][0], templates.reach, LOWER_BOUND_STEP]
+        )  # fmt: skip
+        self._ny = len(ax["y"])
         self._seg, self._starts, self._centres = _segment_table(workspace.segments, templates)
-        self._tpl3, self._meta3, self._line = [], [], []
-        for d in range(2):
-            blocks = [templates.left[d], templates.right[d], *(p[d] for p in templates.pieces)]
-            x0s = [ax["end_x"][0]] * 2 + [ax[f"piece{j}_x"][0] for j in range(len(g.piece_lengths))]
-            offsets = np.cumsum([0] + [b.size for b in blocks[:-1]])
-            self._tpl3.append(np.concatenate([b.ravel() for b in blocks]))
-            self._meta3.append(
-                np.array(
-                    [[o, b.shape[0], x0, 0.0] for o, b, x0 in zip(offsets, blocks, x0s, strict=True)],
-                    dtype=np.float64,
-                )
-            )
-            self._line.append(np.ascontiguousarray(templates.line[d]))
-        self._line_pair = np.ascontiguousarray(templates.line)
         self._features_out = np.empty(6)
 
     def _args(self, direction: int):
         if direction not in (1, -1):
             raise ValueError(f"direction must be +1 (forward) or -1 (backward), got {direction}")
         d = 0 if direction == 1 else 1
-        return (
-            self._seg,
-            self._starts,
-            self._centres,
-            self._tpl3[d],
-            self._meta3[d],
-            self._line[d],
-            self._grid,
-            self._ny,
-        )
+        t = self.templates
+        return (self._seg, self._starts, self._centres, t.packed[d], t.packed_meta, t.line[d],
+                self._grid, self._ny, t.lower_bound[d])  # fmt: skip
 
     def evaluate(self, q: ArrayLike, direction: int = 1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Estimated LCU ``(K,)`` and its gradient ``(K, 2)`` [1/unit] at ``q`` ``(K, 3)``."""
@@ -178,13 +147,13 @@ class LCUField:
         return grad[0] if single else grad
 
     def max_over_theta(
-        self, xy: ArrayLike, direction: int = 1, n_scan: int | None = None
+        self, xy: ArrayLike, direction: int = 1, n_scan: int | None = None, n_refine: int = 12
     ) -> tuple[float | NDArray[np.float64], float | NDArray[np.float64]]:
         """Maximum of the field over heading at positions ``xy`` ``(2,)`` or ``(K, 2)`` and
         the heading ``theta_m`` [rad] that attains it (SPEC §5, recovery).
 
         Scans ``n_scan`` headings (default twice the template resolution) and refines the
-        best by golden-section search."""
+        best by ``n_refine`` golden-section steps."""
         pts = np.asarray(xy, dtype=np.float64)
         single = pts.ndim == 1
         pts = np.ascontiguousarray(pts.reshape(-1, 2))
@@ -193,7 +162,7 @@ class LCUField:
         n = int(n_scan or 2 * self.templates.grid.n_theta)
         out = np.empty(len(pts))
         theta_m = np.empty(len(pts))
-        fk.max_theta_batch(*self._args(direction), pts, n, out, theta_m)
+        fk.max_theta_batch(*self._args(direction), pts, n, int(n_refine), out, theta_m)
         if single:
             return float(out[0]), float(theta_m[0])
         return out, theta_m
@@ -201,30 +170,25 @@ class LCUField:
     #: Names of the entries of :meth:`features`.
     FEATURES = ("lcu_forward", "lcu_backward", "grad_x", "grad_y", "max_over_theta", "theta_m")
 
-    def features(self, q: ArrayLike, n_scan: int = 32) -> NDArray[np.float64]:
+    def _both(self):
+        t, meta, lb = self.templates, self.templates.packed_meta, self.templates.lower_bound
+        return (self._seg, self._starts, self._centres, t.line, self._grid, self._ny,
+                t.packed[0], meta, lb[0], t.packed[1], meta, lb[1])  # fmt: skip
+
+    def pair(self, x: float, y: float, theta: float) -> tuple[float, float]:
+        """Forward and backward estimated LCU at one pose, as floats, in one compiled call."""
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
+            raise ValueError("pose must be finite")
+        return fk.pair_point(*self._both(), float(x), float(y), float(theta))
+
+    def features(self, q: ArrayLike, n_scan: int = 16, n_refine: int = 8) -> NDArray[np.float64]:
         """All field features at one pose ``q`` ``(3,)`` in one compiled call (for
         environments): ``[LCU forward, LCU backward, dLCU/dx, dLCU/dy (forward) [1/unit],
         forward maximum over heading, its heading theta_m [rad]]``. The maximum uses a
-        coarser scan (``n_scan`` headings plus golden-section refinement) than
+        coarser search (``n_scan`` headings, ``n_refine`` golden-section steps) than
         :meth:`max_over_theta`. Returns a new array."""
         x, y, th = (float(v) for v in q)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
             raise ValueError("pose must be finite")
-        fk.features_point(
-            self._seg,
-            self._starts,
-            self._centres,
-            self._line_pair,
-            self._grid,
-            self._ny,
-            self._tpl3[0],
-            self._meta3[0],
-            self._tpl3[1],
-            self._meta3[1],
-            x,
-            y,
-            th,
-            int(n_scan),
-            self._features_out,
-        )
+        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), self._features_out)
         return self._features_out.copy()

@@ -54,7 +54,9 @@ KERNEL_VERSION = 1
 _SHIPPED_DIR = Path(__file__).with_name("data")
 #: Templates already loaded in this process, by (key, cache directory); read-only arrays.
 _MEMO: dict[tuple[str, str], TemplateSet] = {}
-_HALF_LINE = 1.0e4  # [unit] length standing in for "infinite" in Line and End templates
+_HALF_LINE = 1.0e4
+#: Distance bins of :func:`lower_bounds` [unit] (derived data: not part of the cache key).
+LOWER_BOUND_STEP = 0.25  # [unit] length standing in for "infinite" in Line and End templates
 
 
 @dataclass(frozen=True)
@@ -96,6 +98,10 @@ class TemplateSet:
     ``(x, y, theta)`` in the piece's frame. Spatial axes are multiples of the spacing
     covering ``[-R, R]`` (and ``L_j/2`` more along a piece); headings are
     ``-pi + k 2 pi / n``.
+
+    ``packed[d]`` holds the 3-D templates of direction ``d`` back to back (Left End, Right
+    End, Pieces; ``left``, ``right`` and ``pieces`` are views into it); ``packed_meta`` rows
+    ``(offset, nx, x0, 0)`` locate each. ``lower_bound`` is :func:`lower_bounds`.
     """
 
     key: str
@@ -108,6 +114,9 @@ class TemplateSet:
     left: NDArray[np.float32]
     right: NDArray[np.float32]
     pieces: tuple[NDArray[np.float32], ...]
+    lower_bound: NDArray[np.float64]
+    packed: NDArray[np.float32]
+    packed_meta: NDArray[np.float64]
 
 
 def reach_radius(robot: Robot, V: float, T: float, u_max: float) -> float:
@@ -234,6 +243,40 @@ def build_templates(
     return {name: arr.reshape(shapes[name]) for name, arr in out.items()}
 
 
+def lower_bounds(arrays: dict, grid: TemplateGrid, reach: float) -> NDArray[np.float64]:
+    """``lb[d, b]``: a lower bound of every value that a template of direction ``d`` can
+    return (interpolated or conservative) at a configuration whose distance to the
+    template's obstacle is at least ``b * LOWER_BOUND_STEP``.
+
+    An interpolated value is a convex combination of the values at the corners of its grid
+    cell, whose distances differ from the configuration's by at most the cell diagonal,
+    so ``lb`` is the minimum over nodes farther than ``b * step - diagonal``. Used to stop
+    the minimum over segments (5.3) early."""
+    ax = axes(grid, reach)
+    n_bins = int(math.ceil(reach / LOWER_BOUND_STEP)) + 1
+    thresholds = LOWER_BOUND_STEP * np.arange(n_bins)
+    diag = math.hypot(grid.dx, grid.dy)
+    x, y = np.meshgrid(ax["end_x"], ax["y"], indexing="ij")
+    nodes = [  # (distance of each spatial node to the obstacle, values, cell diagonal)
+        (np.abs(ax["line_y"]), arrays["line"], grid.line_dy),
+        (np.where(x >= 0, np.abs(y), np.hypot(x, y)), arrays["left"], diag),  # half-line x >= 0
+        (np.where(x <= 0, np.abs(y), np.hypot(x, y)), arrays["right"], diag),  # half-line x <= 0
+    ]
+    for j, length in enumerate(grid.piece_lengths):
+        x, y = np.meshgrid(ax[f"piece{j}_x"], ax["y"], indexing="ij")
+        nodes.append((np.hypot(np.maximum(np.abs(x) - length / 2, 0), y), arrays[f"piece{j}"], diag))
+    out = np.full((2, n_bins), np.inf)
+    for dist, values, cell in nodes:
+        order = np.argsort(-dist.ravel())  # farthest first: running minimum = suffix minimum
+        far = -dist.ravel()[order]
+        count = np.searchsorted(far, -(thresholds - cell), side="right")  # nodes at >= t - cell
+        for d in range(2):
+            suffix = np.minimum.accumulate(values[d].min(axis=-1).ravel()[order])
+            bound = np.where(count > 0, suffix[np.maximum(count - 1, 0)], np.inf)
+            out[d] = np.minimum(out[d], bound)
+    return out
+
+
 def _validate(arrays, key: str, grid: TemplateGrid, reach: float, u_max: float) -> str | None:
     """Why a loaded file cannot be used, or None."""
     if str(arrays.get("key", "")) != key:
@@ -317,11 +360,22 @@ def load_templates(
         arrays["key"] = np.array(key)
         _write_atomic(directory / f"{key}.npz", arrays)
     n_pieces = len(grid.piece_lengths)
-
-    def frozen(name: str) -> NDArray[np.float32]:
-        arr = np.ascontiguousarray(arrays[name], dtype=np.float32)
-        arr.setflags(write=False)
-        return arr
+    names3 = ["left", "right", *(f"piece{j}" for j in range(n_pieces))]
+    sizes = [arrays[n][0].size for n in names3]
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    packed = np.empty((2, offsets[-1]), dtype=np.float32)
+    views = {}
+    for name, a, b in zip(names3, offsets[:-1], offsets[1:], strict=True):
+        packed[:, a:b] = np.asarray(arrays[name], dtype=np.float32).reshape(2, -1)
+        views[name] = packed[:, a:b].reshape(arrays[name].shape)
+    ax = axes(grid, reach)
+    x0s = [ax["end_x"][0]] * 2 + [ax[f"piece{j}_x"][0] for j in range(n_pieces)]
+    meta = np.array(
+        [[a, arrays[n].shape[1], x0, 0.0] for n, a, x0 in zip(names3, offsets[:-1], x0s, strict=True)]
+    )
+    packed.setflags(write=False)
+    line = np.ascontiguousarray(arrays["line"], dtype=np.float32)
+    line.setflags(write=False)
 
     _MEMO[memo_key] = TemplateSet(
         key=key,
@@ -330,9 +384,12 @@ def load_templates(
         u_max=float(u_max),
         reach=reach,
         grid=grid,
-        line=frozen("line"),
-        left=frozen("left"),
-        right=frozen("right"),
-        pieces=tuple(frozen(f"piece{j}") for j in range(n_pieces)),
+        line=line,
+        left=views["left"],
+        right=views["right"],
+        pieces=tuple(views[f"piece{j}"] for j in range(n_pieces)),
+        lower_bound=lower_bounds(arrays, grid, reach),
+        packed=packed,
+        packed_meta=meta,
     )
     return _MEMO[memo_key]
