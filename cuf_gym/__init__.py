@@ -1,6 +1,7 @@
 """cuf_gym: control-uncertainty fields, planners and Gymnasium environments for
 differential-drive robots (after Kanarat, Virginia Tech, 2004)."""
 
+from . import envs  # noqa: F401  (registers the Gymnasium environments; idempotent)
 from .geometry import Robot, Workspace
 
 __version__ = "0.1.0"

@@ -1,0 +1,67 @@
+"""Gymnasium environments of cuf_gym (registered on ``import cuf_gym``).
+
+- ``cuf_gym/PathFollowing-v0``: :class:`~.path_following.PathFollowingEnv`, follow a
+  scenario's reference path to its end (seed chapter 6).
+- ``cuf_gym/Navigation-v0``: :class:`~.navigation.NavigationEnv`, reach a goal pose
+  without a path in the observation.
+
+>>> import gymnasium as gym
+>>> import cuf_gym
+>>> env = gym.make("cuf_gym/PathFollowing-v0", scenario="random")
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from gymnasium.envs.registration import register, registry
+
+__all__ = [
+    "DEFAULT_MARGIN",
+    "ENV_IDS",
+    "GoalTolerance",
+    "NavigationEnv",
+    "PathFollowingEnv",
+    "RewardWeights",
+    "Simulation",
+    "register_envs",
+]
+
+#: Registered environment ids.
+ENV_IDS = ("cuf_gym/PathFollowing-v0", "cuf_gym/Navigation-v0")
+
+
+def register_envs() -> None:
+    """Register :data:`ENV_IDS` with Gymnasium (idempotent)."""
+    if "cuf_gym/PathFollowing-v0" not in registry:
+        register(
+            id="cuf_gym/PathFollowing-v0",
+            entry_point="cuf_gym.envs.path_following:PathFollowingEnv",
+            max_episode_steps=1000,
+        )
+    if "cuf_gym/Navigation-v0" not in registry:
+        register(
+            id="cuf_gym/Navigation-v0",
+            entry_point="cuf_gym.envs.navigation:NavigationEnv",
+            max_episode_steps=1000,
+        )
+
+
+register_envs()
+
+# The classes are imported on first use, so ``import cuf_gym`` stays light.
+_LAZY = {
+    "DEFAULT_MARGIN": ".simulation",
+    "GoalTolerance": ".config",
+    "NavigationEnv": ".navigation",
+    "PathFollowingEnv": ".path_following",
+    "RewardWeights": ".config",
+    "Simulation": ".simulation",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,155 @@
+"""Goal reaching under control and sensing uncertainty (the planning problem of seed
+chapters 3-5, SPEC §4, as a closed-loop task)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry.collision import collides
+from ..geometry.kinematics import wrap
+from .base import RobotEnv
+from .observation import unsquash
+
+__all__ = ["NavigationEnv"]
+
+
+class NavigationEnv(RobotEnv):
+    r"""
+    ## Description
+
+    The robot of :class:`~cuf_gym.envs.path_following.PathFollowingEnv`, with the same
+    dynamics, noise and Pymunk simulation, must reach a goal **pose** of the scenario
+    (``general``: ``(26, 4, 0.016)``) without a reference path: the observation gives
+    the goal relative to the robot instead of path errors. This is the closed-loop
+    version of the planning problem of the seed (SPEC §4): reach the goal while keeping
+    the control uncertainty the robot can tolerate (the LCU in the observation) high.
+
+    ## Action Space
+
+    As PathFollowing: ``Box(-1, 1, (2,), float32)`` mapped to ``(v, w) = (a0 v_max,
+    a1 w_max)`` (or wheel speeds with ``action_mode="wheels"``), then limited to
+    ``|dv| <= a_max T``, ``|dw| <= alpha_max T`` relative to the previous command.
+
+    ## Observation Space
+
+    A flat ``Box`` (float32), shape ``(18,)`` with the defaults (or a ``Dict`` with
+    ``dict_obs=True``), all at the **observed** pose; ``d`` is the distance to the goal
+    and ``b`` the goal bearing in the robot frame:
+
+    | Num   | Observation                                   | Unit   | Min | Max |
+    |-------|-----------------------------------------------|--------|-----|-----|
+    | 0-1   | ``x``, ``y`` normalized by the workspace bounds | -    | -1  | 1   |
+    | 2-3   | ``cos theta``, ``sin theta``                  | -      | -1  | 1   |
+    | 4-5   | ``v / v_max``, ``w / w_max`` (command)        | -      | -1  | 1   |
+    | 6     | ``d / (d + l_c)``, goal distance              | unit   | 0   | 1   |
+    | 7-8   | ``cos b``, ``sin b``, goal bearing            | rad    | -1  | 1   |
+    | 9-10  | ``cos``, ``sin`` of ``theta - theta_goal``    | rad    | -1  | 1   |
+    | 11-17 | LCU part (as PathFollowing 11-17)             | -      | see | PF  |
+    | 18... | ``n_rays`` lidar ranges ``/ lidar_range``     | unit   | 0   | 1   |
+
+    ``obs_mode``: ``"full"``, ``"no_lcu"`` or a tuple from ``("pose", "velocity",
+    "goal", "lcu", "lidar")``.
+
+    ## Rewards
+
+    Weighted terms of :class:`RewardWeights` from the true pose (each in
+    ``info["reward_<name>"]``): ``progress`` ``(d_prev - d) / (v_max T)``; ``lateral``
+    ``-d / D`` (``D`` the workspace diagonal); ``heading`` ``-|theta - theta_goal| / pi
+    * max(0, 1 - d / l_c)`` (only near the goal); ``effort``, ``smoothness``,
+    ``collision``, ``success`` as PathFollowing. ``info`` carries the same keys as
+    PathFollowing (``s``, ``y_e``, ``theta_e`` against the scenario's path, for
+    diagnostics only; ``lcu_true`` in the direction of the commanded ``v``, forward
+    when ``v = 0``) plus ``goal_distance`` and ``goal_heading_error``.
+
+    ## Starting State
+
+    The scenario's ``start``, command ``(0, 0)``; ``reset(options=...)`` takes
+    ``start`` (pose or start name), ``command`` and ``goal`` (a pose, default the
+    scenario's ``goal``; a goal in collision raises ``ValueError``).
+
+    ## Episode End
+
+    Termination: collision, or the goal reached (``d <= tolerance.distance`` = 1.5 unit
+    and ``|theta - theta_goal| <= tolerance.heading`` = 0.3 rad). Truncation: the time
+    limit (default ``4 length / v_max + 60`` s with the scenario's path length) and
+    ``max_episode_steps=1000``.
+
+    ## Arguments
+
+    As PathFollowing (``direction`` is ignored).
+
+    >>> import gymnasium as gym
+    >>> import cuf_gym
+    >>> env = gym.make("cuf_gym/Navigation-v0", scenario="general", sensor_noise=0.0)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape
+    (18,)
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    TASK_PART = "goal"
+    TASK_OPTIONS = frozenset({"goal"})
+
+    @property
+    def goal(self) -> tuple[float, float, float]:
+        """Goal pose ``(x, y, theta)`` of the episode."""
+        return self._goal
+
+    def _task_reset(self, options: dict[str, Any]) -> None:
+        goal = options.get("goal", self.scenario.goal)
+        g = np.asarray(goal, dtype=np.float64)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ValueError(f"options['goal'] must be a finite pose (x, y, theta), got {goal!r}")
+        if collides(self.robot, self.scenario.workspace, g):
+            raise ValueError(f"goal pose {tuple(g.round(4))} is in collision with a wall")
+        self._goal = (float(g[0]), float(g[1]), float(g[2]))
+        self._d = None
+        self._task_true()
+
+    def _task_true(self) -> None:
+        x, y, th = self._q
+        gx, gy, gth = self._goal
+        d = math.hypot(gx - x, gy - y)
+        self._d_prev = d if self._d is None else self._d
+        self._d, self._he = d, wrap(th - gth)
+
+    def _task_observe(self, xo: float, yo: float, tho: float, reset: bool) -> list[float]:
+        gx, gy, gth = self._goal
+        d = math.hypot(gx - xo, gy - yo)
+        b = math.atan2(gy - yo, gx - xo) - tho
+        he = tho - gth
+        return [d / (d + self.l_c), math.cos(b), math.sin(b), math.cos(he), math.sin(he)]
+
+    def _decode_task(self, values: NDArray[np.float64]) -> dict[str, Any]:
+        u, cb, sb, ch, sh = values
+        return {
+            "goal_distance": unsquash(u, self.l_c) if u > 0 else 0.0,
+            "goal_bearing": math.atan2(sb, cb),
+            "goal_heading_error": math.atan2(sh, ch),
+        }
+
+    def _is_success(self) -> bool:
+        return self._d <= self.tolerance.distance and abs(self._he) <= self.tolerance.heading
+
+    def _lcu_direction(self) -> int:
+        return 1 if self._v_cmd >= 0.0 else -1
+
+    def _reward_terms(self, collided: bool, success: bool) -> dict[str, float]:
+        terms = {
+            "progress": (self._d_prev - self._d) / (self.robot.v_max * self.T),
+            "lateral": -self._d / self._diagonal,
+            "heading": -abs(self._he) / math.pi * max(0.0, 1.0 - self._d / self.l_c),
+        }
+        terms.update(self._common_terms(collided, success))
+        return terms
+
+    def _task_info(self, info: dict[str, Any]) -> None:
+        info["goal_distance"] = self._d
+        info["goal_heading_error"] = self._he

@@ -1,0 +1,187 @@
+"""Path following under control and sensing uncertainty (seed chapter 6, SPEC §5)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry.kinematics import wrap
+from .base import RobotEnv
+from .observation import squash, unsquash
+
+__all__ = ["PathFollowingEnv"]
+
+
+class PathFollowingEnv(RobotEnv):
+    r"""
+    ## Description
+
+    A differential-drive robot (a convex polygon, SPEC §1) follows the reference path of
+    a scenario (seed chapter 6) to its end, in a workspace of line-segment walls, under
+    multiplicative wheel-speed noise and bounded pose-sensing noise. The observation
+    carries the path-following errors ``(y_e, theta_e)`` of (6.1) and the estimated
+    linear control uncertainty field (LCUF, seed chapter 5) at the observed pose, so a
+    policy can slow down and recover where the field is low, as Algorithm 6.2 does.
+
+    Dynamics: each step holds the command ``(v, w)`` for the control period ``T``
+    (zero-order hold). Each wheel speed ``v_r, v_l = v +- w B / 2`` is multiplied by
+    ``1 + U[-cu_robot, cu_robot]`` (one draw per period, or per substep with
+    ``noise_per_substep=True``) and the robot moves on the exact circular arc of the
+    noisy speeds in a Pymunk space (:mod:`cuf_gym.envs.simulation`: kinematic robot,
+    static wall segments of radius ``margin``, collision checks at adaptive substeps
+    that cannot miss a wall). The observed pose is the true pose plus
+    ``U[-dx, dx] x U[-dy, dy] x U[-dtheta, dtheta]`` (``sensor_noise``).
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``. ``action_mode="vw"`` (default): the target is
+    ``(v, w) = (a0 v_max, a1 w_max)`` [unit/s, rad/s]. ``action_mode="wheels"``: the
+    target wheel speeds are ``(v_r, v_l) = (a0, a1) wheel_max`` (default ``wheel_max =
+    v_max``), converted to ``(v, w)`` and clipped to ``|v| <= v_max``, ``|w| <= w_max``.
+    The command then moves from the previous one by at most ``a_max T`` in ``v`` and
+    ``alpha_max T`` in ``w`` (acceleration limits; 0.1 per step for Table 6.1).
+    Out-of-range actions are clipped; NaN or inf raises ``ValueError``.
+    :meth:`action_from_vw` gives the action that requests a ``(v, w)``.
+
+    ## Observation Space
+
+    A flat ``Box`` (float32) of the parts chosen by ``obs_mode``, in this order (or a
+    ``Dict`` of the same parts with ``dict_obs=True``); with the default ``"full"`` and
+    ``n_rays=0`` its shape is ``(18,)``. ``l_c`` is the robot's characteristic length,
+    ``u_max`` the LCU cap (10), ``sq(x, c) = x / (|x| + c)``. Pose, path errors and LCU
+    are those of the **observed** (noisy) pose. :meth:`decode_observation` inverts it.
+
+    | Num   | Observation                                   | Unit   | Min | Max |
+    |-------|-----------------------------------------------|--------|-----|-----|
+    | 0     | ``x`` normalized by the workspace bounds      | -      | -1  | 1   |
+    | 1     | ``y`` normalized by the workspace bounds      | -      | -1  | 1   |
+    | 2     | ``cos theta``                                 | -      | -1  | 1   |
+    | 3     | ``sin theta``                                 | -      | -1  | 1   |
+    | 4     | ``v / v_max`` (current command)               | -      | -1  | 1   |
+    | 5     | ``w / w_max`` (current command)               | -      | -1  | 1   |
+    | 6     | ``sq(y_e, l_c)``, lateral error               | unit   | -1  | 1   |
+    | 7     | ``theta_e / pi``, heading error               | rad    | -1  | 1   |
+    | 8     | ``sq(kappa_R l_c, 1)``, path curvature at R   | 1/unit | -1  | 1   |
+    | 9     | ``s / length``, progress                      | -      | 0   | 1   |
+    | 10    | direction of motion (+1 forward, -1 backward) | -      | -1  | 1   |
+    | 11    | LCU forward ``/ u_max``                       | -      | 0   | 1   |
+    | 12    | LCU backward ``/ u_max``                      | -      | 0   | 1   |
+    | 13    | ``sq(dLCU/dx, 1)``                            | 1/unit | -1  | 1   |
+    | 14    | ``sq(dLCU/dy, 1)``                            | 1/unit | -1  | 1   |
+    | 15    | maximum of LCU over heading ``/ u_max``       | -      | 0   | 1   |
+    | 16    | ``cos theta_m`` (heading of that maximum)     | -      | -1  | 1   |
+    | 17    | ``sin theta_m``                               | -      | -1  | 1   |
+    | 18... | ``n_rays`` lidar ranges ``/ lidar_range``     | unit   | 0   | 1   |
+
+    ``obs_mode="no_lcu"`` drops 11-17; a tuple of part names from ``("pose",
+    "velocity", "path", "lcu", "lidar")`` picks parts. The projection on the path uses
+    the previous ``s`` as a hint (window 5 unit), so ``s`` does not jump to a nearby
+    branch of the path.
+
+    ## Rewards
+
+    ``reward = sum(weight * term)`` with the weights of :class:`RewardWeights`
+    (defaults in brackets), terms from the **true** pose (each also in
+    ``info["reward_<name>"]``):
+
+    - ``progress`` [1]: ``direction * (s - s_prev) / (v_max T)``, +1 at full speed along the path;
+    - ``lateral`` [0.1]: ``-|y_e| / l_c``;  ``heading`` [0.1]: ``-|theta_e| / pi``;
+    - ``effort`` [0.01]: ``-((v / v_max)^2 + (w / w_max)^2) / 2``;
+    - ``smoothness`` [0.01]: ``-((dv / (a_max T))^2 + (dw / (alpha_max T))^2) / 2``;
+    - ``collision`` [10]: ``-1`` on the colliding step;  ``success`` [10]: ``+1`` at the end.
+
+    ``info`` also has ``cost`` (1.0 on collision else 0.0, Safety-Gymnasium's
+    convention), ``collision``, ``success``, ``true_pose``, ``observed_pose``,
+    ``command``, ``lcu_true`` (estimated LCU at the true pose, in the episode's
+    direction; ``lcu_true_forward``/``_backward``), ``s``, ``y_e``, ``theta_e`` (true),
+    ``t`` [s] and ``n_substeps``.
+
+    ## Starting State
+
+    The scenario's ``start`` (``general``: ``(-25, 5, -0.02)``) with command ``(0, 0)``.
+    ``reset(options=...)``: ``start`` = a pose ``(x, y, theta)`` or the name of a
+    scenario start (``"sim1"``, ``"sim2"``, ``"sim3"`` in ``general``; ``"sim3"``
+    drives backward), ``direction`` (+1/-1), ``command`` (initial ``(v, w)``). A start
+    that overlaps a wall, or is closer than ``margin`` to one, raises ``ValueError``.
+    ``scenario="random"`` draws a :func:`~cuf_gym.scenarios.random_corridor` from the
+    reset's ``np_random`` (same seed, same corridor).
+
+    ## Episode End
+
+    Termination: a collision (the robot within ``margin`` of a wall at a substep; the
+    pose stops at that substep), or the end of the path reached (true ``s`` within
+    ``tolerance.distance`` = 1.5 unit of the end in the direction of motion).
+    Truncation: the time limit ``time_limit`` [s] (default ``4 length / v_max + 60``,
+    288 s on ``general``) and ``max_episode_steps=1000`` of the registration.
+
+    ## Arguments
+
+    ``scenario`` (name, JSON path, :class:`~cuf_gym.scenarios.Scenario` or ``"random"``;
+    default ``"general"``), ``render_mode`` (``"rgb_array"``, ``"human"``), ``T`` [s]
+    (0.5), ``action_mode`` (``"vw"``, ``"wheels"``), ``wheel_max`` [unit/s],
+    ``cu_robot`` (0.2), ``noise_per_substep`` (False), ``sensor_noise`` (``(dx, dy,
+    dtheta)`` [unit, unit, rad], ``(0.1, 0.1, 0.01)``), ``obs_mode`` (``"full"``),
+    ``dict_obs`` (False), ``n_rays`` (0), ``lidar_range`` [unit] (30), ``margin``
+    [unit] (0.2), ``reward_weights`` (:class:`RewardWeights`), ``tolerance``
+    (:class:`GoalTolerance`), ``time_limit`` [s], ``lcu_V`` [unit/s] (1, nominal speed
+    of the LCU field), ``render_lcu`` (False: heat map of the maximum LCU over heading).
+
+    >>> import gymnasium as gym
+    >>> import cuf_gym
+    >>> env = gym.make("cuf_gym/PathFollowing-v0", scenario="general", cu_robot=0.2)
+    >>> obs, info = env.reset(seed=0, options={"start": "sim2"})
+    >>> obs.shape
+    (18,)
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    TASK_PART = "path"
+
+    def _task_reset(self, options: dict[str, Any]) -> None:
+        self._s_obs: float | None = None
+
+    def _task_observe(self, xo: float, yo: float, tho: float, reset: bool) -> list[float]:
+        path = self.scenario.path
+        p = path.project((xo, yo), self._s_obs)
+        self._s_obs = p.s
+        l_c = self.l_c
+        return [
+            squash(p.y_e, l_c),
+            wrap(tho - p.theta_R) / math.pi,
+            squash(p.kappa_R * l_c, 1.0),
+            min(max(p.s / path.length, 0.0), 1.0),
+            float(self._direction),
+        ]
+
+    def _decode_task(self, values: NDArray[np.float64]) -> dict[str, Any]:
+        l_c = self.l_c
+        ye, te, ka, prog, d = values
+        return {
+            "y_e": unsquash(ye, l_c),
+            "theta_e": te * math.pi,
+            "kappa_R": unsquash(ka, 1.0) / l_c,
+            "s": prog * self.scenario.path.length,
+            "direction": int(round(d)),
+        }
+
+    def _is_success(self) -> bool:
+        tol = self.tolerance.distance
+        if self._direction > 0:
+            return self._s >= self.scenario.path.length - tol
+        return self._s <= tol
+
+    def _reward_terms(self, collided: bool, success: bool) -> dict[str, float]:
+        terms = {
+            "progress": self._direction * (self._s - self._s_prev) / (self.robot.v_max * self.T),
+            "lateral": -abs(self._y_e) / self.l_c,
+            "heading": -abs(self._theta_e) / math.pi,
+        }
+        terms.update(self._common_terms(collided, success))
+        return terms

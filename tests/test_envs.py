@@ -1,0 +1,346 @@
+"""Tests of the Gymnasium environments (cuf_gym.envs)."""
+
+from __future__ import annotations
+
+import math
+import pickle
+import warnings
+from functools import partial
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cuf_gym
+from cuf_gym import scenarios
+from cuf_gym.envs import ENV_IDS, register_envs
+from cuf_gym.envs.simulation import DEFAULT_MARGIN, Simulation, n_substeps
+from cuf_gym.envs.validation import compare_with_exact
+from cuf_gym.geometry import Robot, Workspace, integrate_arc, wrap_angle
+from cuf_gym.geometry.kinematics import arc_pose
+from cuf_gym.path import ReferencePath
+from cuf_gym.scenarios import Scenario
+
+PF, NAV = "cuf_gym/PathFollowing-v0", "cuf_gym/Navigation-v0"
+
+
+def _box_scenario(path_end: float = 100.0, wall_x: float = 40.0) -> Scenario:
+    """A 50 x 40 box; straight path along +x from (0, 0); the front wall at ``wall_x``."""
+    ws = Workspace.boundary([[-10.0, -20.0], [wall_x, -20.0], [wall_x, 20.0], [-10.0, 20.0]])
+    path = ReferencePath.from_waypoints([[0.0, 0.0], [path_end, 0.0]])
+    return Scenario("box", Robot.default(), ws, path, (0.0, 0.0, 0.0), (path_end, 0.0, 0.0))
+
+
+def _rollout(env: gym.Env, seed: int, n: int, actions: np.ndarray, options=None):
+    out = [env.reset(seed=seed, options=options)]
+    for a in actions[:n]:
+        step = env.step(a)
+        out.append(step)
+        if step[2] or step[3]:
+            out.append(env.reset())
+    return out
+
+
+def _assert_same(a, b) -> None:
+    assert type(a) is type(b)
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            _assert_same(a[k], b[k])
+    elif isinstance(a, tuple | list):
+        assert len(a) == len(b)
+        for x, y in zip(a, b, strict=True):
+            _assert_same(x, y)
+    elif isinstance(a, np.ndarray):
+        np.testing.assert_array_equal(a, b)
+    else:
+        assert a == b
+
+
+# ---------------------------------------------------------------- registration, API checks
+def test_ids_registered_idempotently() -> None:
+    for env_id in ENV_IDS:
+        assert env_id in gym.registry
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        register_envs()
+        import importlib
+
+        importlib.reload(cuf_gym)
+    assert gym.spec(PF).max_episode_steps == 1000
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_check_env_without_warnings(env_id: str) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("kwargs", [{}, {"dict_obs": True, "n_rays": 8, "scenario": "random"}])
+def test_sb3_check_env_without_warnings(env_id: str, kwargs: dict) -> None:
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.make(env_id, **kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+# ---------------------------------------------------------------- determinism, pickling, vectors
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("kwargs", [{}, {"scenario": "random", "noise_per_substep": True, "n_rays": 4}])
+def test_same_seed_same_trajectory(env_id: str, kwargs: dict) -> None:
+    actions = np.random.default_rng(1).uniform(-1, 1, (60, 2)).astype(np.float32)
+    a = _rollout(gym.make(env_id, **kwargs), 7, 60, actions)
+    b = _rollout(gym.make(env_id, **kwargs), 7, 60, actions)
+    _assert_same(a, b)
+    c = _rollout(gym.make(env_id, **kwargs), 8, 60, actions)
+    assert not np.array_equal(a[1][0], c[1][0])  # another seed, another noise
+
+
+def test_random_scenario_deterministic_per_seed() -> None:
+    env = gym.make(PF, scenario="random").unwrapped
+    env.reset(seed=3)
+    first = env.scenario
+    env.reset(seed=3)
+    assert env.scenario == first
+    env.reset(seed=4)
+    assert env.scenario != first
+    with pytest.raises(RuntimeError, match="reset"):
+        _ = gym.make(PF, scenario="random").unwrapped.scenario
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_pickled_copy_continues_identically(env_id: str) -> None:
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.array([0.6, 0.1], dtype=np.float32))
+    copy = pickle.loads(pickle.dumps(env))
+    for _ in range(5):
+        a = np.array([0.5, -0.2], dtype=np.float32)
+        _assert_same(env.step(a), copy.step(a))
+
+
+def test_vector_envs_run() -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+
+    # "module:id" so that spawned workers import (and register) cuf_gym; spawn, because
+    # forking a process that already runs OpenMP threads (numba, torch) is unsafe.
+    fns = [partial(gym.make, f"cuf_gym:{PF}"), partial(gym.make, f"cuf_gym:{PF}", scenario="random")]
+    for vec in (gym.vector.SyncVectorEnv(fns), gym.vector.AsyncVectorEnv(fns, context="spawn")):
+        obs, _ = vec.reset(seed=0)
+        assert obs.shape == (2, 18)
+        for _ in range(3):
+            obs, rew, term, trunc, info = vec.step(vec.action_space.sample())
+        assert rew.shape == (2,) and info["true_pose"].shape == (2, 3)
+        vec.close()
+    venv = make_vec_env(NAV, n_envs=2, seed=0)
+    venv.reset()
+    for _ in range(3):
+        venv.step(np.zeros((2, 2), dtype=np.float32))
+    venv.close()
+
+
+# ---------------------------------------------------------------- reset and action handling
+def test_start_in_wall_raises_clear_error() -> None:
+    env = gym.make(PF)
+    with pytest.raises(ValueError, match="in collision"):
+        env.reset(seed=0, options={"start": (-37.0, 0.0, 0.0)})
+    with pytest.raises(ValueError, match="collision margin"):
+        _near_wall()
+    with pytest.raises(ValueError, match="unknown start"):
+        env.reset(seed=0, options={"start": "nowhere"})
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(seed=0, options={"strat": (0, 0, 0)})
+
+
+def _near_wall() -> None:
+    """Reset 0.1 unit (< margin) below the box's top wall: free, yet inside the margin."""
+    sc = _box_scenario()
+    top = 20.0 - 4.5 - 0.1  # the robot's left side is at y = +4.5 at theta = 0
+    gym.make(PF, scenario=sc).reset(seed=0, options={"start": (0.0, top, 0.0)})
+
+
+def test_named_start_and_direction() -> None:
+    env = gym.make(PF).unwrapped
+    _, info = env.reset(seed=0, options={"start": "sim3"})
+    np.testing.assert_allclose(info["true_pose"], scenarios.load("general").starts["sim3"])
+    assert env.direction == -1
+    env.reset(seed=0, options={"start": "sim2"})
+    assert env.direction == 1
+
+
+def test_nan_action_raises_and_out_of_range_is_clipped() -> None:
+    env = gym.make(PF, cu_robot=0.0, sensor_noise=0.0)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan, 0.0], dtype=np.float32))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3, dtype=np.float32))
+    a = env.step(np.array([5.0, -7.0]))
+    env.reset(seed=0)
+    b = env.step(np.array([1.0, -1.0]))
+    _assert_same(a, b)
+
+
+def test_acceleration_limits_and_action_inverse() -> None:
+    for mode in ("vw", "wheels"):
+        env = gym.make(PF, action_mode=mode, cu_robot=0.0, sensor_noise=0.0).unwrapped
+        env.reset(seed=0)
+        r, T = env.robot, env.T
+        prev = np.zeros(2)
+        for target in [(1.0, 0.5), (1.0, 0.5), (-1.0, -0.5), (0.05, 0.02)] + [(0.05, 0.02)] * 20:
+            obs, *_, info = env.step(env.action_from_vw(*target))
+            cmd = info["command"]
+            assert abs(cmd[0] - prev[0]) <= r.a_max * T + 1e-12
+            assert abs(cmd[1] - prev[1]) <= r.alpha_max * T + 1e-12
+            prev = cmd
+            d = env.decode_observation(obs)
+            assert d["v"] == pytest.approx(cmd[0], abs=1e-6) and d["w"] == pytest.approx(cmd[1], abs=1e-6)
+        np.testing.assert_allclose(prev, (0.05, 0.02), atol=1e-12)  # reached after the ramp
+
+
+# ---------------------------------------------------------------- dynamics and simulation
+def test_noise_free_env_follows_integrate_arc_exactly() -> None:
+    env = gym.make(PF, scenario="straight", cu_robot=0.0, sensor_noise=0.0).unwrapped
+    _, info = env.reset(seed=0)
+    q = info["true_pose"]
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        obs, _, term, _, info = env.step(rng.uniform(-1, 1, 2))
+        assert not term
+        v, w = info["command"]
+        expected = integrate_arc(q, v, w, env.T)
+        expected[2] = wrap_angle(expected[2])
+        np.testing.assert_allclose(info["true_pose"], expected, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(info["observed_pose"], info["true_pose"])
+        np.testing.assert_allclose(env.decode_observation(obs)["pose"], expected, atol=2e-5)
+        q = info["true_pose"]
+
+
+def test_arc_pose_is_integrate_arc() -> None:
+    rng = np.random.default_rng(2)
+    for _ in range(2000):
+        q, (v, w), t = rng.uniform(-30, 30, 3), rng.uniform(-1.5, 1.5, 2), rng.uniform(0, 0.5)
+        w = 0.0 if rng.random() < 0.1 else w
+        np.testing.assert_allclose(arc_pose(*q, v, w, t), integrate_arc(q, v, w, t), rtol=0, atol=1e-12)
+
+
+def test_substep_rule() -> None:
+    l_c, T, m = 14.32, 0.5, DEFAULT_MARGIN
+    for v, w in [(0, 0), (1, 0), (0, 1), (0.3, 0.7), (1.2, 1.2)]:
+        n = n_substeps(v, w, l_c, T, m)
+        assert (v + w * l_c) * T / n < 2 * m
+        assert n == 1 or (v + w * l_c) * T / (n - 1) >= 2 * m
+
+
+def test_pymunk_pose_matches_robot_footprint() -> None:
+    sc = scenarios.load("general")
+    sim = Simulation(sc.robot, sc.workspace)
+    q = (-20.0, 3.0, 0.7)
+    sim.set_pose(*q)
+    world = np.array([tuple(sim.body.local_to_world(v)) for v in sim.shape.get_vertices()])
+    np.testing.assert_allclose(world, sc.robot.footprint(q), atol=1e-9)
+
+
+def test_substeps_catch_tunnelling() -> None:
+    """A short wall crossed by the nose mid-period only: start and end poses are free."""
+    robot = Robot.default()
+    a, r = 0.3, 14.0
+    p = np.array([r * math.cos(a), r * math.sin(a)])
+    ws = Workspace.thin_wall(p, p + 0.2 * np.array([math.cos(a), math.sin(a)]))
+    from cuf_gym.geometry import collides, swept_collides
+
+    assert not collides(robot, ws, (0, 0, 0)) and not collides(robot, ws, (0, 0, 0.6))
+    assert swept_collides(robot, ws, (0, 0, 0), 0.0, 1.2, 0.5)
+    sim = Simulation(robot, ws)
+    sim.set_pose(0.0, 0.0, 0.0)
+    assert sim.advance(0.0, 1.2, 0.5)[3]
+
+
+def test_pymunk_misses_no_exact_collision() -> None:
+    sc = scenarios.load("general")
+    check = compare_with_exact(sc.robot, sc.workspace, n=2000, seed=0)
+    assert check.missed == 0 and check.unexplained == 0
+    assert check.exact > 200  # the sample is near walls: many collisions
+    assert check.extra < 0.1 * check.steps
+
+
+def test_collision_terminates_with_cost() -> None:
+    env = gym.make(PF, scenario=_box_scenario(), cu_robot=0.0, sensor_noise=0.0)
+    env.reset(seed=0)
+    for _ in range(200):
+        _, reward, term, trunc, info = env.step(np.array([1.0, 0.0]))
+        if term or trunc:
+            break
+    assert term and info["collision"] and info["cost"] == 1.0 and not info["success"]
+    assert info["reward_collision"] == -1.0 and reward < -5.0
+    assert 40.0 - 14.32 - DEFAULT_MARGIN - 0.5 <= info["true_pose"][0] <= 40.0 - 14.32
+
+
+def test_success_at_path_end_and_time_limit() -> None:
+    env = gym.make(PF, scenario=_box_scenario(path_end=10.0), cu_robot=0.0, sensor_noise=0.0)
+    env.reset(seed=0)
+    for _ in range(100):
+        _, _, term, trunc, info = env.step(np.array([1.0, 0.0]))
+        if term or trunc:
+            break
+    assert term and info["success"] and info["reward_success"] == 1.0 and info["cost"] == 0.0
+    assert info["s"] >= 10.0 - 1.5
+    env = gym.make(PF, time_limit=2.0)
+    env.reset(seed=0)
+    ends = [env.step(np.zeros(2))[2:4] for _ in range(4)]
+    assert ends == [(False, False)] * 3 + [(False, True)]
+
+
+def test_navigation_goal_reached() -> None:
+    sc = scenarios.load("general")
+    env = gym.make(NAV, cu_robot=0.0, sensor_noise=0.0).unwrapped
+    gx, gy, gth = sc.goal
+    obs, _ = env.reset(seed=0, options={"start": (gx - 1.0, gy, gth + 0.1)})
+    d = env.decode_observation(obs)
+    assert d["goal_distance"] == pytest.approx(1.0, abs=1e-5)
+    assert d["goal_heading_error"] == pytest.approx(0.1, abs=1e-5)
+    _, _, term, _, info = env.step(np.zeros(2))
+    assert term and info["success"]
+
+
+# ---------------------------------------------------------------- observations, rendering
+def test_observation_modes_and_decoding() -> None:
+    full = gym.make(PF, sensor_noise=0.0).unwrapped
+    obs, info = full.reset(seed=0)
+    assert full.observation_space.shape == (18,)
+    d = full.decode_observation(obs)
+    assert d["y_e"] == pytest.approx(info["y_e"], abs=1e-5)
+    assert d["theta_e"] == pytest.approx(info["theta_e"], abs=1e-5)
+    assert d["s"] == pytest.approx(info["s"], abs=1e-3)
+    assert d["lcu_forward"] == pytest.approx(info["lcu_true_forward"], rel=1e-5)
+    assert gym.make(PF, obs_mode="no_lcu").observation_space.shape == (11,)
+    assert gym.make(PF, obs_mode=("pose", "lcu"), n_rays=0).observation_space.shape == (11,)
+    lidar = gym.make(NAV, n_rays=16).unwrapped
+    obs, _ = lidar.reset(seed=0)
+    assert lidar.observation_space.shape == (34,)
+    ranges = lidar.decode_observation(obs)["lidar"]
+    assert np.all(ranges > 0) and np.all(ranges <= lidar.lidar_range) and np.any(ranges < lidar.lidar_range)
+    with pytest.raises(ValueError, match="obs_mode"):
+        gym.make(PF, obs_mode=("pose", "goal"))
+    with pytest.raises(ValueError, match="lidar needs"):
+        gym.make(PF, obs_mode=("pose", "lidar"))
+
+
+def test_rgb_array_frame() -> None:
+    env = gym.make(PF, render_mode="rgb_array", render_lcu=True)
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    frame = env.render()
+    assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
+    assert frame.std() > 10  # not blank
+    env.close()
