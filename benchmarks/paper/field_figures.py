@@ -5,7 +5,8 @@ Run::
     python benchmarks/paper/field_figures.py [--only fig5_3 fig5_9 ...] [--step 0.5] [--quiver-step 2]
 
 Writes PNGs to ``benchmarks/paper/figures/`` and a ``field_figures.json`` with the numbers
-quoted in the titles, the run times, versions and platform; prints the paths. Everything
+quoted in the titles, diagnostics, the run times, versions and platform (``--only``
+updates just those entries); prints the paths. Everything
 is deterministic (no random draws), for ``Robot.default()``, ``V = 1`` unit/s,
 ``T = 0.5`` s, forward motion:
 
@@ -17,12 +18,14 @@ is deterministic (no random draws), for ``Robot.default()``, ``V = 1`` unit/s,
   (``ds = V T = 0.5`` unit), with the mean and 95th-percentile relative error.
 * ``fig5_9_general_max_field.png``: maximum estimated LCUF over heading on a grid of
   ``--step`` unit over ``general`` (blank outside the free space, grey where no heading
-  is collision-free), walls on top.
+  is collision-free, red dots where the estimate is positive but the robot at
+  ``theta_m`` collides), walls on top.
 * ``fig6_7_general_gradient.png``: unit gradient of that maximum on a ``--quiver-step``
-  grid, from ``LCUField.gradient`` at ``(x, y, theta_m)`` (envelope theorem; the
-  finite-difference gradient of the fine map is compared in the JSON).
+  grid, by central differences of ``LCUField.max_over_theta`` (the fixed-heading
+  ``LCUField.gradient`` at ``(x, y, theta_m)`` is compared in the JSON: on a corridor's
+  plateau the best heading balances two walls and that gradient is one wall's slope).
 
-Runtime: well under a minute on 2 cores once the templates are cached.
+Runtime: about 10 s on 2 cores once the templates are cached.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from cuf_gym import Robot, Workspace, plotting, scenarios
+from cuf_gym.geometry import collides
 from cuf_gym.lcu import LCUField
 
 FIG_DIR = Path(__file__).resolve().parent / "figures"
@@ -46,12 +50,18 @@ T = 0.5  # [s]
 FIGURES = ("fig5_3", "fig5_4", "fig5_9", "fig6_7")
 
 
-def _lcu_levels(u_max: float) -> tuple[np.ndarray, object]:
-    """Contour levels denser at small LCU (where the robot is at risk) and their norm."""
+def _lcu_levels(top: float, power: float = 2.0) -> dict:
+    """Contour levels ``top * k^power`` (dense at small LCU, where the robot is at risk),
+    their norm and colorbar ticks, as keyword arguments of ``draw_field_map``."""
     from matplotlib.colors import BoundaryNorm
 
-    levels = np.array([0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.75, 1, 1.5, 2, 3, 5, u_max])
-    return levels, BoundaryNorm(levels, 256)
+    levels = top * np.linspace(0.0, 1.0, 21) ** power
+    return {"levels": levels, "norm": BoundaryNorm(levels, 256), "ticks": levels[::2].round(3)}
+
+
+def _map_top(values: np.ndarray) -> float:
+    """Top of the colour scale of a map: its maximum rounded up to 0.5."""
+    return float(np.ceil(np.nanmax(values) * 2.0 + 1e-9) / 2.0)
 
 
 def fig5_3(out_dir: Path) -> tuple[Path, dict]:
@@ -59,7 +69,7 @@ def fig5_3(out_dir: Path) -> tuple[Path, dict]:
     robot = Robot.default()
     ws = Workspace([[[-10.0, 0.0], [10.0, 0.0]]])
     field = LCUField(robot, ws, V, T)
-    levels, norm = _lcu_levels(field.u_max)
+    scale = _lcu_levels(field.u_max)
     xs = np.arange(-30.0, 30.0 + 1e-9, 0.25)
     windows = {
         "(a) free side, y in [0, 12] (seed window)": np.arange(0.0, 12.0 + 1e-9, 0.1),
@@ -74,9 +84,7 @@ def fig5_3(out_dir: Path) -> tuple[Path, dict]:
             xs,
             ys,
             values,
-            levels=levels,
-            norm=norm,
-            cmap="viridis",
+            **scale,
             blocked=values <= 0,
             label="max over heading of LCU",
         )
@@ -138,34 +146,41 @@ def fig5_4(out_dir: Path) -> tuple[Path, dict]:
 
 @lru_cache(maxsize=2)
 def general_max_map(step: float):
-    """``(scenario, field, xs, ys, values, theta_m, free)`` of the max map over ``general``
-    (``values`` NaN outside the free space)."""
+    """``(scenario, field, xs, ys, values, theta_m, free, hit)`` of the max map over
+    ``general``: ``values`` NaN outside the free space, ``hit`` where the estimate is
+    positive but the robot at ``theta_m`` collides (an over-estimate)."""
     sc = scenarios.load("general")
     field = LCUField(sc.robot, sc.workspace, V, T)
     xs, ys = plotting.grid_axes(sc.workspace.bounds, step)
     values, theta_m = plotting.max_field_on_grid(field, xs, ys)
     X, Y = np.meshgrid(xs, ys)
     free = plotting.free_mask(sc.workspace, np.stack([X, Y], -1))
-    return sc, field, xs, ys, np.where(free, values, np.nan), theta_m, free
+    hit = (
+        (values > 0)
+        & free
+        & collides(sc.robot, sc.workspace, np.stack([X, Y, theta_m], -1).reshape(-1, 3)).reshape(X.shape)
+    )
+    return sc, field, xs, ys, np.where(free, values, np.nan), theta_m, free, hit
 
 
 def fig5_9(out_dir: Path, step: float) -> tuple[Path, dict]:
     """Maximum estimated LCUF over heading on ``general``."""
-    sc, field, xs, ys, values, _, free = general_max_map(step)
-    levels, norm = _lcu_levels(field.u_max)
+    sc, field, xs, ys, values, _, free, hit = general_max_map(step)
     fig, ax = plotting.new_figure(figsize=(12.0, 6.5))
     plotting.draw_field_map(
         ax,
         xs,
         ys,
         values,
-        levels=levels,
-        norm=norm,
+        **_lcu_levels(_map_top(values)),
         blocked=free & (values <= 0),
+        clip=sc.workspace,
         label="max over heading of estimated LCU",
     )
-    plotting.draw_workspace(ax, sc.workspace, color="white", linewidths=2.5)
-    plotting.draw_workspace(ax, sc.workspace, linewidths=1.2)
+    X, Y = np.meshgrid(xs, ys)
+    ax.plot(X[hit], Y[hit], "r.", ms=2.5, zorder=3, label="estimate > 0 but robot at theta_m collides")
+    ax.legend(loc="lower left", fontsize="small")
+    plotting.draw_workspace(ax, sc.workspace, linewidths=2.0)
     ax.set_title(
         f"Fig. 5.9: maximum estimated LCUF over heading, 'general', grid {step} unit, "
         f"forward, V = {V} unit/s, T = {T} s",
@@ -177,56 +192,60 @@ def fig5_9(out_dir: Path, step: float) -> tuple[Path, dict]:
         "n_free": int(free.sum()),
         "blocked_fraction": float(np.mean(inside <= 0)),
         "at_cap_fraction": float(np.mean(inside >= field.u_max - 1e-6)),
-        "median": float(np.median(inside)),
+        "max": float(np.max(inside)),
+        "median_where_positive": float(np.median(inside[inside > 0])),
+        "n_positive": int(np.sum(inside > 0)),
+        "n_positive_but_colliding_at_theta_m": int(hit.sum()),
+        "max_estimate_where_colliding": float(values[hit].max()) if hit.any() else 0.0,
     }
     return plotting.save_figure(fig, out_dir / "fig5_9_general_max_field.png"), stats
 
 
 def fig6_7(out_dir: Path, step: float, quiver_step: float) -> tuple[Path, dict]:
     """Unit gradient of the max-over-heading field on a coarse grid over ``general``."""
-    sc, field, xs, ys, values, _, free = general_max_map(step)
+    sc, field, xs, ys, values, *_ = general_max_map(step)
     cx, cy = plotting.grid_axes(sc.workspace.bounds, quiver_step)
     cvalues, ctheta = plotting.max_field_on_grid(field, cx, cy)
     X, Y = np.meshgrid(cx, cy)
     cfree = plotting.free_mask(sc.workspace, np.stack([X, Y], -1))
-    q = np.stack([X.ravel(), Y.ravel(), ctheta.ravel()], 1)
-    grad = field.gradient(q).reshape(*X.shape, 2)
     active = cfree & (cvalues > 0) & (cvalues < field.u_max - 1e-6)
-    gx, gy = np.where(active, grad[..., 0], np.nan), np.where(active, grad[..., 1], np.nan)
-
-    # Finite differences of the fine map, sampled at the coarse nodes, for comparison.
-    fy, fx = np.gradient(np.where(free, values, np.nan), ys, xs)
-    ix = np.clip(np.searchsorted(xs, cx - 1e-9), 0, len(xs) - 1)
-    iy = np.clip(np.searchsorted(ys, cy - 1e-9), 0, len(ys) - 1)
-    fdx, fdy = fx[np.ix_(iy, ix)], fy[np.ix_(iy, ix)]
-    cos = (gx * fdx + gy * fdy) / (np.hypot(gx, gy) * np.hypot(fdx, fdy))
+    gx, gy = plotting.max_field_gradient(field, cx, cy, h=0.25)
+    gx, gy = np.where(active, gx, np.nan), np.where(active, gy, np.nan)
+    norm = np.hypot(gx, gy)
+    # The fixed-heading gradient at theta_m, for the record (see max_field_gradient).
+    env = field.gradient(np.stack([X.ravel(), Y.ravel(), ctheta.ravel()], 1)).reshape(*X.shape, 2)
+    cos = (gx * env[..., 0] + gy * env[..., 1]) / (norm * np.hypot(env[..., 0], env[..., 1]))
     ok = np.isfinite(cos)
 
-    levels, norm = _lcu_levels(field.u_max)
-    fig, ax = plotting.new_figure(figsize=(12.0, 6.5))
+    fig, ax = plotting.new_figure(figsize=(12.5, 6.5))
     plotting.draw_field_map(
         ax,
         xs,
         ys,
         values,
-        levels=levels,
-        norm=norm,
+        **_lcu_levels(_map_top(values)),
         cmap="Greys_r",
-        blocked=None,
+        clip=sc.workspace,
         label="max over heading of estimated LCU",
     )
-    plotting.draw_gradient(ax, cx, cy, gx, gy, color="tab:orange", scale=45, width=0.0022)
+    arrows = plotting.draw_gradient(
+        ax, cx, cy, gx, gy, values=norm, cmap="plasma", clim=(0.0, 1.0), scale=45, width=0.0025
+    )
+    fig.colorbar(arrows, ax=ax, label="|gradient| [1/unit]", shrink=0.5, extend="max", location="bottom")
     plotting.draw_workspace(ax, sc.workspace, color="tab:red", linewidths=2.0)
     ax.set_title(
-        f"Fig. 6.7: unit gradient of the maximum estimated LCUF over heading, 'general', "
-        f"arrows every {quiver_step} unit (none where the field is 0 or capped)",
+        "Fig. 6.7: unit gradient of the maximum estimated LCUF over heading (central differences, "
+        f"h = 0.25 unit), 'general',\narrows every {quiver_step} unit where the field is positive and "
+        "below the cap; background: the maximum (black = no collision-free heading)",
         fontsize="medium",
     )
     stats = {
         "quiver_step": quiver_step,
-        "n_arrows": int(np.sum(np.isfinite(gx) & (np.hypot(gx, gy) > 0))),
-        "envelope_vs_fd_cos_median": float(np.median(cos[ok])) if ok.any() else None,
-        "envelope_vs_fd_fraction_cos_below_0.7": float(np.mean(cos[ok] < 0.7)) if ok.any() else None,
+        "n_arrows": int(np.sum(np.isfinite(gx) & (norm > 0))),
+        "fd_gradient_norm_median": float(np.nanmedian(norm)),
+        "fixed_heading_gradient_norm_median": float(np.median(np.hypot(env[..., 0], env[..., 1])[ok])),
+        "fixed_heading_vs_fd_cos_median": float(np.median(cos[ok])) if ok.any() else None,
+        "fixed_heading_vs_fd_fraction_opposite": float(np.mean(cos[ok] < 0)) if ok.any() else None,
     }
     return plotting.save_figure(fig, out_dir / "fig6_7_general_gradient.png"), stats
 
@@ -254,7 +273,9 @@ def main(argv: list[str] | None = None) -> dict:
         "fig5_9": lambda: fig5_9(args.out, args.step),
         "fig6_7": lambda: fig6_7(args.out, args.step, args.quiver_step),
     }
-    results: dict = {"V": V, "T": T, "figures": {}}
+    summary = args.out / "field_figures.json"
+    previous = json.loads(summary.read_text()).get("figures", {}) if summary.exists() else {}
+    results: dict = {"V": V, "T": T, "figures": {k: v for k, v in previous.items() if k in FIGURES}}
     for name in args.only:
         t0 = time.perf_counter()
         path, stats = makers[name]()
@@ -262,7 +283,6 @@ def main(argv: list[str] | None = None) -> dict:
         results["figures"][name] = {"file": path.name, "seconds": seconds, **stats}
         print(f"{path}  ({seconds:.1f} s)")
     results["environment"] = _environment()
-    summary = args.out / "field_figures.json"
     summary.write_text(json.dumps(results, indent=2))
     print(summary)
     return results

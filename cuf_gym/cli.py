@@ -1,0 +1,151 @@
+"""The ``cuf-gym`` command line.
+
+Usage::
+
+    cuf-gym demo [--scenario general] [--out cuf_gym_demo.png]
+
+Each subcommand is one ``_add_<name>(subparsers)`` function that declares its arguments
+and sets ``func`` (called with the parsed namespace, returns the exit status); adding a
+command means writing one such function and listing it in :data:`_COMMANDS`. Errors the
+user can fix (unknown scenario, unreadable file, bad values) end with a one-line message
+and exit status 2, not a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+
+__all__ = ["build_parser", "main"]
+
+#: Nominal speed [unit/s] and control period [s] of the demo (Table 6.1).
+DEMO_V = 1.0
+DEMO_T = 0.5
+
+
+class UsageError(Exception):
+    """A problem with the user's input, reported as ``cuf-gym: error: ...`` (status 2)."""
+
+
+# ---------------------------------------------------------------------- demo
+def _add_demo(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="exact and estimated LCU along a scenario's reference path (a figure and a summary)",
+        description=(
+            "Load a scenario, compute the exact LCU and the template estimate along its reference "
+            f"path every control period (ds = V T = {DEMO_V * DEMO_T} unit at V = {DEMO_V} unit/s, "
+            f"T = {DEMO_T} s), save a figure (map with robot outlines, LCU along the path) and print "
+            "a summary."
+        ),
+    )
+    p.add_argument(
+        "--scenario", default="general", help="shipped scenario name or .json file (default: general)"
+    )
+    p.add_argument(
+        "--out", default="cuf_gym_demo.png", type=Path, help="output image (default: cuf_gym_demo.png)"
+    )
+    p.add_argument("--poses", type=int, default=6, help="robot outlines drawn along the path (default: 6)")
+    p.set_defaults(func=_run_demo)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    from . import plotting, scenarios
+    from .lcu import LCUField
+
+    if args.poses < 0:
+        raise UsageError(f"--poses must be >= 0, got {args.poses}")
+    t0 = time.perf_counter()
+    try:
+        sc = scenarios.load(args.scenario)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
+    field = LCUField(sc.robot, sc.workspace, DEMO_V, DEMO_T)
+    res = plotting.lcu_along_path(
+        sc.robot, sc.workspace, sc.path, DEMO_V * DEMO_T, field=field, V=DEMO_V, T=DEMO_T
+    )
+    t = res.s / DEMO_V
+    err = plotting.relative_error(res.exact, res.estimated)
+
+    fig, (ax_map, ax_lcu) = plotting.new_figure(1, 2, figsize=(13.0, 4.8), width_ratios=[1.25, 1.0])
+    plotting.draw_workspace(ax_map, sc.workspace)
+    plotting.draw_path(ax_map, sc.path)
+    if args.poses:
+        idx = np.linspace(0, len(res.poses) - 1, args.poses).round().astype(int)
+        plotting.draw_robot(ax_map, sc.robot, res.poses[idx], label="robot")
+    i_min = int(np.argmin(res.exact))
+    ax_map.plot(*res.poses[i_min, :2], "*", color="magenta", ms=14, zorder=8, label="min exact LCU")
+    ax_map.set_xlabel("x [unit]")
+    ax_map.set_ylabel("y [unit]")
+    ax_map.set_title(f"scenario {sc.name!r}")
+    ax_map.legend(loc="upper left", fontsize="small")
+    plotting.plot_lcu_along_path(ax_lcu, t, res.exact, res.estimated)
+    ax_lcu.axvline(t[i_min], color="magenta", lw=0.8, ls=":")
+    ax_lcu.set_title(
+        f"LCU along the path (V = {DEMO_V} unit/s, T = {DEMO_T} s)\n"
+        f"relative error mean {np.nanmean(err):.1%}, p95 {np.nanpercentile(err, 95):.1%}",
+        fontsize="medium",
+    )
+    try:
+        out = plotting.save_figure(fig, args.out)
+    except OSError as exc:
+        raise UsageError(f"cannot write {args.out}: {exc}") from exc
+
+    x, y, th = res.poses[i_min]
+    print(
+        f"scenario {sc.name}: path length {sc.path.length:.2f} unit, "
+        f"{len(res.s)} poses every {DEMO_V * DEMO_T} unit"
+    )
+    print(
+        f"exact LCU: min {res.exact.min():.3f} at s = {res.s[i_min]:.1f} unit "
+        f"(x = {x:.2f}, y = {y:.2f}, theta = {th:.3f} rad), median {np.median(res.exact):.3f}"
+    )
+    print(
+        f"estimated LCU: min {res.estimated.min():.3f}, median {np.median(res.estimated):.3f}; "
+        f"relative error mean {np.nanmean(err):.1%}, 95th percentile {np.nanpercentile(err, 95):.1%}"
+    )
+    print(f"figure: {out} ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+#: Functions that each add one subcommand (see the module docstring).
+_COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (_add_demo,)
+
+
+# ---------------------------------------------------------------------- main
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand of :data:`_COMMANDS`."""
+    parser = argparse.ArgumentParser(
+        prog="cuf-gym",
+        description="Control-uncertainty fields (LCU/LCUF) for differential-drive robots.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for add in _COMMANDS:
+        add(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``cuf-gym`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status.
+
+    ``--help`` and argument errors raise ``SystemExit`` as in :mod:`argparse`.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except UsageError as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
