@@ -12,8 +12,10 @@ Layout of the arrays (built by :class:`cuf_gym.lcu.field.LCUField`):
   rows 2.. Pieces; all 3-D templates share ``ny, y0 = -R, dy, n_theta``.
 * ``line`` ``(ny_line, n_theta_line)`` float32.
 * ``grid`` float64 ``[y0, dx, dy, n_theta, line_dy, line_n_theta, u_max, conservative,
-  line_y0, reach, lb_step]``: ``y0`` and ``line_y0`` are the first grid ``y`` of the 3-D and
-  Line templates, ``reach`` the distance beyond which a segment cannot matter.
+  line_y0, reach, lb_step, l_c]``: ``y0`` and ``line_y0`` are the first grid ``y`` of the
+  3-D and Line templates, ``reach`` the distance beyond which a segment cannot matter.
+* ``verts`` ``(M, 2)`` the robot polygon (body frame): a pose that overlaps a segment gets
+  exactly 0, as the exact LCU does, instead of an interpolated value.
 * ``lb`` ``(n_bins,)``: a lower bound of every template value at distance ``>= b lb_step``
   from the template's obstacle (:func:`cuf_gym.lcu.templates.lower_bounds`).
 """
@@ -24,6 +26,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from ..geometry._kernels import poly_seg_overlap
 
 TWO_PI = 2.0 * math.pi
 
@@ -182,7 +186,27 @@ def _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys,
 
 
 @njit(cache=True)
-def min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, th):
+def _overlaps(seg, verts, lc, n, idx, xs, ys, ds, poly, th):
+    """The robot at heading ``th`` overlaps one of the near segments (exact static test in
+    each segment's frame, only for segments closer than ``l_c``; ``poly`` is scratch)."""
+    m = verts.shape[0]
+    for i in range(n):
+        if ds[i] > lc:
+            break
+        k = idx[i]
+        c = math.cos(th - seg[k, 5])
+        s = math.sin(th - seg[k, 5])
+        for j in range(m):
+            poly[j, 0] = xs[i] + c * verts[j, 0] - s * verts[j, 1]
+            poly[j, 1] = ys[i] + s * verts[j, 0] + c * verts[j, 1]
+        half = 0.5 * seg[k, 4]
+        if poly_seg_overlap(poly, -half, 0.0, half, 0.0):
+            return True
+    return False
+
+
+@njit(cache=True)
+def min_over_near(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, th):
     """Minimum over the near segments (5.3) at heading ``th`` and the world-frame gradient
     of the minimizing one. Segments are visited by increasing distance and the loop stops
     once the lower bound ``lb`` of the template values at that distance cannot beat the
@@ -190,6 +214,8 @@ def min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx,
     best = grid[6]
     gx = 0.0
     gy = 0.0
+    if _overlaps(seg, verts, grid[11], n, idx, xs, ys, ds, poly, th):
+        return 0.0, 0.0, 0.0
     step = grid[10]
     nb = lb.shape[0]
     for i in range(n):
@@ -208,17 +234,18 @@ def min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx,
 
 
 @njit(cache=True)
-def field_batch(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, qs, out, grad):
+def field_batch(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, qs, out, grad):
     """Estimated LCU and its world-frame gradient ``(d/dx, d/dy)`` at every row of ``qs``."""
     n_seg = seg.shape[0]
     idx = np.empty(n_seg, dtype=np.int64)
     xs = np.empty(n_seg)
     ys = np.empty(n_seg)
     ds = np.empty(n_seg)
+    poly = np.empty_like(verts)
     for i in range(qs.shape[0]):
         n = near_segments(seg, grid, qs[i, 0], qs[i, 1], idx, xs, ys, ds)
         v, gx, gy = min_over_near(
-            seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, qs[i, 2]
+            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, qs[i, 2]
         )
         out[i] = v
         grad[i, 0] = gx
@@ -226,7 +253,9 @@ def field_batch(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, qs, out, 
 
 
 @njit(cache=True)
-def _max_theta(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, n_scan, n_refine):
+def _max_theta(
+    seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, n_scan, n_refine
+):
     """Maximum over heading of :func:`min_over_near`: scan ``n_scan`` headings, then refine
     the best by ``n_refine`` golden-section steps within one scan step on either side."""
     step = TWO_PI / n_scan
@@ -235,7 +264,9 @@ def _max_theta(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs
     best_t = 0.0
     for s in range(n_scan):
         t = -math.pi + s * step
-        v, _, _ = min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, t)
+        v, _, _ = min_over_near(
+            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, t
+        )
         if v > best:
             best = v
             best_t = t
@@ -244,8 +275,12 @@ def _max_theta(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs
     for _ in range(n_refine):
         c = b - invphi * (b - a)
         d = a + invphi * (b - a)
-        vc, _, _ = min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, c)
-        vd, _, _ = min_over_near(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, d)
+        vc, _, _ = min_over_near(
+            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, c
+        )
+        vd, _, _ = min_over_near(
+            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, d
+        )
         if vc >= vd:
             b = d
             if vc > best:
@@ -261,7 +296,7 @@ def _max_theta(seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs
 
 @njit(cache=True)
 def max_theta_batch(
-    seg, starts, centres, tpl3, meta3, line, grid, ny, lb, xy, n_scan, n_refine, out, theta_m
+    seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, xy, n_scan, n_refine, out, theta_m
 ):
     """Maximum over heading at each ``xy[i]`` and the heading that attains it."""
     n_seg = seg.shape[0]
@@ -269,10 +304,28 @@ def max_theta_batch(
     xs = np.empty(n_seg)
     ys = np.empty(n_seg)
     ds = np.empty(n_seg)
+    poly = np.empty_like(verts)
     for i in range(xy.shape[0]):
         n = near_segments(seg, grid, xy[i, 0], xy[i, 1], idx, xs, ys, ds)
         out[i], theta_m[i] = _max_theta(
-            seg, starts, centres, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, n_scan, n_refine
+            seg,
+            starts,
+            centres,
+            verts,
+            tpl3,
+            meta3,
+            line,
+            grid,
+            ny,
+            lb,
+            n,
+            idx,
+            xs,
+            ys,
+            ds,
+            poly,
+            n_scan,
+            n_refine,
         )
 
 
@@ -281,6 +334,7 @@ def features_point(
     seg,
     starts,
     centres,
+    verts,
     line,
     grid,
     ny,
@@ -304,31 +358,52 @@ def features_point(
     xs = np.empty(n_seg)
     ys = np.empty(n_seg)
     ds = np.empty(n_seg)
+    poly = np.empty_like(verts)
     n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
     out[0], out[2], out[3] = min_over_near(
-        seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, th
+        seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, th
     )
     out[1], _, _ = min_over_near(
-        seg, starts, centres, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, th
+        seg, starts, centres, verts, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, poly, th
     )
     out[4], out[5] = _max_theta(
-        seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, n_scan, n_refine
+        seg,
+        starts,
+        centres,
+        verts,
+        tpl_f,
+        meta_f,
+        line[0],
+        grid,
+        ny,
+        lb_f,
+        n,
+        idx,
+        xs,
+        ys,
+        ds,
+        poly,
+        n_scan,
+        n_refine,
     )
 
 
 @njit(cache=True)
-def pair_point(seg, starts, centres, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, x, y, th):
+def pair_point(
+    seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, x, y, th
+):
     """Forward and backward estimated LCU at one pose."""
     n_seg = seg.shape[0]
     idx = np.empty(n_seg, dtype=np.int64)
     xs = np.empty(n_seg)
     ys = np.empty(n_seg)
     ds = np.empty(n_seg)
+    poly = np.empty_like(verts)
     n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
     f, _, _ = min_over_near(
-        seg, starts, centres, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, th
+        seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, th
     )
     b, _, _ = min_over_near(
-        seg, starts, centres, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, th
+        seg, starts, centres, verts, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, poly, th
     )
     return f, b

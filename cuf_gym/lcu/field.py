@@ -111,10 +111,12 @@ class LCUField:
         ax = axes(g, templates.reach)
         self._grid = np.array(
             [ax["y"][0], g.dx, g.dy, g.n_theta, g.line_dy, g.line_n_theta, templates.u_max,
-             float(conservative), ax["line_y"][0], templates.reach, LOWER_BOUND_STEP]
+             float(conservative), ax["line_y"][0], templates.reach, LOWER_BOUND_STEP,
+             robot.characteristic_length]
         )  # fmt: skip
         self._ny = len(ax["y"])
         self._seg, self._starts, self._centres = _segment_table(workspace.segments, templates)
+        self._verts = np.ascontiguousarray(robot.vertices)
         self._features_out = np.empty(6)
 
     def _args(self, direction: int):
@@ -122,7 +124,7 @@ class LCUField:
             raise ValueError(f"direction must be +1 (forward) or -1 (backward), got {direction}")
         d = 0 if direction == 1 else 1
         t = self.templates
-        return (self._seg, self._starts, self._centres, t.packed[d], t.packed_meta, t.line[d],
+        return (self._seg, self._starts, self._centres, self._verts, t.packed[d], t.packed_meta, t.line[d],
                 self._grid, self._ny, t.lower_bound[d])  # fmt: skip
 
     def evaluate(self, q: ArrayLike, direction: int = 1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -172,7 +174,7 @@ class LCUField:
 
     def _both(self):
         t, meta, lb = self.templates, self.templates.packed_meta, self.templates.lower_bound
-        return (self._seg, self._starts, self._centres, t.line, self._grid, self._ny,
+        return (self._seg, self._starts, self._centres, self._verts, t.line, self._grid, self._ny,
                 t.packed[0], meta, lb[0], t.packed[1], meta, lb[1])  # fmt: skip
 
     def pair(self, x: float, y: float, theta: float) -> tuple[float, float]:
