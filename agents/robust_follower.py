@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from cuf_gym.geometry import limit_command, wrap_angle
+from cuf_gym.geometry import limit_command, wrap
 
 from .base import ClassicalAgent
 from .command_check import CommandCheck
@@ -71,7 +71,9 @@ class RobustFollowerParams:
     :param max_turn_periods: a turn that does not converge ends after this many periods.
     :param leg_periods: periods of each forward or backward leg while stabilizing.
     :param recovery_cycles: forward-backward cycles before re-checking ``lcu_min``.
-    :param verify_commands: check each command with the exact swept collision.
+    :param verify_commands: check commands with the exact swept collision.
+    :param check_below: verify only while the estimated LCU is below this (and always
+        while recovering); above it the safety factor of (6.24) alone covers the risk.
     :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
         from the env's sensor-noise bounds (``e_p + l_c e_theta``).
     """
@@ -95,6 +97,7 @@ class RobustFollowerParams:
     leg_periods: int = 4
     recovery_cycles: int = 2
     verify_commands: bool = True
+    check_below: float = 1.0
     sensing_margin: float | None = None
 
     def __post_init__(self) -> None:
@@ -155,7 +158,8 @@ class RobustFollower(ClassicalAgent):
             if margin is None:
                 dx, dy, dth = getattr(self.env, "sensor_noise", (0.0, 0.0, 0.0))
                 margin = math.hypot(dx, dy) + self.robot.characteristic_length * dth
-            self._check = CommandCheck(self.robot, ws, self.params.cu_robot, margin, self.T)
+            wall = float(getattr(self.env, "margin", 0.0))
+            self._check = CommandCheck(self.robot, ws, self.params.cu_robot, margin, self.T, wall_margin=wall)
             self._workspace = ws
         return self._check
 
@@ -200,9 +204,11 @@ class RobustFollower(ClassicalAgent):
         return v, kappa * v
 
     def _turn(self, q: NDArray[np.float64], y_e: float) -> tuple[float, float] | None:
-        """Algorithm 6.1 (1): turn in place toward ``theta_m``; then pick ``R_temp`` (2)."""
-        _, self._theta_m = self.field.max_over_theta(q[:2], direction=self.direction)
-        err = float(wrap_angle(self._theta_m - q[2]))
+        """Algorithm 6.1 (1): turn in place toward ``theta_m`` (found when the turn starts);
+        then pick ``R_temp`` (2)."""
+        if self._periods == 0:
+            self._theta_m = self._best_heading(q)
+        err = wrap(self._theta_m - q[2])
         self._periods += 1
         if abs(err) > self.params.turn_tolerance and self._periods <= self.params.max_turn_periods:
             return 0.0, err / self.T
@@ -210,6 +216,15 @@ class RobustFollower(ClassicalAgent):
         self.mode = Mode.STABILIZING
         self._periods = 0
         return None
+
+    def _best_heading(self, q: NDArray[np.float64]) -> float:
+        """``theta_m``: the heading of maximum estimated LCU at the current position, among
+        headings within ``pi/2`` of the path tangent (the seed searches all headings; the
+        window keeps recovery from turning a long robot around)."""
+        theta_r = float(self.scenario.path.heading(self._s_hint))
+        headings = theta_r + np.linspace(-0.5 * np.pi, 0.5 * np.pi, 65)
+        poses = np.column_stack([np.full(65, q[0]), np.full(65, q[1]), headings])
+        return wrap(float(headings[np.argmax(self.field(poses, direction=self.direction))]))
 
     def _temporary_target(self, q: NDArray[np.float64], y_e: float) -> NDArray[np.float64]:
         """``R_temp`` by the gradient (6.25) or geometrically (6.26)."""
@@ -238,7 +253,7 @@ class RobustFollower(ClassicalAgent):
         sign = self.direction if leg % 2 == 0 else -self.direction
         c, s = math.cos(self._theta_m), math.sin(self._theta_m)
         y_l = -(q[0] - self.target[0]) * s + (q[1] - self.target[1]) * c
-        th_l = float(wrap_angle(q[2] - self._theta_m))
+        th_l = wrap(q[2] - self._theta_m)
         kappa = commanded_curvature(y_l, th_l, 0.0, sign, p.k1_recov, p.k2_recov, p.l_c)
         v = self._speed(q, kappa, sign)
         return v, kappa * v
@@ -250,7 +265,8 @@ class RobustFollower(ClassicalAgent):
             return limit_command(a, b, self._v, self._w, self.robot, self.T)
 
         command = clip(v, w)
-        if not self.params.verify_commands:
+        p = self.params
+        if not p.verify_commands or (self.mode is Mode.FOLLOWING and self.lcu >= p.check_below):
             return command
         brake = clip(0.0, 0.0)
         candidates = [command, clip(0.5 * command[0], 0.5 * command[1]), clip(0.0, command[1]), brake]

@@ -136,20 +136,23 @@ class Robot:
         y = q[..., 1, None] + s[..., None] * vx + c[..., None] * vy
         return np.stack([x, y], axis=-1)
 
+    @property
+    def offset_directions(self) -> NDArray[np.float64]:
+        """``(M, 2)``: vertex ``i`` of the polygon grown by ``m`` is ``vertices[i] + m d_i``
+        (the offset lines of the two edges at a vertex meet there)."""
+        edges = np.roll(self.vertices, -1, axis=0) - self.vertices
+        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+        normals /= np.hypot(normals[:, 0], normals[:, 1])[:, None]
+        n_prev = np.roll(normals, 1, axis=0)  # vertex i joins edges i-1 and i
+        return (n_prev + normals) / (1.0 + np.einsum("ij,ij->i", n_prev, normals))[:, None]
+
     def inflated(self, margin: float) -> Robot:
         """The polygon with every edge pushed outward by ``margin`` [unit] (same wheelbase
         and limits). It contains every point within ``margin`` of this robot, so a check
         with it covers a pose error of ``e_p + l_c e_theta <= margin``."""
         if not (np.isfinite(margin) and margin >= 0):
             raise ValueError(f"margin must be finite and non-negative, got {margin}")
-        verts = self.vertices
-        edges = np.roll(verts, -1, axis=0) - verts
-        normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-        normals /= np.hypot(normals[:, 0], normals[:, 1])[:, None]
-        # vertex i joins edges i-1 and i; the offset lines meet at v + margin (n_a + n_b)/(1 + n_a.n_b)
-        n_prev, n_next = np.roll(normals, 1, axis=0), normals
-        cos = np.einsum("ij,ij->i", n_prev, n_next)
-        grown = verts + margin * (n_prev + n_next) / (1.0 + cos)[:, None]
+        grown = self.vertices + margin * self.offset_directions
         return Robot(grown, self.wheelbase, self.v_max, self.w_max, self.a_max, self.alpha_max)
 
     def to_dict(self) -> dict:

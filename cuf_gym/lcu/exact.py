@@ -24,7 +24,7 @@ from ..geometry.collision import as_configs
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 
-__all__ = ["DEFAULT_N_SIDE", "box_is_safe", "exact_ccu", "exact_lcu"]
+__all__ = ["DEFAULT_N_SIDE", "box_is_safe", "box_params", "exact_ccu", "exact_lcu"]
 
 #: Controls sampled per side of the perturbation box. Doubling it to 64 changes no value
 #: of the test suite by more than 1 % (``tests/test_lcu_exact.py::test_density``).
@@ -32,7 +32,8 @@ DEFAULT_N_SIDE = 32
 
 
 @lru_cache(maxsize=8)
-def _params(n_side: int) -> NDArray[np.float64]:
+def box_params(n_side: int) -> NDArray[np.float64]:
+    """Perimeter parameters of the ``4 n_side`` sampled box-boundary controls (cached)."""
     return _kernels.box_params(n_side)
 
 
@@ -81,7 +82,7 @@ def exact_ccu(
         robot.wheelbase,
         float(u_max),
         float(tol),
-        _params(int(n_side)),
+        box_params(int(n_side)),
     )
     return float(out[0]) if single else out
 
@@ -134,6 +135,6 @@ def box_is_safe(
             float(u),
             float(T),
             robot.wheelbase,
-            _params(int(n_side)),
+            box_params(int(n_side)),
         )
     )
