@@ -1,13 +1,23 @@
-"""Verification of one control command against the exact swept collision.
+"""Verification of a control command against the exact swept collision.
 
 A command ``(v, w)`` held for one period is safe for a robot whose wheel speeds may be off
 by a fraction ``cu_robot`` when the CCU of the command is at least ``cu_robot``
-(Proposition 4.1 for one period). The pose is only known to within the sensing error,
-so the check uses the robot polygon grown by the sensing margin (every body point of the
-true robot lies within ``e_p + l_c e_theta`` of the sensed one), shrunk to 90 % of the
-sensed clearance where the walls are closer than that (a sensed pose that close to a wall
-cannot be told apart from a colliding one; the check then covers what it can), plus the
-simulator's collision margin (walls of the environments are capsules of that radius).
+(Proposition 4.1 for one period). Under acceleration limits that is not enough: the next
+period must again have a safe command, and the robot cannot stop at once. So a command is
+accepted only if it **and the hardest braking after it, down to a stop**, are safe:
+
+* the pose is only known to within the sensing error, so the robot polygon is grown by
+  the sensing margin (every body point of the true robot lies within
+  ``e_p + l_c e_theta`` of the sensed one), shrunk to 90 % of the sensed clearance where
+  the walls are closer than that (such a pose cannot be told apart from a colliding one;
+  the check then covers what it can), plus the simulator's collision margin;
+* each later braking period starts from the nominal predicted pose, with the polygon
+  grown further by the deviation that the wheel-speed errors of the earlier periods can
+  have caused (heading ``cu (|v_r| + |v_l|) T / B`` per period, position
+  ``cu max(|v_r|, |v_l|) T`` plus the heading error times the distance travelled).
+
+Whoever follows an accepted command and then brakes whenever no new command is accepted
+never collides, up to the sampling of the perturbation box and the sensing bound.
 """
 
 from __future__ import annotations
@@ -17,14 +27,14 @@ from collections.abc import Iterable
 from numpy.typing import ArrayLike
 
 from cuf_gym import Robot, Workspace
-from cuf_gym.geometry import _kernels, clearance
+from cuf_gym.geometry import _kernels, arc_pose, clearance, limit_command
 from cuf_gym.lcu.exact import box_params
 
 __all__ = ["CommandCheck"]
 
 
 class CommandCheck:
-    """Picks the first command of a list that is verified safe for one period.
+    """Picks the first command of a list that is verified safe, braking included.
 
     :param robot: the robot.
     :param workspace: the walls.
@@ -32,9 +42,10 @@ class CommandCheck:
     :param sensing_margin: bound of the sensed-pose error seen as a displacement of body
         points [unit].
     :param T: control period [s].
-    :param n_side: box-boundary samples per side (fewer than the reference CCU's: the check
-        runs every period).
+    :param n_side: box-boundary samples per side.
     :param wall_margin: distance to a wall that already counts as collision [unit].
+    :param max_periods: longest braking sequence checked; a command that needs more to
+        stop is rejected.
     """
 
     def __init__(
@@ -46,6 +57,7 @@ class CommandCheck:
         T: float,
         n_side: int = 8,
         wall_margin: float = 0.0,
+        max_periods: int = 12,
     ) -> None:
         self.robot = robot
         self.workspace = workspace
@@ -53,26 +65,68 @@ class CommandCheck:
         self.sensing_margin = float(sensing_margin)
         self.T = float(T)
         self.wall_margin = float(wall_margin)
+        self.max_periods = int(max_periods)
         self._dirs = robot.offset_directions
         self._params = box_params(int(n_side))
+        self._lc = robot.characteristic_length
+
+    def _period_safe(self, x: float, y: float, th: float, v: float, w: float, margin: float) -> bool:
+        b = self.robot.wheelbase
+        verts = self.robot.vertices + margin * self._dirs
+        return bool(
+            _kernels.box_safe_one(
+                verts, self.workspace.segments, x, y, th, v + 0.5 * b * w, v - 0.5 * b * w,
+                self.cu_robot, self.T, b, self._params,
+            )
+        )  # fmt: skip
+
+    def is_safe(self, pose: ArrayLike, v: float, w: float, margin: float | None = None) -> bool:
+        """``(v, w)`` then the hardest braking to a stop are safe from the sensed ``pose``;
+        ``margin`` overrides the first period's growth of the robot [unit]."""
+        x, y, th = (float(c) for c in pose)
+        if margin is None:
+            margin = self.first_margin((x, y, th))
+        r, T, cu, b = self.robot, self.T, self.cu_robot, self.robot.wheelbase
+        e_p = e_th = 0.0
+        for _ in range(self.max_periods):
+            if not self._period_safe(x, y, th, v, w, margin + e_p + self._lc * e_th):
+                return False
+            if v == 0.0 and w == 0.0:
+                return True
+            v_r, v_l = abs(v + 0.5 * b * w), abs(v - 0.5 * b * w)
+            e_p += cu * max(v_r, v_l) * T + e_th * abs(v) * T
+            e_th += cu * (v_r + v_l) * T / b
+            x, y, th = arc_pose(x, y, th, v, w, T)
+            v, w = limit_command(0.0, 0.0, v, w, r, T)
+        return False
+
+    def braking_poses(self, pose: ArrayLike, v: float, w: float) -> list[tuple[float, float, float]]:
+        """Nominal poses at the start of each period of ``(v, w)`` followed by the hardest
+        braking, up to the stop (at most ``max_periods``)."""
+        x, y, th = (float(c) for c in pose)
+        poses = [(x, y, th)]
+        for _ in range(self.max_periods):
+            if v == 0.0 and w == 0.0:
+                break
+            x, y, th = arc_pose(x, y, th, v, w, self.T)
+            poses.append((x, y, th))
+            v, w = limit_command(0.0, 0.0, v, w, self.robot, self.T)
+        return poses
+
+    def first_margin(self, pose: ArrayLike) -> float:
+        """Growth of the robot for the first period at the sensed ``pose`` [unit]."""
+        margin = self.sensing_margin
+        if margin > 0:
+            gap = clearance(self.robot, self.workspace, pose) - self.wall_margin
+            margin = max(0.0, min(margin, 0.9 * gap))
+        return margin + self.wall_margin
 
     def first_safe(
         self, pose: ArrayLike, candidates: Iterable[tuple[float, float]]
     ) -> tuple[float, float] | None:
-        """The first ``(v, w)`` of ``candidates`` whose whole perturbation box keeps the
-        grown robot free for ``T``, else ``None``."""
-        x, y, th = (float(c) for c in pose)
-        margin = self.sensing_margin
-        if margin > 0:
-            gap = clearance(self.robot, self.workspace, (x, y, th)) - self.wall_margin
-            margin = max(0.0, min(margin, 0.9 * gap))
-        margin += self.wall_margin
-        verts = self.robot.vertices + margin * self._dirs
-        b = self.robot.wheelbase
+        """The first ``(v, w)`` of ``candidates`` that :meth:`is_safe`, else ``None``."""
+        margin = self.first_margin(pose)
         for v, w in candidates:
-            v_r, v_l = v + 0.5 * b * w, v - 0.5 * b * w
-            if _kernels.box_safe_one(
-                verts, self.workspace.segments, x, y, th, v_r, v_l, self.cu_robot, self.T, b, self._params
-            ):
+            if self.is_safe(pose, v, w, margin):
                 return v, w
         return None

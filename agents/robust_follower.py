@@ -12,11 +12,13 @@ Every period:
 4. otherwise command the curvature of ``w = w_R + w_e`` (6.4), (6.6) at the safe speed
    (6.19)-(6.24), within the velocity and acceleration limits.
 
-Addition to the seed (``verify_commands``, on by default): before a command is sent it is
-checked with the exact swept collision of its whole perturbation box (``cu_robot``) and a
-robot grown by the sensing error (:class:`agents.command_check.CommandCheck`); an unsafe
-command is replaced by the nearest verified slower one within the acceleration limits,
-or by the hardest braking. The seed's controller relies on the safety factor alone.
+Additions to the seed (both on by default). ``lookahead``: the speed also respects the
+safe speeds of the poses the robot may reach within its braking distance.
+``verify_commands``: before a command is sent it is checked with the exact swept
+collision of its whole perturbation box (``cu_robot``) and a robot grown by the sensing
+error (:class:`agents.command_check.CommandCheck`); an unsafe command is replaced by the
+nearest verified slower one within the acceleration limits, or by the hardest braking.
+The seed's controller relies on the safety factor alone.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from cuf_gym.geometry import limit_command, wrap
+from cuf_gym.geometry import integrate_arc, limit_command, wrap
 
 from .base import ClassicalAgent
 from .command_check import CommandCheck
@@ -71,9 +73,11 @@ class RobustFollowerParams:
     :param max_turn_periods: a turn that does not converge ends after this many periods.
     :param leg_periods: periods of each forward or backward leg while stabilizing.
     :param recovery_cycles: forward-backward cycles before re-checking ``lcu_min``.
+    :param lookahead: distance ahead on the path whose safe speeds bound the speed through
+        the braking distance [unit] (0: the seed's rule at the current pose only).
     :param verify_commands: check commands with the exact swept collision.
-    :param check_below: verify only while the estimated LCU is below this (and always
-        while recovering); above it the safety factor of (6.24) alone covers the risk.
+    :param check_below: skip the exact check when the estimated LCU stays above this at
+        every pose of the command followed by braking to a stop (far from the walls).
     :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
         from the env's sensor-noise bounds (``e_p + l_c e_theta``).
     """
@@ -96,6 +100,7 @@ class RobustFollowerParams:
     max_turn_periods: int = 40
     leg_periods: int = 4
     recovery_cycles: int = 2
+    lookahead: float = 6.0
     verify_commands: bool = True
     check_below: float = 1.0
     sensing_margin: float | None = None
@@ -172,7 +177,7 @@ class RobustFollower(ClassicalAgent):
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
             if self.mode is Mode.FOLLOWING:
-                command = self._follow(y_e, theta_e, kappa_r)
+                command = self._follow(q, y_e, theta_e, kappa_r)
             elif self.mode is Mode.TURNING:
                 command = self._turn(q, y_e)
             else:
@@ -190,7 +195,9 @@ class RobustFollower(ClassicalAgent):
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
         return sign * safe_speed(lcu, lcu_req, p.V, p.safety_factor)
 
-    def _follow(self, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
+    def _follow(
+        self, q: NDArray[np.float64], y_e: float, theta_e: float, kappa_r: float
+    ) -> tuple[float, float] | None:
         """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24)."""
         p = self.params
         if self.lcu < p.lcu_min:
@@ -200,8 +207,47 @@ class RobustFollower(ClassicalAgent):
             return None
         kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        v = self.direction * safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
-        return v, kappa * v
+        speed = safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
+        if p.lookahead > 0:
+            speed = min(speed, self._braking_speed(q, y_e, kappa))
+        v = self.direction * speed
+        w_ref = kappa_r * v * math.cos(theta_e) / max(1.0 - kappa_r * y_e, 1e-6)
+        # heading error at which (6.6) asks for w_e = 0: what the turn must stop at
+        settle = -self.direction * (p.k1 / (p.k2 * p.l_c)) * math.atan(y_e / p.l_c)
+        w_e = self._stoppable(kappa * v - w_ref, theta_e - settle)
+        return v, w_ref + w_e
+
+    def _stoppable(self, rate: float, error: float) -> float:
+        """Limit a turn ``rate`` [rad/s] that reduces a heading ``error`` [rad] so that the
+        angular acceleration limit can still stop it at zero error (``|w| <=
+        sqrt(2 alpha_max |error|)``): the law (6.6) assumes instant turn rates, and a long
+        robot overshooting its heading sweeps its nose into the walls."""
+        if rate * error >= 0.0:  # turning away from zero error: nothing to stop
+            return rate
+        cap = math.sqrt(2.0 * self.robot.alpha_max * abs(error))
+        return max(-cap, min(cap, rate))
+
+    def _braking_speed(self, q: NDArray[np.float64], y_e: float, kappa: float) -> float:
+        """Fastest speed [unit/s] from which the robot can still slow, within ``a_max``, to
+        the safe speed (6.24) of every pose it may reach within ``lookahead`` units: along
+        the path at the current lateral offset, and along the arc of the commanded
+        curvature from the current pose (which carries the heading error). The seed's
+        (6.24) looks at the current pose only, which a long robot under acceleration limits
+        cannot obey where the LCU falls within a few periods."""
+        p, path, d = self.params, self.scenario.path, self.direction
+        step = self.robot.v_max * self.T
+        dist = step * np.arange(1, int(p.lookahead / step) + 1)
+        s = np.clip(self._s_hint + d * dist, 0.0, path.length)
+        heading = path.heading(s)
+        on_path = np.column_stack(
+            [path.point(s) + y_e * np.column_stack([-np.sin(heading), np.cos(heading)]), heading]
+        )
+        on_arc = integrate_arc(q, float(d), kappa * d, dist)
+        poses = np.concatenate([on_path, on_arc])
+        lcu = self.field(poses, direction=d)
+        req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
+        v_safe = np.minimum(p.V, p.V * lcu / (p.safety_factor * req))
+        return float(np.min(np.sqrt(v_safe**2 + 2.0 * self.robot.a_max * np.concatenate([dist, dist]))))
 
     def _turn(self, q: NDArray[np.float64], y_e: float) -> tuple[float, float] | None:
         """Algorithm 6.1 (1): turn in place toward ``theta_m`` (found when the turn starts);
@@ -211,7 +257,7 @@ class RobustFollower(ClassicalAgent):
         err = wrap(self._theta_m - q[2])
         self._periods += 1
         if abs(err) > self.params.turn_tolerance and self._periods <= self.params.max_turn_periods:
-            return 0.0, err / self.T
+            return 0.0, self._stoppable(err / self.T, -err)
         self.target = self._temporary_target(q, y_e)
         self.mode = Mode.STABILIZING
         self._periods = 0
@@ -258,19 +304,39 @@ class RobustFollower(ClassicalAgent):
         v = self._speed(q, kappa, sign)
         return v, kappa * v
 
+    def _keep_curvature(self, v: float, w: float) -> tuple[float, float]:
+        """Slow down when the angular acceleration limit cannot deliver ``w`` this period,
+        so that the commanded curvature ``w / v`` (what the law (6.6) prescribes) is still
+        followed: a long robot that keeps its speed while its turn rate lags overshoots."""
+        if abs(v) < 1e-9:
+            return v, w
+        r, dw = self.robot, self.robot.alpha_max * self.T
+        lo, hi = max(-r.w_max, self._w - dw), min(r.w_max, self._w + dw)
+        if lo <= w <= hi:
+            return v, w
+        w_ok = min(max(w, lo), hi)
+        kappa = w / v
+        if w_ok * w <= 0:  # cannot even turn the right way: go as slow as possible
+            return 0.0, w_ok
+        return w_ok / kappa, w_ok
+
     def _limit(self, v: float, w: float, q: NDArray[np.float64]) -> tuple[float, float]:
         """Velocity and acceleration limits, then (optionally) the command check."""
 
         def clip(a: float, b: float) -> tuple[float, float]:
             return limit_command(a, b, self._v, self._w, self.robot, self.T)
 
-        command = clip(v, w)
+        command = clip(*self._keep_curvature(v, w))
         p = self.params
-        if not p.verify_commands or (self.mode is Mode.FOLLOWING and self.lcu >= p.check_below):
+        if not p.verify_commands:
             return command
+        check = self._checker()
+        ahead = np.array(check.braking_poses(q, *command))
+        if np.min(self.field(ahead, direction=1 if command[0] >= 0 else -1)) >= p.check_below:
+            return command  # far from every wall all the way to a stop
         brake = clip(0.0, 0.0)
         candidates = [command, clip(0.5 * command[0], 0.5 * command[1]), clip(0.0, command[1]), brake]
-        safe = self._checker().first_safe(q, candidates)
+        safe = check.first_safe(q, candidates)
         if safe is None:
             self.unverified_steps += 1
             return brake
