@@ -9,8 +9,8 @@ accepted only if it **and the hardest braking after it, down to a stop**, are sa
 * the pose is only known to within the sensing error, so the robot polygon is grown by
   the sensing margin (every body point of the true robot lies within
   ``e_p + l_c e_theta`` of the sensed one), shrunk to 90 % of the sensed clearance where
-  the walls are closer than that (such a pose cannot be told apart from a colliding one;
-  the check then covers what it can), plus the simulator's collision margin;
+  the walls are closer than that unless ``strict`` (such a pose cannot be told apart from a
+  colliding one), plus the simulator's collision margin;
 * each later braking period starts from the nominal predicted pose, with the polygon
   grown further by the deviation that the wheel-speed errors of the earlier periods can
   have caused (heading ``cu (|v_r| + |v_l|) T / B`` per period, position
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from cuf_gym import Robot, Workspace
@@ -46,6 +47,10 @@ class CommandCheck:
     :param wall_margin: distance to a wall that already counts as collision [unit].
     :param max_periods: longest braking sequence checked; a command that needs more to
         stop is rejected.
+    :param strict: always grow the robot by the whole sensing margin. Then no motion is
+        accepted while the sensed robot is closer to a wall than that margin (the robot
+        waits); otherwise the margin shrinks to 90 % of the sensed clearance there, which
+        lets it move away from the wall but no longer covers the whole sensing error.
     """
 
     def __init__(
@@ -58,6 +63,7 @@ class CommandCheck:
         n_side: int = 8,
         wall_margin: float = 0.0,
         max_periods: int = 12,
+        strict: bool = True,
     ) -> None:
         self.robot = robot
         self.workspace = workspace
@@ -66,19 +72,10 @@ class CommandCheck:
         self.T = float(T)
         self.wall_margin = float(wall_margin)
         self.max_periods = int(max_periods)
+        self.strict = bool(strict)
         self._dirs = robot.offset_directions
         self._params = box_params(int(n_side))
-        self._lc = robot.characteristic_length
-
-    def _period_safe(self, x: float, y: float, th: float, v: float, w: float, margin: float) -> bool:
-        b = self.robot.wheelbase
-        verts = self.robot.vertices + margin * self._dirs
-        return bool(
-            _kernels.box_safe_one(
-                verts, self.workspace.segments, x, y, th, v + 0.5 * b * w, v - 0.5 * b * w,
-                self.cu_robot, self.T, b, self._params,
-            )
-        )  # fmt: skip
+        self._limits = np.array([robot.a_max, robot.alpha_max, robot.v_max, robot.w_max])
 
     def is_safe(self, pose: ArrayLike, v: float, w: float, margin: float | None = None) -> bool:
         """``(v, w)`` then the hardest braking to a stop are safe from the sensed ``pose``;
@@ -86,19 +83,13 @@ class CommandCheck:
         x, y, th = (float(c) for c in pose)
         if margin is None:
             margin = self.first_margin((x, y, th))
-        r, T, cu, b = self.robot, self.T, self.cu_robot, self.robot.wheelbase
-        e_p = e_th = 0.0
-        for _ in range(self.max_periods):
-            if not self._period_safe(x, y, th, v, w, margin + e_p + self._lc * e_th):
-                return False
-            if v == 0.0 and w == 0.0:
-                return True
-            v_r, v_l = abs(v + 0.5 * b * w), abs(v - 0.5 * b * w)
-            e_p += cu * max(v_r, v_l) * T + e_th * abs(v) * T
-            e_th += cu * (v_r + v_l) * T / b
-            x, y, th = arc_pose(x, y, th, v, w, T)
-            v, w = limit_command(0.0, 0.0, v, w, r, T)
-        return False
+        return bool(
+            _kernels.braking_safe(
+                self.robot.vertices, self._dirs, self.workspace.segments, x, y, th, float(v), float(w),
+                self.cu_robot, self.T, self.robot.wheelbase, self._params, margin, self._limits,
+                self.max_periods,
+            )
+        )  # fmt: skip
 
     def braking_poses(self, pose: ArrayLike, v: float, w: float) -> list[tuple[float, float, float]]:
         """Nominal poses at the start of each period of ``(v, w)`` followed by the hardest
@@ -116,7 +107,7 @@ class CommandCheck:
     def first_margin(self, pose: ArrayLike) -> float:
         """Growth of the robot for the first period at the sensed ``pose`` [unit]."""
         margin = self.sensing_margin
-        if margin > 0:
+        if margin > 0 and not self.strict:
             gap = clearance(self.robot, self.workspace, pose) - self.wall_margin
             margin = max(0.0, min(margin, 0.9 * gap))
         return margin + self.wall_margin

@@ -61,6 +61,8 @@ def required_lcu(kappa: float, wheelbase: float, cu_robot: float) -> float:
     """LCU needed to follow curvature ``kappa`` [1/unit] with control uncertainty
     ``cu_robot`` (6.21)-(6.23): ``(|kappa| B + 2 CU) / (2 + |kappa| B CU)``; equals ``CU``
     for a straight line and tends to ``1 / CU`` as ``|kappa|`` grows."""
+    if math.isinf(kappa):  # turning in place
+        return 1.0 / cu_robot if cu_robot > 0 else math.inf
     kb = abs(kappa) * wheelbase
     return (kb + 2.0 * cu_robot) / (2.0 + kb * cu_robot)
 
@@ -72,4 +74,6 @@ def safe_speed(lcu: float, lcu_required: float, V: float, safety_factor: float) 
     so running at this speed gives the robot about ``SF`` times the required LCU."""
     if lcu <= 0.0:
         return 0.0
+    if lcu_required <= 0.0:  # a robot without control uncertainty
+        return V
     return min(V, V * lcu / (safety_factor * lcu_required))

@@ -76,8 +76,9 @@ class RobustFollowerParams:
     :param lookahead: distance ahead on the path whose safe speeds bound the speed through
         the braking distance [unit] (0: the seed's rule at the current pose only).
     :param verify_commands: check commands with the exact swept collision.
-    :param check_below: skip the exact check when the estimated LCU stays above this at
-        every pose of the command followed by braking to a stop (far from the walls).
+    :param check_below: skip the exact check when the estimated LCU stays above this (and
+        above ``SF`` times the LCU its curvature requires, (6.23)) at every pose of the
+        command followed by braking to a stop: far from the walls, nearly straight.
     :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
         from the env's sensor-noise bounds (``e_p + l_c e_theta``).
     """
@@ -235,7 +236,7 @@ class RobustFollower(ClassicalAgent):
         (6.24) looks at the current pose only, which a long robot under acceleration limits
         cannot obey where the LCU falls within a few periods."""
         p, path, d = self.params, self.scenario.path, self.direction
-        step = self.robot.v_max * self.T
+        step = 2.0 * self.robot.v_max * self.T
         dist = step * np.arange(1, int(p.lookahead / step) + 1)
         s = np.clip(self._s_hint + d * dist, 0.0, path.length)
         heading = path.heading(s)
@@ -332,8 +333,11 @@ class RobustFollower(ClassicalAgent):
             return command
         check = self._checker()
         ahead = np.array(check.braking_poses(q, *command))
-        if np.min(self.field(ahead, direction=1 if command[0] >= 0 else -1)) >= p.check_below:
-            return command  # far from every wall all the way to a stop
+        lcu_ahead = float(np.min(self.field(ahead, direction=1 if command[0] >= 0 else -1)))
+        kappa = command[1] / command[0] if command[0] != 0.0 else math.inf
+        lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
+        if lcu_ahead >= max(p.check_below, p.safety_factor * lcu_req):
+            return command  # a nearly straight motion far from every wall, all the way to a stop
         brake = clip(0.0, 0.0)
         candidates = [command, clip(0.5 * command[0], 0.5 * command[1]), clip(0.0, command[1]), brake]
         safe = check.first_safe(q, candidates)

@@ -68,7 +68,7 @@ def test_k2_from_sensing_reproduces_the_seed_choice():
 
 @pytest.mark.parametrize(
     ("kappa", "expected"),
-    [(0.0, 0.2), (1.0 / 3.0, 1.4 / 2.2), (-1.0 / 3.0, 1.4 / 2.2), (1e9, 5.0)],
+    [(0.0, 0.2), (1.0 / 3.0, 1.4 / 2.2), (-1.0 / 3.0, 1.4 / 2.2), (1e9, 5.0), (float("inf"), 5.0)],
 )
 def test_required_lcu_hand_values(kappa, expected):
     assert required_lcu(kappa, 3.0, 0.2) == pytest.approx(expected, rel=1e-6)
@@ -92,3 +92,4 @@ def test_safe_speed_hand_values():
     assert safe_speed(0.2, 0.2, 1.0, 1.5) == pytest.approx(1 / 1.5)
     assert safe_speed(0.1, 0.63636, 0.8, 1.5) == pytest.approx(0.8 * 0.1 / (1.5 * 0.63636))
     assert safe_speed(0.0, 0.2, 1.0, 1.5) == 0.0
+    assert safe_speed(0.3, 0.0, 0.8, 1.5) == 0.8  # no control uncertainty: nothing to slow for

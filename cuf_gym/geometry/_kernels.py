@@ -429,3 +429,57 @@ def clearance_one(verts, segs, x, y, th) -> float:
             best = min(best, point_seg_dist(ax, ay, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
             best = min(best, point_seg_dist(bx, by, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
     return best
+
+
+@njit(cache=True)
+def arc_step(x, y, th, v, w, t):
+    """Pose after ``(v, w)`` held for ``t`` from ``(x, y, th)``: the chord ``v t sinc(w t / 2)``
+    along ``th + w t / 2`` (the closed form of :func:`cuf_gym.geometry.integrate_arc`)."""
+    half = 0.5 * w * t
+    arg = math.pi * (half / math.pi) if half != 0.0 else math.pi * 1.0e-20
+    chord = v * t * (math.sin(arg) / arg)
+    mid = th + half
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), th + 2.0 * half
+
+
+@njit(cache=True)
+def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods) -> bool:
+    """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
+    (plus the deviation that wheel-speed errors up to ``cu`` can accumulate) free of the
+    segments: the first period with its whole perturbation box (:func:`box_safe_one`), the
+    braking periods as nominal sweeps of the robot grown by all deviations.
+    ``limits`` = ``(a_max, alpha_max, v_max, w_max)``; ``dirs`` are the polygon's offset
+    directions. See :class:`agents.command_check.CommandCheck`."""
+    lc = 0.0
+    for i in range(verts.shape[0]):
+        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
+    grown = np.empty_like(verts)
+    e_p = 0.0
+    e_th = 0.0
+    dv = limits[0] * T
+    dw = limits[1] * T
+    for k in range(max_periods):
+        vr = v + 0.5 * B * w
+        vl = v - 0.5 * B * w
+        # deviation that this period's wheel errors can add by its end
+        d_p = cu * max(abs(vr), abs(vl)) * T + e_th * abs(v) * T
+        d_th = cu * (abs(vr) + abs(vl)) * T / B
+        # first period: the exact perturbation box; later ones: the nominal sweep of a robot
+        # grown by every deviation up to the period's end (cheaper, conservative)
+        m = margin + e_p + lc * e_th if k == 0 else margin + e_p + d_p + lc * (e_th + d_th)
+        for i in range(verts.shape[0]):
+            grown[i, 0] = verts[i, 0] + m * dirs[i, 0]
+            grown[i, 1] = verts[i, 1] + m * dirs[i, 1]
+        if k == 0:
+            if not box_safe_one(grown, segs, x, y, th, vr, vl, cu, T, B, params):
+                return False
+        elif swept_collides_one(grown, segs, x, y, th, v, w, T):
+            return False
+        if v == 0.0 and w == 0.0:
+            return True
+        e_p += d_p
+        e_th += d_th
+        x, y, th = arc_step(x, y, th, v, w, T)
+        v = min(max(0.0, v - dv, -limits[2]), v + dv, limits[2])
+        w = min(max(0.0, w - dw, -limits[3]), w + dw, limits[3])
+    return False

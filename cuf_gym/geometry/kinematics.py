@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _kernels
 from .robot import Robot
 
 __all__ = ["arc_pose", "integrate_arc", "limit_command", "vw_to_wheels", "wheels_to_vw", "wrap", "wrap_angle"]
@@ -63,15 +64,10 @@ def integrate_arc(q: ArrayLike, v: ArrayLike, w: ArrayLike, t: ArrayLike) -> NDA
 
 
 def arc_pose(x: float, y: float, theta: float, v: float, w: float, t: float) -> tuple[float, float, float]:
-    """Scalar twin of :func:`integrate_arc` on Python floats (for per-substep loops):
-    the same operations (chord ``v t sinc(w t / 2)`` along ``theta + w t / 2``, NumPy's
-    ``sinc`` convention), bit-identical results without array overhead. Heading not wrapped.
-    """
-    half = 0.5 * w * t
-    arg = math.pi * (half / math.pi) if half != 0.0 else math.pi * 1.0e-20
-    chord = v * t * (math.sin(arg) / arg)
-    mid = theta + half
-    return x + chord * math.cos(mid), y + chord * math.sin(mid), theta + 2.0 * half
+    """Scalar twin of :func:`integrate_arc` for per-substep loops: the same operations
+    (chord ``v t sinc(w t / 2)`` along ``theta + w t / 2``, NumPy's ``sinc`` convention) on
+    floats, compiled. Heading not wrapped."""
+    return _kernels.arc_step(float(x), float(y), float(theta), float(v), float(w), float(t))
 
 
 def limit_command(
