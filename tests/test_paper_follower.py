@@ -1,0 +1,60 @@
+"""Smoke test of ``benchmarks/paper/follower.py``: one short case, every output written."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "paper" / "follower.py"
+
+
+def load_script():
+    """The script as a module (registered, as dataclasses need, under a private name)."""
+    name = "_paper_follower_script"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, SCRIPT)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+def test_follower_benchmark_smoke(tmp_path: Path) -> None:
+    follower = load_script()
+    json_path = tmp_path / "results.json"
+    payload = follower.main(
+        [
+            "--cases",
+            "sim2",
+            "--max-time",
+            "3",
+            "--seed",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--json",
+            str(json_path),
+        ]
+    )
+    assert (tmp_path / "follower_sim2.png").stat().st_size > 10_000
+    table = (tmp_path / "follower_table.md").read_text()
+    assert "| sim2 | RobustFollower |" in table and "ConventionalFollower" in table
+    saved = json.loads(json_path.read_text())
+    assert saved["benchmark"] == "paper_follower" and "environment" in saved
+    case = saved["cases"]["sim2"]
+    assert set(payload["cases"]) == {"sim2"}
+    assert case["robust"]["time"] <= 3.0 + 1e-9
+    assert case["setup"]["start_pose"] == [-17.0, 8.0, -0.2]
+    # the seed's settling time (35 s) lies past this short run: no steady-state bounds
+    assert case["robust"]["steady_from"] == 35.0 and case["robust"]["y_e_range"] is None
+
+
+def test_cases_match_the_seed() -> None:
+    cases = load_script().build_cases()
+    assert list(cases) == ["straight", "polynomial", "sim1", "sim2", "sim3", "sim4", "sim5"]
+    poly = cases["polynomial"]
+    assert poly.follower == {"l_c": 10.0, "k1": 20.0, "k2": 10.0} and poly.time_limit == 60.0
+    assert cases["sim4"].cu_robot == 0.4 and cases["sim4"].follower == {"cu_robot": 0.4}
+    assert cases["sim5"].follower == {"k2": 7.5, "k2_recov": 1.5}
