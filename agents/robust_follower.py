@@ -71,7 +71,9 @@ class RobustFollowerParams:
         ``k2`` is set by (6.16).
     :param turn_tolerance: heading error to ``theta_m`` that ends the turn [rad].
     :param max_turn_periods: a turn that does not converge ends after this many periods.
-    :param leg_periods: periods of each forward or backward leg while stabilizing.
+    :param leg_periods: periods of each forward or backward leg while stabilizing, counted
+        while the robot actually moves that way (under the acceleration limits a reversal
+        takes several periods).
     :param recovery_cycles: forward-backward cycles before re-checking ``lcu_min``.
     :param lookahead: distance ahead on the path whose safe speeds bound the speed through
         the braking distance [unit] (0: the seed's rule at the current pose only).
@@ -153,7 +155,7 @@ class RobustFollower(ClassicalAgent):
         self._s_hint: float | None = None
         self._v = 0.0
         self._w = 0.0
-        self._periods = 0
+        self._periods = self._moving = self._legs = 0
         self._check: CommandCheck | None = None
         self._workspace = None
 
@@ -261,7 +263,7 @@ class RobustFollower(ClassicalAgent):
             return 0.0, self._stoppable(err / self.T, -err)
         self.target = self._temporary_target(q, y_e)
         self.mode = Mode.STABILIZING
-        self._periods = 0
+        self._periods = self._moving = self._legs = 0
         return None
 
     def _best_heading(self, q: NDArray[np.float64]) -> float:
@@ -290,14 +292,19 @@ class RobustFollower(ClassicalAgent):
         forward and backward legs of ``leg_periods`` each, until ``lcu_max`` or the cycle
         budget; then back to following, or to step (1) while below ``lcu_min``."""
         p = self.params
-        leg = self._periods // p.leg_periods
+        leg = self._legs
         if self.lcu > p.lcu_max or leg >= 2 * p.recovery_cycles:
             self.target = None
             self._periods = 0
             self.mode = Mode.TURNING if self.lcu < p.lcu_min else Mode.FOLLOWING
             return None
-        self._periods += 1
         sign = self.direction if leg % 2 == 0 else -self.direction
+        # a leg counts the periods actually moving its way; one that cannot move ends too
+        self._periods += 1
+        self._moving += self._v * sign > 0.0
+        if self._moving >= p.leg_periods or self._periods >= 3 * p.leg_periods:
+            self._legs += 1
+            self._periods = self._moving = 0
         c, s = math.cos(self._theta_m), math.sin(self._theta_m)
         y_l = -(q[0] - self.target[0]) * s + (q[1] - self.target[1]) * c
         th_l = wrap(q[2] - self._theta_m)

@@ -1,0 +1,167 @@
+"""RobustFollower (Algorithm 6.2) and the baselines through the real environment loop."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cuf_gym  # noqa: F401  (registers the environments)
+from agents import (
+    ConventionalFollower,
+    Mode,
+    RegulatedPurePursuit,
+    RobustFollower,
+    SB3Agent,
+    run_episode,
+)
+from agents.command_check import CommandCheck
+from cuf_gym.geometry import swept_collides
+
+
+def make(scenario: str, **kw) -> gym.Env:
+    return gym.make("cuf_gym/PathFollowing-v0", scenario=scenario, **kw)
+
+
+def test_noise_free_straight_run_converges():
+    """From (y_e, theta_e) = (10, pi/2), no noise: the lateral error ends below 0.05.
+    Gains for a fast lateral mode (rate k1 / (k2 l_c^2) = 0.2 per unit of path)."""
+    env = make("straight", cu_robot=0.0, sensor_noise=0.0)
+    agent = RobustFollower(env, k1=10.0, k2=2.0, l_c=5.0, verify_commands=False)
+    ep = run_episode(env, agent, seed=0)
+    assert not ep.collided
+    assert abs(ep.infos[-1]["y_e"]) < 0.05
+    assert abs(ep.infos[0]["y_e"]) > 9.0
+
+
+class ScriptedField:
+    """A field whose LCU at single poses is ``values[k]`` (the test sets ``k`` each period);
+    batches (the heading search) peak at the heading of the last single pose, so a turn
+    toward ``theta_m`` ends at once."""
+
+    def __init__(self, values, u_max=10.0):
+        self.values = list(values)
+        self.u_max = u_max
+        self.k = 0
+        self.heading = 0.0
+
+    def __call__(self, q, direction=1):
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            self.heading = q[2]
+            return self.values[self.k]
+        return 5.0 - np.abs(np.angle(np.exp(1j * (q[:, 2] - self.heading))))
+
+    def gradient(self, q, direction=1):
+        return np.array([0.0, 1.0])
+
+
+class Scripted(RobustFollower):
+    script: ScriptedField
+
+    @property
+    def field(self):
+        return self.script
+
+
+def test_recovery_starts_below_lcu_min_and_ends_above_lcu_max():
+    env = make("general", cu_robot=0.0, sensor_noise=0.0)
+    agent = Scripted(env, verify_commands=False, lookahead=0.0, recovery_cycles=50)
+    lcu = [0.5, 0.5, 0.15] + [0.5] * 12 + [0.9, 1.05, 0.5]
+    agent.script = ScriptedField(lcu)
+    obs, _ = env.reset(seed=0, options={"start": "sim1"})
+    modes = []
+    for k in range(len(lcu)):
+        agent.script.k = k
+        obs, *_ = env.step(agent.act(obs))
+        modes.append(agent.mode)
+    assert modes[:2] == [Mode.FOLLOWING, Mode.FOLLOWING]
+    assert modes[2] is not Mode.FOLLOWING and agent.recovery_count == 1  # 0.15 < lcu_min
+    # between lcu_min and lcu_max recovery goes on, above lcu_max it ends
+    assert all(m is not Mode.FOLLOWING for m in modes[3:16])
+    assert modes[16] is Mode.FOLLOWING and modes[17] is Mode.FOLLOWING
+    assert agent.recovery_count == 1
+
+
+def test_stabilizing_legs_alternate_direction():
+    env = make("general", cu_robot=0.0, sensor_noise=0.0)
+    agent = Scripted(env, verify_commands=False, lookahead=0.0, leg_periods=3, recovery_cycles=50)
+    agent.script = ScriptedField([0.1] + [0.5] * 20)
+    obs, _ = env.reset(seed=0, options={"start": "sim1"})
+    signs = []
+    for k in range(21):
+        agent.script.k = k
+        obs, *_ = env.step(agent.act(obs))
+        if agent.mode is Mode.STABILIZING:
+            signs.append(np.sign(agent._v))
+    assert 1.0 in signs and -1.0 in signs
+
+
+@pytest.mark.parametrize("cu", [0.2, 0.4])
+def test_robust_follower_never_collides_from_a_start_near_the_walls(cu):
+    """sim2 starts with the rear corner half a unit from a wall (exact LCU 0.14)."""
+    env = make("general", cu_robot=cu)
+    for seed in range(3):
+        ep = run_episode(
+            env, RobustFollower(env, cu_robot=cu), seed=seed, options={"start": "sim2"}, max_steps=150
+        )
+        assert not ep.collided
+
+
+def test_conventional_follower_collides_where_the_robust_one_does_not():
+    env = make("general")
+    ep = run_episode(env, ConventionalFollower(env), seed=0, options={"start": "sim2"})
+    assert ep.collided  # the seed's point: a conventional follower hits the wall
+
+
+@pytest.mark.parametrize("agent_cls", [RobustFollower, ConventionalFollower])
+def test_followers_complete_sim1(agent_cls):
+    env = make("general")
+    ep = run_episode(env, agent_cls(env), seed=0, options={"start": "sim1"})
+    assert ep.reached and not ep.collided
+    assert np.all(np.abs(ep.actions) <= 1.0)
+
+
+def test_pure_pursuit_follows_the_path_on_passage90():
+    env = make("passage90")
+    ep = run_episode(env, RegulatedPurePursuit(env), seed=0)
+    assert ep.reached and not ep.collided
+    assert np.mean(np.abs(ep.series("y_e"))) < 1.0
+
+
+def test_accepted_commands_and_their_braking_are_exactly_free():
+    """What CommandCheck accepts from the true pose (no sensing error), held for one period
+    with the nominal wheel speeds, is collision-free under the exact sweep."""
+    env = make("general")
+    sc = env.unwrapped.scenario
+    check = CommandCheck(sc.robot, sc.workspace, 0.2, 0.0, 0.5)
+    rng = np.random.default_rng(0)
+    path_q = sc.path.sample_every(1.0)
+    accepted = 0
+    for q0 in path_q[rng.integers(0, len(path_q), 200)]:
+        q = q0 + rng.uniform([-2, -2, -0.3], [2, 2, 0.3])
+        v, w = rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3)
+        if check.is_safe(q, v, w):
+            accepted += 1
+            assert not swept_collides(sc.robot, sc.workspace, q, v, w, 0.5)
+    assert 10 < accepted < 200
+
+
+def test_sb3_policy_runs_through_the_same_loop():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    env = make("general")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, seed=0, device="cpu")
+    ep = run_episode(env, SB3Agent(model), seed=0, options={"start": "sim1"}, max_steps=20)
+    assert ep.steps > 0 and ep.actions.shape[1] == 2
+
+
+def test_bad_parameters():
+    env = make("general")
+    with pytest.raises(ValueError, match="lcu_min"):
+        RobustFollower(env, lcu_min=2.0)
+    with pytest.raises(ValueError, match="safety_factor"):
+        RobustFollower(env, safety_factor=1.0)
+    with pytest.raises(TypeError, match="not a cuf_gym environment"):
+        RobustFollower(gym.make("CartPole-v1"))
