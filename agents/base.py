@@ -20,7 +20,8 @@ take the robot's state only from the observation (the noisy, sensed pose), never
 from __future__ import annotations
 
 import abc
-from typing import Any
+from dataclasses import replace
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -45,12 +46,19 @@ class Agent(abc.ABC):
 
 class ClassicalAgent(Agent):
     """Base of the model-based agents: keeps the env's robot, scenario, estimated field and
-    control period, and converts ``(v, w)`` commands to actions.
+    control period, its parameters (a frozen dataclass ``Params`` with a ``direction``
+    field, overridden by keyword), converts ``(v, w)`` commands to actions, and resets the
+    episode state every path follower has: the direction of motion, the path-projection
+    hint and the last command.
 
     :param env: a ``cuf_gym`` environment (wrapped or not).
+    :param params: the agent's parameters (default ``Params()``).
+    :param overrides: fields of ``params`` to replace, e.g. ``k2=7.5``.
     """
 
-    def __init__(self, env: gym.Env) -> None:
+    Params: ClassVar[type]
+
+    def __init__(self, env: gym.Env, params: Any = None, **overrides: Any) -> None:
         base = env.unwrapped
         for attr in ("robot", "scenario", "field", "T", "decode_observation", "action_from_vw"):
             if not hasattr(base, attr):
@@ -58,6 +66,19 @@ class ClassicalAgent(Agent):
         self.env = base
         self.robot = base.robot
         self.T = float(base.T)
+        self.params = self._prepare(replace(params or self.Params(), **overrides))
+        self.reset()
+
+    def _prepare(self, params: Any) -> Any:
+        """Hook: derive parameters (e.g. a gain from others) once at construction."""
+        return params
+
+    def reset(self, seed: int | None = None) -> None:
+        d = self.params.direction
+        self.direction = d if d is not None else int(getattr(self.env, "direction", 1))
+        self._s_hint: float | None = None
+        self._v = 0.0
+        self._w = 0.0
 
     @property
     def scenario(self):

@@ -6,10 +6,9 @@ recovery. The same gains as :class:`agents.RobustFollower` (Table 6.1).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
@@ -39,19 +38,7 @@ class ConventionalFollower(ClassicalAgent):
 
     name = "ConventionalFollower"
 
-    def __init__(
-        self, env: gym.Env, params: ConventionalFollowerParams | None = None, **overrides: Any
-    ) -> None:
-        super().__init__(env)
-        self.params = replace(params or ConventionalFollowerParams(), **overrides)
-        self.reset()
-
-    def reset(self, seed: int | None = None) -> None:
-        p = self.params
-        self.direction = p.direction if p.direction is not None else int(getattr(self.env, "direction", 1))
-        self._s_hint: float | None = None
-        self._v = 0.0
-        self._w = 0.0
+    Params = ConventionalFollowerParams
 
     def act(self, observation: Any) -> NDArray[np.float32]:
         p = self.params

@@ -19,10 +19,9 @@ half a metre; the defaults here are scaled to the project's robot (``l_c = 14.32
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
@@ -58,19 +57,7 @@ class RegulatedPurePursuit(ClassicalAgent):
 
     name = "RegulatedPurePursuit"
 
-    def __init__(
-        self, env: gym.Env, params: RegulatedPurePursuitParams | None = None, **overrides: Any
-    ) -> None:
-        super().__init__(env)
-        self.params = replace(params or RegulatedPurePursuitParams(), **overrides)
-        self.reset()
-
-    def reset(self, seed: int | None = None) -> None:
-        p = self.params
-        self.direction = p.direction if p.direction is not None else int(getattr(self.env, "direction", 1))
-        self._s_hint: float | None = None
-        self._v = 0.0
-        self._w = 0.0
+    Params = RegulatedPurePursuitParams
 
     def act(self, observation: Any) -> NDArray[np.float32]:
         p = self.params

@@ -28,7 +28,6 @@ from dataclasses import dataclass, replace
 from enum import Enum
 from typing import Any, Literal
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
@@ -134,27 +133,22 @@ class RobustFollower(ClassicalAgent):
 
     name = "RobustFollower"
 
-    def __init__(self, env: gym.Env, params: RobustFollowerParams | None = None, **overrides: Any) -> None:
-        super().__init__(env)
-        params = replace(params or RobustFollowerParams(), **overrides)
+    Params = RobustFollowerParams
+
+    def _prepare(self, params: RobustFollowerParams) -> RobustFollowerParams:
         if params.sensing is not None:
             params = replace(params, k2=k2_from_sensing(params.k1, params.l_c, *params.sensing))
-        self.params = params
-        self.reset()
+        return params
 
     # -- episode state ---------------------------------------------------------------
     def reset(self, seed: int | None = None) -> None:
-        p = self.params
-        self.direction = p.direction if p.direction is not None else int(getattr(self.env, "direction", 1))
+        super().reset(seed)
         self.mode = Mode.FOLLOWING
         self.recovery_count = 0
         self.unverified_steps = 0
         self.lcu = math.nan
         self.target: NDArray[np.float64] | None = None
         self._theta_m = 0.0
-        self._s_hint: float | None = None
-        self._v = 0.0
-        self._w = 0.0
         self._periods = self._moving = self._legs = 0
         self._check: CommandCheck | None = None
         self._workspace = None

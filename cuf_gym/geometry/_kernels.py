@@ -191,6 +191,20 @@ def _near_order(segs, x, y):
 
 
 @njit(cache=True)
+def _prepare(verts, segs, x, y, th):
+    """The robot polygon placed at ``(x, y, th)``, its characteristic length and the
+    segments sorted by distance from ``(x, y)`` (with the distances): what every
+    collision query of one pose starts from."""
+    poly = np.empty_like(verts)
+    place(verts, x, y, th, poly)
+    lc = 0.0
+    for i in range(verts.shape[0]):
+        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
+    order, dist = _near_order(segs, x, y)
+    return poly, lc, order, dist
+
+
+@njit(cache=True)
 def _static_hit(poly, segs, order, dist, lc) -> bool:
     for k in range(order.shape[0]):
         if dist[k] > lc:
@@ -220,12 +234,7 @@ def _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T) -> bool:
 @njit(cache=True)
 def swept_collides_one(verts, segs, x, y, th, v, w, T) -> bool:
     """Collision (closed sets) of the robot moving with ``(v, w)`` for ``T`` from ``q``."""
-    poly = np.empty_like(verts)
-    place(verts, x, y, th, poly)
-    lc = 0.0
-    for i in range(verts.shape[0]):
-        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
-    order, dist = _near_order(segs, x, y)
+    poly, lc, order, dist = _prepare(verts, segs, x, y, th)
     if _static_hit(poly, segs, order, dist, lc):
         return True
     return _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T)
@@ -335,12 +344,7 @@ def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, params) -> float:
        resolves the minimum 64 times finer than the samples at a fraction of the cost.
 
     Returns a value known safe on the sampled boundary, within ``tol`` of the bound."""
-    poly = np.empty_like(verts)
-    place(verts, x, y, th, poly)
-    lc = 0.0
-    for i in range(verts.shape[0]):
-        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
-    order, dist = _near_order(segs, x, y)
+    poly, lc, order, dist = _prepare(verts, segs, x, y, th)
     if _static_hit(poly, segs, order, dist, lc):
         return 0.0
     if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
@@ -397,12 +401,7 @@ def ccu_batch_parallel(verts, segs, qs, vr, vl, T, B, u_max, tol, params):
 def box_safe_one(verts, segs, x, y, th, vr, vl, u, T, B, params) -> bool:
     """No sampled control of the box at ``u`` around ``(vr, vl)`` (nor the nominal, nor the
     pose itself) collides within ``T``: one step of :func:`ccu_one`'s bisection."""
-    poly = np.empty_like(verts)
-    place(verts, x, y, th, poly)
-    lc = 0.0
-    for i in range(verts.shape[0]):
-        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
-    order, dist = _near_order(segs, x, y)
+    poly, lc, order, dist = _prepare(verts, segs, x, y, th)
     if _static_hit(poly, segs, order, dist, lc):
         return False
     if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):

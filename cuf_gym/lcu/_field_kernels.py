@@ -144,6 +144,14 @@ def near_segments(seg, grid, x, y, idx, xs, ys, ds):
 
 
 @njit(cache=True)
+def _scratch(seg, verts):
+    """Scratch arrays of :func:`near_segments` and :func:`min_over_near` for one query."""
+    n_seg = seg.shape[0]
+    return (np.empty(n_seg, dtype=np.int64), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg),
+            np.empty_like(verts))  # fmt: skip
+
+
+@njit(cache=True)
 def _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths):
     """Estimated LCU from segment ``k`` at ``(xs, ys, ths)`` in its frame, and its gradient
     in that frame."""
@@ -236,12 +244,7 @@ def min_over_near(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, 
 @njit(cache=True)
 def field_batch(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, qs, out, grad):
     """Estimated LCU and its world-frame gradient ``(d/dx, d/dy)`` at every row of ``qs``."""
-    n_seg = seg.shape[0]
-    idx = np.empty(n_seg, dtype=np.int64)
-    xs = np.empty(n_seg)
-    ys = np.empty(n_seg)
-    ds = np.empty(n_seg)
-    poly = np.empty_like(verts)
+    idx, xs, ys, ds, poly = _scratch(seg, verts)
     for i in range(qs.shape[0]):
         n = near_segments(seg, grid, qs[i, 0], qs[i, 1], idx, xs, ys, ds)
         v, gx, gy = min_over_near(
@@ -299,12 +302,7 @@ def max_theta_batch(
     seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, xy, n_scan, n_refine, out, theta_m
 ):
     """Maximum over heading at each ``xy[i]`` and the heading that attains it."""
-    n_seg = seg.shape[0]
-    idx = np.empty(n_seg, dtype=np.int64)
-    xs = np.empty(n_seg)
-    ys = np.empty(n_seg)
-    ds = np.empty(n_seg)
-    poly = np.empty_like(verts)
+    idx, xs, ys, ds, poly = _scratch(seg, verts)
     for i in range(xy.shape[0]):
         n = near_segments(seg, grid, xy[i, 0], xy[i, 1], idx, xs, ys, ds)
         out[i], theta_m[i] = _max_theta(
@@ -353,12 +351,7 @@ def features_point(
 ):
     """Observation features at one pose into ``out`` ``(6,)``: forward LCU, backward LCU,
     forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading."""
-    n_seg = seg.shape[0]
-    idx = np.empty(n_seg, dtype=np.int64)
-    xs = np.empty(n_seg)
-    ys = np.empty(n_seg)
-    ds = np.empty(n_seg)
-    poly = np.empty_like(verts)
+    idx, xs, ys, ds, poly = _scratch(seg, verts)
     n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
     out[0], out[2], out[3] = min_over_near(
         seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, th
@@ -393,12 +386,7 @@ def pair_point(
     seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, x, y, th
 ):
     """Forward and backward estimated LCU at one pose."""
-    n_seg = seg.shape[0]
-    idx = np.empty(n_seg, dtype=np.int64)
-    xs = np.empty(n_seg)
-    ys = np.empty(n_seg)
-    ds = np.empty(n_seg)
-    poly = np.empty_like(verts)
+    idx, xs, ys, ds, poly = _scratch(seg, verts)
     n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
     f, _, _ = min_over_near(
         seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, th
