@@ -3,6 +3,7 @@ stable-baselines3 policies, all behind one interface (:class:`agents.base.Agent`
 
 from .base import Agent, ClassicalAgent
 from .conventional import ConventionalFollower, ConventionalFollowerParams
+from .planning import CCUFPlanner, LCUFPlanner, Plan
 from .pure_pursuit import RegulatedPurePursuit, RegulatedPurePursuitParams
 from .robust_follower import Mode, RobustFollower, RobustFollowerParams
 from .rollout import Episode, run_episode
@@ -10,11 +11,14 @@ from .sb3_policy import SB3Agent
 
 __all__ = [
     "Agent",
+    "CCUFPlanner",
     "ClassicalAgent",
     "ConventionalFollower",
     "ConventionalFollowerParams",
     "Episode",
+    "LCUFPlanner",
     "Mode",
+    "Plan",
     "RegulatedPurePursuit",
     "RegulatedPurePursuitParams",
     "RobustFollower",

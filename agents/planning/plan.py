@@ -28,20 +28,30 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cuf_gym.geometry import Robot, Workspace, integrate_arc, swept_collides, vw_to_wheels, wrap_angle
+from cuf_gym.geometry import (
+    Robot,
+    Workspace,
+    collides,
+    integrate_arc,
+    swept_collides,
+    vw_to_wheels,
+    wrap_angle,
+)
 from cuf_gym.jsonio import read_json, write_json_atomic
 from cuf_gym.lcu import LCUField, exact_ccu, exact_lcu
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
 
-__all__ = ["Plan", "evaluate_controls", "rollout_controls"]
+__all__ = ["Plan", "evaluate_controls", "failed_plan", "numba_threads", "rollout_controls"]
 
 _KIND = "cuf_gym.plan"
 _VERSION = 1
@@ -70,7 +80,8 @@ class Plan:
     :param poses: ``(K + 1, 3)`` poses at the start of every period and the end pose.
     :param controls: ``(K, 2)`` controls ``(v, w)`` [unit/s, rad/s].
     :param lcu_exact: ``(K + 1,)`` exact forward LCU (``V = 1``, period ``T``) at the poses.
-    :param lcu_estimated: ``(K + 1,)`` estimated (template) LCU at the poses.
+    :param lcu_estimated: ``(K + 1,)`` estimated (template) LCU at the poses (NaN when
+        the planner had no field).
     :param ccu_exact: ``(K,)`` exact CCU of each step's wheel speeds from its start pose.
     :param collision_free: every step verified with the exact continuous sweep.
     :param success: the planner reached the goal tolerance with a verified path.
@@ -100,9 +111,9 @@ class Plan:
         self.controls = np.asarray(self.controls, dtype=np.float64).reshape(-1, 2)
         k = len(self.controls)
         self.poses = np.asarray(self.poses, dtype=np.float64).reshape(k + 1, 3)
-        self.lcu_exact = np.asarray(self.lcu_exact, dtype=np.float64).reshape(k + 1)
-        self.lcu_estimated = np.asarray(self.lcu_estimated, dtype=np.float64).reshape(k + 1)
-        self.ccu_exact = np.asarray(self.ccu_exact, dtype=np.float64).reshape(k)
+        self.lcu_exact = np.array(self.lcu_exact, dtype=np.float64).reshape(k + 1)
+        self.lcu_estimated = np.array(self.lcu_estimated, dtype=np.float64).reshape(k + 1)
+        self.ccu_exact = np.array(self.ccu_exact, dtype=np.float64).reshape(k)
         self.T = float(self.T)
 
     # ------------------------------------------------------------------ metrics
@@ -189,9 +200,9 @@ class Plan:
             "T": self.T,
             "poses": self.poses.tolist(),
             "controls": self.controls.tolist(),
-            "lcu_exact": self.lcu_exact.tolist(),
-            "lcu_estimated": self.lcu_estimated.tolist(),
-            "ccu_exact": self.ccu_exact.tolist(),
+            "lcu_exact": _floats(self.lcu_exact),
+            "lcu_estimated": _floats(self.lcu_estimated),
+            "ccu_exact": _floats(self.ccu_exact),
             "collision_free": bool(self.collision_free),
             "success": bool(self.success),
             "reason": self.reason,
@@ -201,8 +212,19 @@ class Plan:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Plan:
-        keys = ("planner", "start", "goal", "T", "poses", "controls", "lcu_exact", "lcu_estimated",
-                "ccu_exact", "collision_free", "success")  # fmt: skip
+        keys = (
+            "planner",
+            "start",
+            "goal",
+            "T",
+            "poses",
+            "controls",
+            "lcu_exact",
+            "lcu_estimated",
+            "ccu_exact",
+            "collision_free",
+            "success",
+        )
         missing = [k for k in keys if k not in data]
         if missing:
             raise ValueError(f"plan is missing {', '.join(missing)}")
@@ -252,8 +274,15 @@ class Plan:
             _, ax = plotting.new_figure()
         if workspace is not None:
             plotting.draw_workspace(ax, workspace)
-        ax.plot(self.poses[:, 0], self.poses[:, 1], "-", color=color, lw=1.5, label=label or self.planner,
-                zorder=6)  # fmt: skip
+        ax.plot(
+            self.poses[:, 0],
+            self.poses[:, 1],
+            "-",
+            color=color,
+            lw=1.5,
+            label=label or self.planner,
+            zorder=6,
+        )
         if robot is not None and self.steps:
             idx = sorted(set(range(0, self.steps + 1, max(1, every))) | {self.steps})
             plotting.draw_robot(ax, robot, self.poses[idx], color=color, linewidths=0.8, heading=False)
@@ -262,13 +291,20 @@ class Plan:
         return ax
 
 
+def _floats(a: NDArray[np.float64]) -> list:
+    """A float array as a JSON list, NaN as null (strict JSON)."""
+    return [None if not math.isfinite(x) else x for x in a.tolist()]
+
+
 def _jsonable(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [_jsonable(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     if isinstance(value, np.generic):
-        return value.item()
+        return _jsonable(value.item())
     if isinstance(value, np.ndarray):
         return value.tolist()
     return value
@@ -293,7 +329,7 @@ def evaluate_controls(
     """Build a :class:`Plan` from ``controls`` ``(K, 2)``: integrate the exact arcs, check
     every step with the continuous sweep, compute exact LCU at the poses and exact CCU of
     every step (default options of :func:`cuf_gym.lcu.exact_ccu`), and the estimated LCU
-    (``field``, built if None).
+    from ``field`` (NaN when None).
 
     ``success`` is True only if ``reason`` is empty, the path is collision-free and (when
     ``goal_tolerance = (distance [unit], heading [rad])`` is given) the end pose is within it.
@@ -307,14 +343,26 @@ def evaluate_controls(
         ccu = np.asarray(exact_ccu(robot, workspace, poses[:-1], v_r, v_l, T, parallel=parallel))
     else:
         hits = np.zeros(0, dtype=bool)
-        collision_free = not bool(np.asarray(robot_collides(robot, workspace, poses[:1])).any())
+        collision_free = not bool(collides(robot, workspace, poses[0]))
         ccu = np.zeros(0)
     lcu = np.asarray(exact_lcu(robot, workspace, poses, 1.0, T, parallel=parallel))
-    if field is None:
-        field = LCUField(robot, workspace, 1.0, T)
-    lcu_est = np.asarray(field(poses))
-    plan = Plan(planner, start, goal, T, poses, u, lcu, lcu_est, ccu, collision_free, False, reason,
-                wall_time, dict(stats or {}))  # fmt: skip
+    lcu_est = np.asarray(field(poses)) if field is not None else np.full(len(poses), np.nan)
+    plan = Plan(
+        planner,
+        start,
+        goal,
+        T,
+        poses,
+        u,
+        lcu,
+        lcu_est,
+        ccu,
+        collision_free,
+        False,
+        reason,
+        wall_time,
+        dict(stats or {}),
+    )
     if not reason:
         if not collision_free:
             first = int(np.argmax(hits))
@@ -327,15 +375,48 @@ def evaluate_controls(
     return plan
 
 
-def robot_collides(robot: Robot, workspace: Workspace, q: ArrayLike):
-    from cuf_gym.geometry import collides
+@contextmanager
+def numba_threads(n: int | None) -> Iterator[None]:
+    """Run the block with ``n`` Numba threads (``None``: leave the setting alone), restoring
+    the previous count. Single-threaded runs avoid the parallel kernels' thread wake-ups,
+    which cost milliseconds per call for the small batches of a search on a busy machine."""
+    if n is None:
+        yield
+        return
+    import numba
 
-    return collides(robot, workspace, q)
+    old = numba.get_num_threads()
+    numba.set_num_threads(min(n, old))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
 
 
-def failed_plan(planner: str, start: ArrayLike, goal: ArrayLike, T: float, reason: str,
-                wall_time: float, stats: dict[str, Any]) -> Plan:  # fmt: skip
+def failed_plan(
+    planner: str,
+    start: ArrayLike,
+    goal: ArrayLike,
+    T: float,
+    reason: str,
+    wall_time: float,
+    stats: dict[str, Any],
+) -> Plan:
     """A plan with no steps that says why none was found."""
     q = np.asarray(start, dtype=np.float64).reshape(1, 3)
-    return Plan(planner, start, goal, T, q, np.zeros((0, 2)), np.zeros(1), np.zeros(1), np.zeros(0),
-                False, False, reason, wall_time, dict(stats))  # fmt: skip
+    return Plan(
+        planner,
+        start,
+        goal,
+        T,
+        q,
+        np.zeros((0, 2)),
+        np.zeros(1),
+        np.zeros(1),
+        np.zeros(0),
+        False,
+        False,
+        reason,
+        wall_time,
+        dict(stats),
+    )

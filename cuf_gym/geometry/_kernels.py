@@ -482,3 +482,22 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
         v = min(max(0.0, v - dv, -limits[2]), v + dv, limits[2])
         w = min(max(0.0, w - dw, -limits[3]), w + dw, limits[3])
     return False
+
+
+@njit(cache=True)
+def swept_collides_serial(verts, segs, qs, v, w, T):
+    """:func:`swept_collides_batch` on one core (small batches: no thread start-up)."""
+    out = np.empty(qs.shape[0], dtype=np.bool_)
+    for i in range(qs.shape[0]):
+        out[i] = swept_collides_one(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], v[i], w[i], T)
+    return out
+
+
+@njit(cache=True)
+def static_collides_serial(verts, segs, qs):
+    """:func:`static_collides_batch` on one core (small batches: no thread start-up)."""
+    out = np.empty(qs.shape[0], dtype=np.bool_)
+    for i in range(qs.shape[0]):
+        poly, lc, order, dist = _prepare(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2])
+        out[i] = _static_hit(poly, segs, order, dist, lc)
+    return out

@@ -15,6 +15,10 @@ from .workspace import Workspace
 
 __all__ = ["clearance", "collides", "swept_collides"]
 
+#: Batches at least this large run on all cores; smaller ones on one (a parallel kernel's
+#: start-up costs more than a few queries, up to milliseconds on a loaded machine).
+PARALLEL_MIN = 256
+
 
 def as_configs(q: ArrayLike) -> tuple[NDArray[np.float64], bool]:
     """``q`` as a contiguous ``(K, 3)`` float array and whether it was a single ``(3,)``."""
@@ -31,7 +35,8 @@ def as_configs(q: ArrayLike) -> tuple[NDArray[np.float64], bool]:
 def collides(robot: Robot, workspace: Workspace, q: ArrayLike) -> bool | NDArray[np.bool_]:
     """Robot at ``q`` ``(3,)`` or ``(K, 3)`` overlaps or touches a segment."""
     qs, single = as_configs(q)
-    out = _kernels.static_collides_batch(robot.vertices, workspace.segments, qs)
+    kernel = _kernels.static_collides_batch if len(qs) >= PARALLEL_MIN else _kernels.static_collides_serial
+    out = kernel(robot.vertices, workspace.segments, qs)
     return bool(out[0]) if single else out
 
 
@@ -50,7 +55,8 @@ def swept_collides(
         raise ValueError("controls must be finite")
     if not (np.isfinite(T) and T >= 0):
         raise ValueError(f"T must be a finite non-negative duration [s], got {T}")
-    out = _kernels.swept_collides_batch(robot.vertices, workspace.segments, qs, v_arr, w_arr, float(T))
+    kernel = _kernels.swept_collides_batch if len(qs) >= PARALLEL_MIN else _kernels.swept_collides_serial
+    out = kernel(robot.vertices, workspace.segments, qs, v_arr, w_arr, float(T))
     return bool(out[0]) if single else out
 
 

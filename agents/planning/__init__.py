@@ -1,0 +1,21 @@
+"""Motion planners with certified control-uncertainty margins (seed chapters 3-5, SPEC §4):
+:class:`CCUFPlanner` (A* on a lattice of exact-CCU edges) and :class:`LCUFPlanner`
+(control-sequence optimization on the estimated LCU field), both returning a
+:class:`Plan`."""
+
+from .ccuf import CCUFParams, CCUFPlanner, ControlSet
+from .follow import PlanThenFollow
+from .lcuf import LCUFParams, LCUFPlanner
+from .plan import Plan, evaluate_controls, rollout_controls
+
+__all__ = [
+    "CCUFParams",
+    "CCUFPlanner",
+    "ControlSet",
+    "LCUFParams",
+    "LCUFPlanner",
+    "Plan",
+    "PlanThenFollow",
+    "evaluate_controls",
+    "rollout_controls",
+]

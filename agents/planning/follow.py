@@ -1,0 +1,124 @@
+"""Plan once, then follow the plan robustly (SPEC §4 then §5): an agent for
+``cuf_gym/Navigation-v0``.
+
+At the first :meth:`~PlanThenFollow.act` of an episode the agent plans from the sensed
+pose to the env's goal with :class:`CCUFPlanner`, :class:`LCUFPlanner` or both (LCUF
+initialized from the CCUF plan), turns the plan's poses into a reference path (a cubic
+spline through them, extended by ``extension`` units along the goal heading so that the
+follower drives through the goal region instead of stopping short) and from then on acts
+as :class:`~agents.robust_follower.RobustFollower` (Algorithm 6.2) on that path. If
+planning fails, it follows the scenario's own reference path and says so in
+:attr:`~PlanThenFollow.plan` (``success=False``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from cuf_gym.path import ReferencePath
+
+from ..robust_follower import RobustFollower, RobustFollowerParams
+from .ccuf import CCUFParams, CCUFPlanner
+from .lcuf import LCUFParams, LCUFPlanner
+from .plan import Plan
+
+__all__ = ["PlanThenFollow"]
+
+
+class PlanThenFollow(RobustFollower):
+    """Plan with the CCUF/LCUF planners at the episode's first step, then follow.
+
+    :param env: a ``cuf_gym`` environment with a goal (``Navigation-v0``).
+    :param params: :class:`RobustFollowerParams` of the follower.
+    :param planner: ``"lcuf"`` (initialized from the scenario's path), ``"ccuf"``, or
+        ``"ccuf+lcuf"`` (LCUF initialized from the CCUF plan).
+    :param ccuf: :class:`CCUFParams` of the CCUF planner.
+    :param lcuf: :class:`LCUFParams` of the LCUF planner.
+    :param extension: length of the straight extension past the plan's end [unit].
+
+    State: :attr:`plan` (the :class:`Plan` of this episode, None before the first act),
+    :attr:`path` (the followed reference path).
+    """
+
+    name = "PlanThenFollow"
+
+    def __init__(
+        self,
+        env: gym.Env,
+        params: RobustFollowerParams | None = None,
+        *,
+        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "lcuf",
+        ccuf: CCUFParams | None = None,
+        lcuf: LCUFParams | None = None,
+        extension: float = 3.0,
+        **overrides: Any,
+    ) -> None:
+        if planner not in ("lcuf", "ccuf", "ccuf+lcuf"):
+            raise ValueError(f"planner must be 'lcuf', 'ccuf' or 'ccuf+lcuf', got {planner!r}")
+        if not (math.isfinite(extension) and extension >= 0):
+            raise ValueError(f"extension must be a non-negative length [unit], got {extension}")
+        self.planner = planner
+        self.ccuf_params = ccuf or CCUFParams(goal_distance=1.0, goal_heading=0.25)
+        self.lcuf_params = lcuf or LCUFParams(goal_distance=1.0, goal_heading=0.25)
+        self.extension = float(extension)
+        self.plan: Plan | None = None
+        self.path: ReferencePath | None = None
+        self._scenario = None
+        super().__init__(env, params, **overrides)
+
+    def reset(self, seed: int | None = None) -> None:
+        super().reset(seed)
+        self.plan = None
+        self.path = None
+        self._scenario = None
+
+    @property
+    def scenario(self):
+        """The env's scenario with the planned path as its reference path (after planning)."""
+        return self._scenario if self._scenario is not None else self.env.scenario
+
+    def act(self, observation: Any) -> NDArray[np.float32]:
+        if self.plan is None:
+            self._make_plan(self.sensed_pose(observation))
+        return super().act(observation)
+
+    # ------------------------------------------------------------------ planning
+    def _make_plan(self, start: NDArray[np.float64]) -> None:
+        env_scenario = self.env.scenario
+        goal = np.asarray(getattr(self.env, "goal", env_scenario.goal), dtype=np.float64)
+        robot, ws, field = self.robot, env_scenario.workspace, self.field
+        plan: Plan
+        if self.planner == "lcuf":
+            plan = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(
+                start, goal, init=env_scenario.path
+            )
+        else:
+            plan = CCUFPlanner(robot, ws, self.ccuf_params, field=field).plan(start, goal)
+            if self.planner == "ccuf+lcuf" and plan.success:
+                plan = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(start, goal, init=plan)
+        self.plan = plan
+        if plan.success:
+            self.path = self._path_of(plan, goal)
+            self._scenario = replace(env_scenario, path=self.path)
+        else:
+            self.path = env_scenario.path
+            self._scenario = env_scenario
+
+    def _path_of(self, plan: Plan, goal: NDArray[np.float64]) -> ReferencePath:
+        """Spline through the plan's positions, then straight on along the goal heading."""
+        xy = plan.poses[:, :2]
+        keep = np.concatenate([[True], np.hypot(*np.diff(xy, axis=0).T) > 1e-6])
+        xy = xy[keep]
+        if self.extension > 0:
+            heading = goal[2]
+            tail = xy[-1] + np.outer(
+                np.linspace(0.5, 1.0, 2) * self.extension, [math.cos(heading), math.sin(heading)]
+            )
+            xy = np.vstack([xy, tail])
+        return ReferencePath.from_waypoints(xy)

@@ -1,0 +1,401 @@
+"""LCUF-based motion planner: optimize the control history to maximize the minimum
+estimated LCU along the path (seed chapters 3 and 5; SPEC §4).
+
+**Variables.** ``K`` controls ``(v_k, w_k)``, one per period ``T`` (``K`` fixed by the
+initial guess). Each channel is a piecewise-linear function of the step index through
+``knots`` evenly spaced knots, parametrized by its first value and the increments between
+knots, so the bounds of L-BFGS-B on the increments (``|increment| <= a_max T * steps per
+knot``) enforce the acceleration limits exactly; the controls are then clipped to
+``v_min <= v <= v_max``, ``|w| <= w_max`` (clipping is 1-Lipschitz, so it keeps the
+acceleration limits).
+
+**Objective** (minimized)::
+
+    J = -softmin_beta(LCU_est(q_0), ..., LCU_est(q_K))
+        + goal_weight * |p_K - p_goal|^2 + heading_weight * wrap(theta_K - theta_goal)^2
+
+with ``softmin_beta(l) = -log(sum exp(-beta l)) / beta`` (a smooth lower bound of the
+minimum, within ``log(K + 1) / beta``), poses ``q_k`` integrated in closed form from the
+controls, ``LCU_est`` the template field (forward, ``V = 1``, period ``T``). The gradient
+is exact for the integration (adjoint through the closed-form arcs), uses the field's own
+``(x, y)`` gradient and a central difference in heading.
+
+**Initial guess.** A :class:`Plan` (e.g. from :class:`CCUFPlanner`), a reference path
+(sampled every ``v_init T``) or, by default, the straight line to the goal. Its controls
+are fitted by least squares, then a first optimization phase tracks the guess's
+positions (so that the smoothed controls do not drift away from it), then the
+objective above is optimized; while the end pose misses the goal tolerance the terminal
+weights are multiplied by 4 and the optimization resumed (``penalty_rounds`` times).
+``time_budget`` [s] bounds both phases together; the exact evaluation of the result
+(sweep, exact LCU and CCU) comes after it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize
+
+from cuf_gym.geometry import Robot, Workspace, wrap_angle
+from cuf_gym.lcu import LCUField
+from cuf_gym.path import ReferencePath
+
+from .plan import Plan, evaluate_controls, numba_threads, rollout_controls
+
+__all__ = ["LCUFParams", "LCUFPlanner"]
+
+
+@dataclass(frozen=True)
+class LCUFParams:
+    """Parameters of :class:`LCUFPlanner`.
+
+    :param T: control period [s].
+    :param knots: knots per control channel.
+    :param v_min: lowest speed [unit/s] (forward motion only; > 0).
+    :param beta: sharpness of the soft minimum [1 / LCU].
+    :param goal_weight: terminal position penalty [1/unit^2].
+    :param heading_weight: terminal heading penalty [1/rad^2].
+    :param v_init: speed used to sample a reference path or the straight-line guess [unit/s].
+    :param track_iterations: iterations of the tracking phase.
+    :param max_iterations: iterations of the main phase (per penalty round).
+    :param penalty_rounds: times the terminal weights may be multiplied by 4 when the end
+        pose misses the goal tolerance (penalty continuation).
+    :param time_budget: wall-time limit of both phases [s].
+    :param goal_distance: goal tolerance on position for ``success`` [unit].
+    :param goal_heading: goal tolerance on heading [rad].
+    :param theta_step: heading step of the central difference of the field [rad].
+    :param parallel: evaluate the exact margins on all cores.
+    """
+
+    T: float = 0.5
+    knots: int = 16
+    v_min: float = 0.2
+    beta: float = 20.0
+    goal_weight: float = 0.05
+    heading_weight: float = 2.0
+    v_init: float = 1.0
+    track_iterations: int = 1000
+    max_iterations: int = 400
+    penalty_rounds: int = 3
+    time_budget: float = 0.8
+    goal_distance: float = 2.0
+    goal_heading: float = math.pi / 8
+    theta_step: float = 1e-3
+    parallel: bool = False
+
+    def __post_init__(self) -> None:
+        if self.knots < 2:
+            raise ValueError(f"knots must be >= 2, got {self.knots}")
+        for name in (
+            "T",
+            "v_min",
+            "beta",
+            "v_init",
+            "time_budget",
+            "goal_distance",
+            "goal_heading",
+            "theta_step",
+        ):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.goal_weight < 0 or self.heading_weight < 0:
+            raise ValueError("goal_weight and heading_weight must be >= 0")
+        if self.track_iterations < 0 or self.max_iterations < 0 or self.penalty_rounds < 0:
+            raise ValueError("iteration counts must be >= 0")
+
+
+PoseLoss = Callable[[NDArray[np.float64]], tuple[float, NDArray[np.float64]]]
+
+
+class LCUFPlanner:
+    """Control-history optimization on the estimated LCU field (see the module docstring).
+
+    :param robot: the robot (its velocity and acceleration limits bound the controls).
+    :param workspace: the segments.
+    :param params: :class:`LCUFParams`; keyword arguments override its fields.
+    :param field: a prebuilt estimated field (``V = 1``, period ``T``).
+    """
+
+    name = "LCUF"
+
+    def __init__(
+        self,
+        robot: Robot,
+        workspace: Workspace,
+        params: LCUFParams | None = None,
+        field: LCUField | None = None,
+        **overrides,
+    ) -> None:
+        self.robot = robot
+        self.workspace = workspace
+        self.params = replace(params or LCUFParams(), **overrides)
+        if self.params.v_min > robot.v_max:
+            raise ValueError("v_min exceeds the robot's v_max")
+        self.field = field if field is not None else LCUField(robot, workspace, 1.0, self.params.T)
+
+    # ------------------------------------------------------------------ public
+    def plan(
+        self, start: ArrayLike, goal: ArrayLike, init: Plan | ReferencePath | ArrayLike | None = None
+    ) -> Plan:
+        """Optimize from ``start`` to ``goal``. ``init``: a :class:`Plan`, a
+        :class:`ReferencePath`, controls ``(K, 2)``, or None (straight line)."""
+        t0 = time.perf_counter()
+        p = self.params
+        start = np.asarray(start, dtype=np.float64).reshape(3)
+        goal = np.asarray(goal, dtype=np.float64).reshape(3)
+        ref_poses, raw = self._initial_guess(start, goal, init)
+        stats: dict[str, Any] = {"steps": len(raw), "knots": p.knots}
+        with numba_threads(1):
+            opt = _Optimizer(self, start, len(raw))
+            z = opt.fit(raw)
+            deadline = t0 + p.time_budget
+            stats["initial_min_lcu_estimated"] = float(
+                np.min(self.field(rollout_controls(start, opt.controls(z), p.T)))
+            )
+            ref_xy = ref_poses[:, :2]
+
+            def track(q):
+                d = q[:, :2] - ref_xy
+                grad = np.zeros_like(q)
+                grad[:, :2] = 2.0 * d / len(q)
+                return float(np.sum(d * d) / len(q)), grad
+
+            z, it1 = opt.minimize(z, track, p.track_iterations, deadline)
+            stats["tracked_min_lcu_estimated"] = float(
+                np.min(self.field(rollout_controls(start, opt.controls(z), p.T)))
+            )
+            scale, it2, rounds = 1.0, 0, 0
+            while True:
+                z, its = opt.minimize(z, self._objective(goal, scale), p.max_iterations, deadline)
+                it2 += its
+                end = rollout_controls(start, opt.controls(z), p.T)[-1]
+                d = math.hypot(end[0] - goal[0], end[1] - goal[1])
+                dth = abs(float(wrap_angle(end[2] - goal[2])))
+                if (d <= p.goal_distance and dth <= p.goal_heading) or rounds >= p.penalty_rounds:
+                    break
+                if time.perf_counter() > deadline:
+                    break
+                scale *= 4.0
+                rounds += 1
+            stats.update(
+                track_iterations=it1,
+                iterations=it2,
+                penalty_rounds=rounds,
+                objective_evaluations=opt.evaluations,
+                optimize_time_s=time.perf_counter() - t0,
+            )
+        controls = opt.controls(z)
+        with numba_threads(None if p.parallel else 1):
+            plan = evaluate_controls(
+                self.robot,
+                self.workspace,
+                start,
+                goal,
+                controls,
+                p.T,
+                planner=self.name,
+                field=self.field,
+                parallel=p.parallel,
+                goal_tolerance=(p.goal_distance, p.goal_heading),
+                stats=stats,
+            )
+        plan.wall_time = time.perf_counter() - t0
+        plan.stats["evaluation_time_s"] = plan.wall_time - stats["optimize_time_s"]
+        return plan
+
+    def objective(self, goal: ArrayLike, controls: ArrayLike, start: ArrayLike) -> float:
+        """The main objective ``J`` of ``controls`` ``(K, 2)`` from ``start`` (for tests)."""
+        q = rollout_controls(start, controls, self.params.T)
+        return self._objective(np.asarray(goal, dtype=np.float64))(q)[0]
+
+    # ------------------------------------------------------------------ internals
+    def _objective(self, goal: NDArray[np.float64], scale: float = 1.0) -> PoseLoss:
+        p = self.params
+        field = self.field
+        wp, wh = scale * p.goal_weight, scale * p.heading_weight
+
+        def loss(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+            lcu, gxy = field.evaluate(q)
+            qp, qm = q.copy(), q.copy()
+            qp[:, 2] += p.theta_step
+            qm[:, 2] -= p.theta_step
+            gth = (field.evaluate(qp)[0] - field.evaluate(qm)[0]) / (2 * p.theta_step)
+            lo = float(lcu.min())
+            e = np.exp(-p.beta * (lcu - lo))
+            s = e.sum()
+            softmin = lo - math.log(s) / p.beta
+            wts = e / s
+            grad = np.empty_like(q)
+            grad[:, :2] = -wts[:, None] * gxy
+            grad[:, 2] = -wts * gth
+            dx, dy = q[-1, 0] - goal[0], q[-1, 1] - goal[1]
+            dth = float(wrap_angle(q[-1, 2] - goal[2]))
+            j = -softmin + wp * (dx * dx + dy * dy) + wh * dth * dth
+            grad[-1, 0] += 2 * wp * dx
+            grad[-1, 1] += 2 * wp * dy
+            grad[-1, 2] += 2 * wh * dth
+            return j, grad
+
+        return loss
+
+    def _initial_guess(self, start, goal, init) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Reference poses ``(K + 1, 3)`` and raw controls ``(K, 2)`` of the guess."""
+        p = self.params
+        if isinstance(init, Plan):
+            if init.steps < 2:
+                raise ValueError("the initial plan needs at least 2 steps")
+            if abs(init.T - p.T) > 1e-12:
+                raise ValueError(f"the initial plan has T = {init.T}, the planner T = {p.T}")
+            return init.poses, init.controls
+        if isinstance(init, ReferencePath):
+            poses = init.sample_every(p.v_init * p.T)
+        elif init is None:
+            d = float(np.hypot(*(goal[:2] - start[:2])))
+            k = max(2, math.ceil(d / (p.v_init * p.T)))
+            a = np.linspace(0.0, 1.0, k + 1)[:, None]
+            xy = start[:2] + a * (goal[:2] - start[:2])
+            heading = math.atan2(goal[1] - start[1], goal[0] - start[0])
+            poses = np.column_stack([xy, np.full(k + 1, heading)])
+        else:
+            u = np.asarray(init, dtype=np.float64).reshape(-1, 2)
+            return rollout_controls(start, u, p.T), u
+        step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+        turn = wrap_angle(np.diff(poses[:, 2]))
+        return poses, np.column_stack([step / p.T, turn / p.T])
+
+
+class _Optimizer:
+    """The knot parametrization, the closed-form rollout and its adjoint gradient."""
+
+    def __init__(self, planner: LCUFPlanner, start: NDArray[np.float64], steps: int) -> None:
+        p, r = planner.params, planner.robot
+        self.T = p.T
+        self.start = start
+        self.K = steps
+        n = min(p.knots, steps)
+        self.n = n
+        knots_at = np.linspace(0.0, steps - 1, n)
+        spacing = knots_at[1] - knots_at[0] if n > 1 else 1.0
+        # M: (K, n) linear interpolation between knots; C: first value + cumulative increments.
+        m = np.zeros((steps, n))
+        k = np.arange(steps, dtype=np.float64)
+        i = np.clip(np.searchsorted(knots_at, k, side="right") - 1, 0, n - 2)
+        frac = (k - knots_at[i]) / spacing
+        m[np.arange(steps), i] = 1.0 - frac
+        m[np.arange(steps), i + 1] = frac
+        self.L = m @ np.tril(np.ones((n, n)))
+        dv, dw = r.a_max * p.T * spacing, r.alpha_max * p.T * spacing
+        self.lo = np.array([p.v_min, -r.w_max])
+        self.hi = np.array([r.v_max, r.w_max])
+        self.bounds = (
+            [(p.v_min, r.v_max)] + [(-dv, dv)] * (n - 1) + [(-r.w_max, r.w_max)] + [(-dw, dw)] * (n - 1)
+        )
+        self.evaluations = 0
+
+    def raw(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.column_stack([self.L @ z[: self.n], self.L @ z[self.n :]])
+
+    def controls(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.clip(self.raw(z), self.lo, self.hi)
+
+    def fit(self, raw: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Knot parameters whose controls best fit ``raw`` ``(K, 2)`` (least squares), within bounds."""
+        coef, *_ = np.linalg.lstsq(self.L, np.clip(raw, self.lo, self.hi), rcond=None)
+        z = np.concatenate([coef[:, 0], coef[:, 1]])
+        b = np.array(self.bounds)
+        return np.clip(z, b[:, 0], b[:, 1])
+
+    def value_and_grad(self, z: NDArray[np.float64], loss: PoseLoss) -> tuple[float, NDArray[np.float64]]:
+        self.evaluations += 1
+        raw = self.raw(z)
+        u = np.clip(raw, self.lo, self.hi)
+        q = _rollout(self.start, u, self.T)
+        j, dq = loss(q)
+        du = _adjoint(q, u, self.T, dq)
+        du[(raw < self.lo) | (raw > self.hi)] = 0.0
+        grad = np.concatenate([self.L.T @ du[:, 0], self.L.T @ du[:, 1]])
+        return j, grad
+
+    def minimize(
+        self, z, loss: PoseLoss, iterations: int, deadline: float
+    ) -> tuple[NDArray[np.float64], int]:
+        """L-BFGS-B from ``z``; stops at ``iterations`` or the deadline. Returns the best
+        point seen and the iteration count."""
+        if iterations == 0 or time.perf_counter() > deadline:
+            return z, 0
+        best = {"j": math.inf, "z": z}
+        count = [0]
+
+        def fun(x):
+            j, g = self.value_and_grad(x, loss)
+            if j < best["j"]:
+                best.update(j=j, z=x.copy())
+            return j, g
+
+        def callback(intermediate_result):
+            count[0] += 1
+            if time.perf_counter() > deadline:
+                raise StopIteration
+
+        minimize(
+            fun,
+            z,
+            jac=True,
+            method="L-BFGS-B",
+            bounds=self.bounds,
+            callback=callback,
+            options={"maxiter": iterations, "maxfun": 4 * iterations + 20},
+        )
+        return best["z"], count[0]
+
+
+def _rollout(start: NDArray[np.float64], u: NDArray[np.float64], T: float) -> NDArray[np.float64]:
+    """Vectorized :func:`rollout_controls` (prefix sums of the closed-form chords; equal up
+    to rounding)."""
+    v, w = u[:, 0], u[:, 1]
+    h = 0.5 * w * T
+    q = np.empty((len(u) + 1, 3))
+    q[0] = start
+    q[1:, 2] = start[2] + np.cumsum(2.0 * h)
+    mid = q[:-1, 2] + h
+    chord = v * T * np.sinc(h / np.pi)
+    q[1:, 0] = start[0] + np.cumsum(chord * np.cos(mid))
+    q[1:, 1] = start[1] + np.cumsum(chord * np.sin(mid))
+    return q
+
+
+def _adjoint(
+    q: NDArray[np.float64], u: NDArray[np.float64], T: float, dq: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``dJ/du`` ``(K, 2)`` from ``dJ/dq`` ``(K + 1, 3)`` through the closed-form arcs
+    ``x' = x + c cos(m)``, ``y' = y + c sin(m)``, ``theta' = theta + w T`` with
+    ``h = w T / 2``, ``m = theta + h``, ``c = v T sin(h) / h``."""
+    v, w = u[:, 0], u[:, 1]
+    h = 0.5 * w * T
+    small = np.abs(h) < 1e-6
+    hs = np.where(small, 1.0, h)
+    sc = np.where(small, 1.0 - h * h / 6.0, np.sin(hs) / hs)
+    dsc = np.where(small, -h / 3.0, (hs * np.cos(hs) - np.sin(hs)) / (hs * hs))
+    mid = q[:-1, 2] + h
+    cm, sm = np.cos(mid), np.sin(mid)
+    c = v * T * sc
+    dc_dw = v * T * dsc * 0.5 * T
+    # partial derivatives of the step map
+    fx_th, fy_th = -c * sm, c * cm
+    fx_v, fy_v = T * sc * cm, T * sc * sm
+    fx_w, fy_w = dc_dw * cm - c * sm * 0.5 * T, dc_dw * sm + c * cm * 0.5 * T
+    out = np.empty_like(u)
+    lx, ly, lt = (float(a) for a in dq[-1])
+    for k in range(len(u) - 1, -1, -1):
+        out[k, 0] = lx * fx_v[k] + ly * fy_v[k]
+        out[k, 1] = lx * fx_w[k] + ly * fy_w[k] + lt * T
+        lt = lt + lx * fx_th[k] + ly * fy_th[k] + dq[k, 2]
+        lx = lx + dq[k, 0]
+        ly = ly + dq[k, 1]
+    return out
