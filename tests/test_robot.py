@@ -194,3 +194,20 @@ def test_footprint_broadcasts():
     d0 = np.linalg.norm(r.vertices[:, None] - r.vertices[None], axis=-1)
     d1 = np.linalg.norm(fp[1, 1][:, None] - fp[1, 1][None], axis=-1)
     np.testing.assert_allclose(d1, d0, atol=1e-12)
+
+
+def test_inflated_pushes_every_edge_out_by_the_margin():
+    square = Robot(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]), wheelbase=1.0)
+    np.testing.assert_allclose(
+        square.inflated(0.1).vertices, [[-0.1, -0.1], [2.1, -0.1], [2.1, 1.1], [-0.1, 1.1]]
+    )
+    robot = Robot.default()
+    grown = robot.inflated(0.3)
+    # every edge of the grown polygon lies 0.3 outside the matching edge of the robot
+    for a, b, ga in zip(robot.vertices, np.roll(robot.vertices, -1, axis=0), grown.vertices, strict=True):
+        e = b - a
+        n = np.array([e[1], -e[0]]) / np.hypot(*e)
+        assert (ga - a) @ n == pytest.approx(0.3)
+    assert grown.wheelbase == robot.wheelbase
+    with pytest.raises(ValueError):
+        robot.inflated(-1.0)

@@ -23,7 +23,7 @@ from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from .simulation import DEFAULT_MARGIN, Simulation
 
-__all__ = ["CollisionCheck", "compare_with_exact", "inflated_robot"]
+__all__ = ["CollisionCheck", "compare_with_exact"]
 
 
 class CollisionCheck(NamedTuple):
@@ -43,17 +43,6 @@ class CollisionCheck(NamedTuple):
     missed: int
     extra: int
     unexplained: int
-
-
-def inflated_robot(robot: Robot, margin: float) -> Robot:
-    """The robot polygon with every edge pushed out by ``margin`` [unit] (mitred corners),
-    a convex polygon containing the robot's Minkowski sum with a disk of that radius."""
-    v = robot.vertices
-    e = np.roll(v, -1, axis=0) - v
-    n = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]  # outward (CCW)
-    n_prev = np.roll(n, 1, axis=0)
-    bis = (n + n_prev) / (1.0 + np.einsum("ij,ij->i", n, n_prev))[:, None]
-    return Robot(v + margin * bis, robot.wheelbase, robot.v_max, robot.w_max, robot.a_max, robot.alpha_max)
 
 
 def _sample_poses(
@@ -106,7 +95,7 @@ def compare_with_exact(
     vr, vl = (v_c + half) * e[:, 0], (v_c - half) * e[:, 1]
     v, w = 0.5 * (vr + vl), (vr - vl) / robot.wheelbase
     exact = np.asarray(swept_collides(robot, workspace, poses, v, w, T))
-    inflated = np.asarray(swept_collides(inflated_robot(robot, margin), workspace, poses, v, w, T))
+    inflated = np.asarray(swept_collides(robot.inflated(margin), workspace, poses, v, w, T))
     hits = np.empty(n, dtype=bool)
     for i, ((x, y, a), vi, wi) in enumerate(zip(poses.tolist(), v.tolist(), w.tolist(), strict=True)):
         sim.set_pose(x, y, a)

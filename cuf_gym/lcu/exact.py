@@ -24,7 +24,7 @@ from ..geometry.collision import as_configs
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 
-__all__ = ["DEFAULT_N_SIDE", "box_is_safe", "box_params", "exact_ccu", "exact_lcu"]
+__all__ = ["DEFAULT_N_SIDE", "box_params", "exact_ccu", "exact_lcu"]
 
 #: Controls sampled per side of the perturbation box. Doubling it to 64 changes no value
 #: of the test suite by more than 1 % (``tests/test_lcu_exact.py::test_density``).
@@ -103,38 +103,3 @@ def exact_lcu(
     if not np.isfinite(V) or V == 0:
         raise ValueError(f"V must be a non-zero finite speed [unit/s], got {V}")
     return exact_ccu(robot, workspace, q, V, V, T, **options)
-
-
-def box_is_safe(
-    robot: Robot,
-    workspace: Workspace,
-    q: ArrayLike,
-    v_r: float,
-    v_l: float,
-    u: float,
-    T: float = 0.5,
-    *,
-    n_side: int = 8,
-) -> bool:
-    """Whether ``CCU(q; v_r, v_l, T) >= u`` on the sampled box boundary: every wheel-speed
-    pair in ``[v_r(1-u), v_r(1+u)] x [v_l(1-u), v_l(1+u)]`` held for ``T`` [s] from ``q``
-    ``(3,)`` is collision-free. One bisection step of :func:`exact_ccu`, for checking a
-    single command (a safety filter) at a fraction of the cost of the full CCU."""
-    x, y, th = (float(v) for v in np.asarray(q, dtype=np.float64).reshape(3))
-    if not all(np.isfinite([x, y, th, v_r, v_l, u, T])) or u < 0 or T <= 0:
-        raise ValueError("need a finite pose and wheel speeds, u >= 0 and T > 0")
-    return bool(
-        _kernels.box_safe_one(
-            robot.vertices,
-            workspace.segments,
-            x,
-            y,
-            th,
-            float(v_r),
-            float(v_l),
-            float(u),
-            float(T),
-            robot.wheelbase,
-            box_params(int(n_side)),
-        )
-    )
