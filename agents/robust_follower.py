@@ -12,10 +12,11 @@ Every period:
 4. otherwise command the curvature of ``w = w_R + w_e`` (6.4), (6.6) at the safe speed
    (6.19)-(6.24), within the velocity and acceleration limits.
 
-Additions to the seed (both on by default). ``lookahead``: the speed also respects the
-safe speeds of the poses the robot may reach within its braking distance.
-``verify_commands``: before a command is sent it is checked with the exact swept
-collision of its whole perturbation box (``cu_robot``) and a robot grown by the sensing
+Additions to the seed. Under the acceleration limits the law (6.6) overshoots its heading
+and the robot cannot stop at once, so turn rates are kept stoppable and the curvature is
+kept by slowing down when the turn rate lags. ``verify_commands`` (on by default): before
+a command is sent, it and the hardest braking after it are checked with the exact swept
+collision of the whole perturbation box (``cu_robot``) and a robot grown by the sensing
 error (:class:`agents.command_check.CommandCheck`); an unsafe command is replaced by the
 nearest verified slower one within the acceleration limits, or by the hardest braking.
 The seed's controller relies on the safety factor alone.
@@ -31,7 +32,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from cuf_gym.geometry import integrate_arc, limit_command, wrap
+from cuf_gym.geometry import limit_command, wrap
 
 from .base import ClassicalAgent
 from .command_check import CommandCheck
@@ -74,8 +75,6 @@ class RobustFollowerParams:
         while the robot actually moves that way (under the acceleration limits a reversal
         takes several periods).
     :param recovery_cycles: forward-backward cycles before re-checking ``lcu_min``.
-    :param lookahead: distance ahead on the path whose safe speeds bound the speed through
-        the braking distance [unit] (0: the seed's rule at the current pose only).
     :param verify_commands: check commands with the exact swept collision.
     :param check_below: skip the exact check when the estimated LCU stays above this (and
         above ``SF`` times the LCU its curvature requires, (6.23)) at every pose of the
@@ -102,7 +101,6 @@ class RobustFollowerParams:
     max_turn_periods: int = 40
     leg_periods: int = 4
     recovery_cycles: int = 2
-    lookahead: float = 6.0
     verify_commands: bool = True
     check_below: float = 1.0
     sensing_margin: float | None = None
@@ -174,7 +172,7 @@ class RobustFollower(ClassicalAgent):
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
             if self.mode is Mode.FOLLOWING:
-                command = self._follow(q, y_e, theta_e, kappa_r)
+                command = self._follow(y_e, theta_e, kappa_r)
             elif self.mode is Mode.TURNING:
                 command = self._turn(q, y_e)
             else:
@@ -192,9 +190,7 @@ class RobustFollower(ClassicalAgent):
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
         return sign * safe_speed(lcu, lcu_req, p.V, p.safety_factor)
 
-    def _follow(
-        self, q: NDArray[np.float64], y_e: float, theta_e: float, kappa_r: float
-    ) -> tuple[float, float] | None:
+    def _follow(self, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
         """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24)."""
         p = self.params
         if self.lcu < p.lcu_min:
@@ -204,10 +200,7 @@ class RobustFollower(ClassicalAgent):
             return None
         kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        speed = safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
-        if p.lookahead > 0:
-            speed = min(speed, self._braking_speed(q, y_e, kappa))
-        v = self.direction * speed
+        v = self.direction * safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
         w_ref = kappa_r * v * math.cos(theta_e) / max(1.0 - kappa_r * y_e, 1e-6)
         # heading error at which (6.6) asks for w_e = 0: what the turn must stop at
         settle = -self.direction * (p.k1 / (p.k2 * p.l_c)) * math.atan(y_e / p.l_c)
@@ -223,28 +216,6 @@ class RobustFollower(ClassicalAgent):
             return rate
         cap = math.sqrt(2.0 * self.robot.alpha_max * abs(error))
         return max(-cap, min(cap, rate))
-
-    def _braking_speed(self, q: NDArray[np.float64], y_e: float, kappa: float) -> float:
-        """Fastest speed [unit/s] from which the robot can still slow, within ``a_max``, to
-        the safe speed (6.24) of every pose it may reach within ``lookahead`` units: along
-        the path at the current lateral offset, and along the arc of the commanded
-        curvature from the current pose (which carries the heading error). The seed's
-        (6.24) looks at the current pose only, which a long robot under acceleration limits
-        cannot obey where the LCU falls within a few periods."""
-        p, path, d = self.params, self.scenario.path, self.direction
-        step = 2.0 * self.robot.v_max * self.T
-        dist = step * np.arange(1, int(p.lookahead / step) + 1)
-        s = np.clip(self._s_hint + d * dist, 0.0, path.length)
-        heading = path.heading(s)
-        on_path = np.column_stack(
-            [path.point(s) + y_e * np.column_stack([-np.sin(heading), np.cos(heading)]), heading]
-        )
-        on_arc = integrate_arc(q, float(d), kappa * d, dist)
-        poses = np.concatenate([on_path, on_arc])
-        lcu = self.field(poses, direction=d)
-        req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        v_safe = np.minimum(p.V, p.V * lcu / (p.safety_factor * req))
-        return float(np.min(np.sqrt(v_safe**2 + 2.0 * self.robot.a_max * np.concatenate([dist, dist]))))
 
     def _turn(self, q: NDArray[np.float64], y_e: float) -> tuple[float, float] | None:
         """Algorithm 6.1 (1): turn in place toward ``theta_m`` (found when the turn starts);

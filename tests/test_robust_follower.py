@@ -66,7 +66,7 @@ class Scripted(RobustFollower):
 
 def test_recovery_starts_below_lcu_min_and_ends_above_lcu_max():
     env = make("general", cu_robot=0.0, sensor_noise=0.0)
-    agent = Scripted(env, verify_commands=False, lookahead=0.0, recovery_cycles=50)
+    agent = Scripted(env, verify_commands=False, recovery_cycles=50)
     lcu = [0.5, 0.5, 0.15] + [0.5] * 12 + [0.9, 1.05, 0.5]
     agent.script = ScriptedField(lcu)
     obs, _ = env.reset(seed=0, options={"start": "sim1"})
@@ -85,7 +85,7 @@ def test_recovery_starts_below_lcu_min_and_ends_above_lcu_max():
 
 def test_stabilizing_legs_alternate_direction():
     env = make("general", cu_robot=0.0, sensor_noise=0.0)
-    agent = Scripted(env, verify_commands=False, lookahead=0.0, leg_periods=3, recovery_cycles=50)
+    agent = Scripted(env, verify_commands=False, leg_periods=3, recovery_cycles=50)
     agent.script = ScriptedField([0.1] + [0.5] * 20)
     obs, _ = env.reset(seed=0, options={"start": "sim1"})
     signs = []
