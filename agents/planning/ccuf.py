@@ -54,7 +54,7 @@ from cuf_gym.geometry import Robot, Workspace, collides, integrate_arc, swept_co
 from cuf_gym.lcu import LCUField, exact_ccu
 
 from .heuristic import GeodesicDistance
-from .plan import Plan, evaluate_controls, failed_plan, numba_threads
+from .plan import Plan, certify, failed_plan, numba_threads
 
 __all__ = ["CCUFParams", "CCUFPlanner", "ControlSet"]
 
@@ -266,20 +266,7 @@ class CCUFPlanner:
         if found is None:
             return failed_plan(self.name, start, goal, p.T, why, time.perf_counter() - t0, search.stats)
         controls = found[0]
-        with numba_threads(None if p.parallel else 1):
-            plan = evaluate_controls(
-                self.robot,
-                self.workspace,
-                start,
-                goal,
-                controls,
-                p.T,
-                planner=self.name,
-                field=self.field,
-                parallel=p.parallel,
-                goal_tolerance=(p.goal_distance, p.goal_heading),
-                stats=search.stats,
-            )
+        plan = certify(self, start, goal, controls, search.stats)
         if plan.success and plan.min_ccu < p.margin - 2e-3:
             plan.success = False
             plan.reason = f"exact CCU {plan.min_ccu:.4f} below the margin {p.margin}"

@@ -46,7 +46,7 @@ from cuf_gym.geometry import Robot, Workspace, wrap_angle
 from cuf_gym.lcu import LCUField
 from cuf_gym.path import ReferencePath
 
-from .plan import Plan, evaluate_controls, numba_threads, rollout_controls
+from .plan import Plan, certify, numba_threads, rollout_controls
 
 __all__ = ["LCUFParams", "LCUFPlanner"]
 
@@ -191,20 +191,7 @@ class LCUFPlanner:
                 optimize_time_s=time.perf_counter() - t0,
             )
         controls = opt.controls(z)
-        with numba_threads(None if p.parallel else 1):
-            plan = evaluate_controls(
-                self.robot,
-                self.workspace,
-                start,
-                goal,
-                controls,
-                p.T,
-                planner=self.name,
-                field=self.field,
-                parallel=p.parallel,
-                goal_tolerance=(p.goal_distance, p.goal_heading),
-                stats=stats,
-            )
+        plan = certify(self, start, goal, controls, stats)
         plan.wall_time = time.perf_counter() - t0
         plan.stats["evaluation_time_s"] = plan.wall_time - stats["optimize_time_s"]
         return plan

@@ -51,7 +51,7 @@ from cuf_gym.lcu import LCUField, exact_ccu, exact_lcu
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
 
-__all__ = ["Plan", "evaluate_controls", "failed_plan", "numba_threads", "rollout_controls"]
+__all__ = ["Plan", "certify", "evaluate_controls", "failed_plan", "numba_threads", "rollout_controls"]
 
 _KIND = "cuf_gym.plan"
 _VERSION = 1
@@ -391,6 +391,21 @@ def numba_threads(n: int | None) -> Iterator[None]:
         yield
     finally:
         numba.set_num_threads(old)
+
+
+def certify(
+    planner: Any, start: ArrayLike, goal: ArrayLike, controls: ArrayLike, stats: dict[str, Any]
+) -> Plan:
+    """The :class:`Plan` of a planner's controls: :func:`evaluate_controls` with the
+    planner's robot, workspace, name, field and parameters (``T``, ``parallel``, goal
+    tolerances), on one Numba thread unless ``parallel``."""
+    p = planner.params
+    with numba_threads(None if p.parallel else 1):
+        return evaluate_controls(
+            planner.robot, planner.workspace, start, goal, controls, p.T, planner=planner.name,
+            field=planner.field, parallel=p.parallel, goal_tolerance=(p.goal_distance, p.goal_heading),
+            stats=stats,
+        )  # fmt: skip
 
 
 def failed_plan(
