@@ -24,6 +24,8 @@ TWO_PI = 2.0 * math.pi
 # |w T| [rad] below which a motion is treated as straight. The arc then deviates from its
 # chord by at most |v T| |w T| / 8, below 1e-10 unit for any motion in this project.
 STRAIGHT_SWEEP = 1e-10
+# Slack [unit] of the broad phase's gap test, far above the rounding of the gaps.
+GAP_SLACK = 1e-9
 
 
 @njit(cache=True, inline="always")
@@ -180,52 +182,75 @@ def sweep_hits_segment(poly, x, y, th, v, w, T, ax, ay, bx, by) -> bool:
 
 
 @njit(cache=True)
-def _near_order(segs, x, y):
-    """Segment indices sorted by distance from ``(x, y)``, and the sorted distances."""
-    n = segs.shape[0]
-    dist = np.empty(n)
-    for k in range(n):
-        dist[k] = point_seg_dist(x, y, segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1])
-    order = np.argsort(dist)
-    return order, dist[order]
+def poly_seg_gap(poly, ax, ay, bx, by) -> float:
+    """Distance between the convex polygon ``poly`` (world) and segment ``AB``, 0 when they
+    overlap: for disjoint convex sets it is attained between a vertex of one and an edge of
+    the other."""
+    if poly_seg_overlap(poly, ax, ay, bx, by):
+        return 0.0
+    m = poly.shape[0]
+    best = math.inf
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        best = min(best, point_seg_dist(poly[i, 0], poly[i, 1], ax, ay, bx, by))
+        best = min(best, point_seg_dist(ax, ay, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
+        best = min(best, point_seg_dist(bx, by, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
+    return best
 
 
 @njit(cache=True)
-def _prepare(verts, segs, x, y, th):
-    """The robot polygon placed at ``(x, y, th)``, its characteristic length and the
-    segments sorted by distance from ``(x, y)`` (with the distances): what every
-    collision query of one pose starts from."""
+def point_speed(poly, x, y, th, v, w) -> float:
+    """Largest speed [unit/s] of a point of the robot (world polygon ``poly`` at pose
+    ``(x, y, th)``) moving with ``(v, w)``: a body point at ``r`` from the axle centre moves
+    at ``|v (cos th, sin th) + w (-r_y, r_x)|``, constant along the arc and convex in ``r``,
+    so its maximum over the polygon is at a vertex."""
+    c = v * math.cos(th)
+    s = v * math.sin(th)
+    best = 0.0
+    for i in range(poly.shape[0]):
+        best = max(best, math.hypot(c - w * (poly[i, 1] - y), s + w * (poly[i, 0] - x)))
+    return best
+
+
+@njit(cache=True)
+def _prepare(verts, segs, x, y, th, v_max, w_max, T):
+    """The robot polygon placed at ``(x, y, th)`` and its gap to every segment that a
+    control with ``|v| <= v_max`` [unit/s] and ``|w| <= w_max`` [rad/s] held for ``T`` [s]
+    could touch (``inf`` for the others): what every collision query of one pose starts
+    from. A motion whose points travel at most ``d`` can only touch the segments with gap
+    ``<= d`` (the broad phase of :func:`_sweep_hit`); a gap of 0 is an overlap at the pose
+    itself."""
     poly = np.empty_like(verts)
     place(verts, x, y, th, poly)
     lc = 0.0
     for i in range(verts.shape[0]):
         lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
-    order, dist = _near_order(segs, x, y)
-    return poly, lc, order, dist
+    reach = (v_max + lc * w_max) * T + GAP_SLACK
+    gaps = np.full(segs.shape[0], math.inf)
+    for k in range(segs.shape[0]):
+        ax, ay, bx, by = segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1]
+        # body points stay within lc of the axle centre, which moves at most reach
+        if point_seg_dist(x, y, ax, ay, bx, by) <= lc + reach:
+            gaps[k] = poly_seg_gap(poly, ax, ay, bx, by)
+    return poly, gaps
 
 
 @njit(cache=True)
-def _static_hit(poly, segs, order, dist, lc) -> bool:
-    for k in range(order.shape[0]):
-        if dist[k] > lc:
-            break
-        s = order[k]
-        if poly_seg_overlap(poly, segs[s, 0, 0], segs[s, 0, 1], segs[s, 1, 0], segs[s, 1, 1]):
+def _static_hit(gaps) -> bool:
+    for k in range(gaps.shape[0]):
+        if gaps[k] == 0.0:
             return True
     return False
 
 
 @njit(cache=True)
-def _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T) -> bool:
-    """Boundary-event collision of one control against the segments that it can reach."""
-    # Body points stay within lc of the axle centre, which moves at most |v| T.
-    reach = lc + abs(v) * T
-    for k in range(order.shape[0]):
-        if dist[k] > reach:
-            break
-        s = order[k]
-        if sweep_hits_segment(
-            poly, x, y, th, v, w, T, segs[s, 0, 0], segs[s, 0, 1], segs[s, 1, 0], segs[s, 1, 1]
+def _sweep_hit(poly, segs, gaps, x, y, th, v, w, T) -> bool:
+    """Boundary-event collision of one control against the segments that it can reach
+    (``gaps`` from :func:`_prepare` with a ``reach`` at least this control's)."""
+    reach = point_speed(poly, x, y, th, v, w) * T + GAP_SLACK
+    for k in range(gaps.shape[0]):
+        if gaps[k] <= reach and sweep_hits_segment(
+            poly, x, y, th, v, w, T, segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1]
         ):
             return True
     return False
@@ -234,10 +259,10 @@ def _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T) -> bool:
 @njit(cache=True)
 def swept_collides_one(verts, segs, x, y, th, v, w, T) -> bool:
     """Collision (closed sets) of the robot moving with ``(v, w)`` for ``T`` from ``q``."""
-    poly, lc, order, dist = _prepare(verts, segs, x, y, th)
-    if _static_hit(poly, segs, order, dist, lc):
+    poly, gaps = _prepare(verts, segs, x, y, th, abs(v), abs(w), T)
+    if _static_hit(gaps):
         return True
-    return _sweep_hit(poly, segs, order, dist, lc, x, y, th, v, w, T)
+    return _sweep_hit(poly, segs, gaps, x, y, th, v, w, T)
 
 
 @njit(cache=True, parallel=True)
@@ -294,16 +319,24 @@ def box_offset(p):
 
 
 @njit(cache=True)
-def _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, p, u, T, B) -> bool:
+def _box_speeds(vr, vl, u, B):
+    """Largest ``|v|`` [unit/s] and ``|w|`` [rad/s] of the wheel speeds in the box of size
+    ``u`` around ``(vr, vl)``."""
+    scale = (abs(vr) + abs(vl)) * (1.0 + u)
+    return 0.5 * scale, scale / B
+
+
+@njit(cache=True)
+def _control_hits(poly, segs, gaps, x, y, th, vr, vl, p, u, T, B) -> bool:
     """The box-boundary control at perimeter parameter ``p`` and size ``u`` collides."""
     a, b = box_offset(p)
     r = vr + a * abs(vr) * u
     lft = vl + b * abs(vl) * u
-    return _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (r + lft), (r - lft) / B, T)
+    return _sweep_hit(poly, segs, gaps, x, y, th, 0.5 * (r + lft), (r - lft) / B, T)
 
 
 @njit(cache=True)
-def _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u, T, B, params, first):
+def _box_safe(poly, segs, gaps, x, y, th, vr, vl, u, T, B, params, first):
     """All sampled controls on the boundary of the box at ``u`` are collision-free.
 
     ``first[0]`` holds the sample that collided last and is tried first (it usually
@@ -311,22 +344,22 @@ def _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u, T, B, params, fi
     n = params.shape[0]
     for j in range(n):
         idx = (first[0] + j) % n
-        if _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, params[idx], u, T, B):
+        if _control_hits(poly, segs, gaps, x, y, th, vr, vl, params[idx], u, T, B):
             first[0] = idx
             return False
     return True
 
 
 @njit(cache=True)
-def _ray_first_hit(poly, segs, order, dist, lc, x, y, th, vr, vl, p, hi, T, B, tol) -> float:
+def _ray_first_hit(poly, segs, gaps, x, y, th, vr, vl, p, hi, T, B, tol) -> float:
     """Bisection for the smallest ``u <= hi`` at which the control on the ray of ``p``
     collides (``hi`` if it is free there)."""
-    if not _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, p, hi, T, B):
+    if not _control_hits(poly, segs, gaps, x, y, th, vr, vl, p, hi, T, B):
         return hi
     lo = 0.0
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if _control_hits(poly, segs, order, dist, lc, x, y, th, vr, vl, p, mid, T, B):
+        if _control_hits(poly, segs, gaps, x, y, th, vr, vl, p, mid, T, B):
             hi = mid
         else:
             lo = mid
@@ -344,19 +377,19 @@ def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, params) -> float:
        resolves the minimum 64 times finer than the samples at a fraction of the cost.
 
     Returns a value known safe on the sampled boundary, within ``tol`` of the bound."""
-    poly, lc, order, dist = _prepare(verts, segs, x, y, th)
-    if _static_hit(poly, segs, order, dist, lc):
+    poly, gaps = _prepare(verts, segs, x, y, th, *_box_speeds(vr, vl, u_max, B), T)
+    if _static_hit(gaps):
         return 0.0
-    if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
+    if _sweep_hit(poly, segs, gaps, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
         return 0.0
     first = np.zeros(1, dtype=np.int64)
-    if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u_max, T, B, params, first):
+    if _box_safe(poly, segs, gaps, x, y, th, vr, vl, u_max, T, B, params, first):
         return u_max
     lo = 0.0
     hi = u_max
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, mid, T, B, params, first):
+        if _box_safe(poly, segs, gaps, x, y, th, vr, vl, mid, T, B, params, first):
             lo = mid
         else:
             hi = mid
@@ -370,7 +403,7 @@ def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, params) -> float:
             if k == 0:
                 continue
             p = centre + k * step
-            g = _ray_first_hit(poly, segs, order, dist, lc, x, y, th, vr, vl, p, hi, T, B, tol)
+            g = _ray_first_hit(poly, segs, gaps, x, y, th, vr, vl, p, hi, T, B, tol)
             if g < best:
                 best = g
                 best_p = p
@@ -401,32 +434,25 @@ def ccu_batch_parallel(verts, segs, qs, vr, vl, T, B, u_max, tol, params):
 def box_safe_one(verts, segs, x, y, th, vr, vl, u, T, B, params) -> bool:
     """No sampled control of the box at ``u`` around ``(vr, vl)`` (nor the nominal, nor the
     pose itself) collides within ``T``: one step of :func:`ccu_one`'s bisection."""
-    poly, lc, order, dist = _prepare(verts, segs, x, y, th)
-    if _static_hit(poly, segs, order, dist, lc):
+    poly, gaps = _prepare(verts, segs, x, y, th, *_box_speeds(vr, vl, u, B), T)
+    if _static_hit(gaps):
         return False
-    if _sweep_hit(poly, segs, order, dist, lc, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
+    if _sweep_hit(poly, segs, gaps, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
         return False
     first = np.zeros(1, dtype=np.int64)
-    return _box_safe(poly, segs, order, dist, lc, x, y, th, vr, vl, u, T, B, params, first)
+    return _box_safe(poly, segs, gaps, x, y, th, vr, vl, u, T, B, params, first)
 
 
 @njit(cache=True)
 def clearance_one(verts, segs, x, y, th) -> float:
-    """Distance between the robot at ``(x, y, th)`` and the nearest segment (0 on overlap):
-    for disjoint convex sets it is attained between a vertex of one and an edge of the other."""
+    """Distance between the robot at ``(x, y, th)`` and the nearest segment (0 on overlap)."""
     poly = np.empty_like(verts)
     place(verts, x, y, th, poly)
-    m = poly.shape[0]
     best = math.inf
     for k in range(segs.shape[0]):
-        ax, ay, bx, by = segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1]
-        if poly_seg_overlap(poly, ax, ay, bx, by):
-            return 0.0
-        for i in range(m):
-            j = i + 1 if i + 1 < m else 0
-            best = min(best, point_seg_dist(poly[i, 0], poly[i, 1], ax, ay, bx, by))
-            best = min(best, point_seg_dist(ax, ay, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
-            best = min(best, point_seg_dist(bx, by, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
+        best = min(best, poly_seg_gap(poly, segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1]))
+        if best == 0.0:
+            break
     return best
 
 
@@ -498,6 +524,6 @@ def static_collides_serial(verts, segs, qs):
     """:func:`static_collides_batch` on one core (small batches: no thread start-up)."""
     out = np.empty(qs.shape[0], dtype=np.bool_)
     for i in range(qs.shape[0]):
-        poly, lc, order, dist = _prepare(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2])
-        out[i] = _static_hit(poly, segs, order, dist, lc)
+        _, gaps = _prepare(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], 0.0, 0.0, 0.0)
+        out[i] = _static_hit(gaps)
     return out
