@@ -16,7 +16,9 @@ from agents import (
     run_episode,
 )
 from agents.command_check import CommandCheck
-from cuf_gym.geometry import swept_collides
+from cuf_gym.geometry import arc_pose, collides, limit_command, swept_collides
+from cuf_gym.geometry._kernels import box_offset
+from cuf_gym.lcu.exact import box_params
 
 
 def make(scenario: str, **kw) -> gym.Env:
@@ -24,10 +26,10 @@ def make(scenario: str, **kw) -> gym.Env:
 
 
 def test_noise_free_straight_run_converges():
-    """From (y_e, theta_e) = (10, pi/2), no noise: the lateral error ends below 0.05.
-    Gains for a fast lateral mode (rate k1 / (k2 l_c^2) = 0.2 per unit of path)."""
+    """From (y_e, theta_e) = (10, pi/2), no noise, the seed's §6.1 gains: the lateral error
+    ends below 0.05."""
     env = make("straight", cu_robot=0.0, sensor_noise=0.0)
-    agent = RobustFollower(env, k1=10.0, k2=2.0, l_c=5.0, verify_commands=False)
+    agent = RobustFollower(env, k1=10.0, k2=10.0, l_c=10.0, verify_commands=False)
     ep = run_episode(env, agent, seed=0)
     assert not ep.collided
     assert abs(ep.infos[-1]["y_e"]) < 0.05
@@ -145,6 +147,52 @@ def test_accepted_commands_and_their_braking_are_exactly_free():
             accepted += 1
             assert not swept_collides(sc.robot, sc.workspace, q, v, w, 0.5)
     assert 10 < accepted < 200
+
+
+def reference_is_safe(check: CommandCheck, q, v: float, w: float, margin: float) -> bool:
+    """CommandCheck.is_safe spelled out with the public API, one period at a time (no
+    broad phase, no early exit): the command with its whole sampled perturbation box,
+    then the nominal braking sweeps of the robot grown by the accumulated deviation."""
+    r, ws, cu, T = check.robot, check.workspace, check.cu_robot, check.T
+    B, lc = r.wheelbase, r.characteristic_length
+    e_p = e_th = 0.0
+    for k in range(check.max_periods):
+        vr, vl = v + 0.5 * B * w, v - 0.5 * B * w
+        d_p = cu * max(abs(vr), abs(vl)) * T + e_th * abs(v) * T
+        d_th = cu * (abs(vr) + abs(vl)) * T / B
+        grown = r.inflated(margin if k == 0 else margin + e_p + d_p + lc * (e_th + d_th))
+        if collides(grown, ws, q) or swept_collides(grown, ws, q, v, w, T):
+            return False
+        if k == 0:
+            for p in box_params(8):
+                a, b = box_offset(p)
+                pr, pl = vr + a * abs(vr) * cu, vl + b * abs(vl) * cu
+                if swept_collides(grown, ws, q, 0.5 * (pr + pl), (pr - pl) / B, T):
+                    return False
+        if v == 0.0 and w == 0.0:
+            return True
+        e_p, e_th = e_p + d_p, e_th + d_th
+        q = arc_pose(*q, v, w, T)
+        v, w = limit_command(0.0, 0.0, v, w, r, T)
+    return False
+
+
+@pytest.mark.parametrize("scenario", ["general", "passage90"])
+def test_command_check_matches_its_reference(scenario):
+    """The compiled check (gap broad phase, early exit) decides exactly as the reference."""
+    sc = make(scenario).unwrapped.scenario
+    check = CommandCheck(sc.robot, sc.workspace, 0.2, 0.3, 0.5, wall_margin=0.2)
+    rng = np.random.default_rng(1)
+    path_q = sc.path.sample_every(1.0)
+    verdicts = []
+    for q0 in path_q[rng.integers(0, len(path_q), 150)]:
+        q = tuple(q0 + rng.uniform([-3, -3, -0.3], [3, 3, 0.3]))
+        v, w = rng.uniform(-1.0, 1.0), rng.uniform(-0.4, 0.4)
+        margin = check.first_margin(q)
+        verdict = check.is_safe(q, v, w, margin)
+        assert verdict == reference_is_safe(check, q, v, w, margin), (q, v, w)
+        verdicts.append(verdict)
+    assert 10 < sum(verdicts) < 140
 
 
 def test_sb3_policy_runs_through_the_same_loop():

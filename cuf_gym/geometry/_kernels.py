@@ -138,11 +138,19 @@ def poly_seg_overlap(poly, ax, ay, bx, by) -> bool:
 @njit(cache=True)
 def point_seg_dist(px, py, ax, ay, bx, by) -> float:
     """Euclidean distance from ``P`` to the closed segment ``AB``."""
+    return math.sqrt(point_seg_dist2(px, py, ax, ay, bx, by))
+
+
+@njit(cache=True, inline="always")
+def point_seg_dist2(px, py, ax, ay, bx, by) -> float:
+    """Squared distance from ``P`` to the closed segment ``AB``."""
     ex = bx - ax
     ey = by - ay
     t = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
     t = min(1.0, max(0.0, t))
-    return math.hypot(ax + t * ex - px, ay + t * ey - py)
+    dx = ax + t * ex - px
+    dy = ay + t * ey - py
+    return dx * dx + dy * dy
 
 
 @njit(cache=True)
@@ -192,10 +200,10 @@ def poly_seg_gap(poly, ax, ay, bx, by) -> float:
     best = math.inf
     for i in range(m):
         j = i + 1 if i + 1 < m else 0
-        best = min(best, point_seg_dist(poly[i, 0], poly[i, 1], ax, ay, bx, by))
-        best = min(best, point_seg_dist(ax, ay, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
-        best = min(best, point_seg_dist(bx, by, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
-    return best
+        best = min(best, point_seg_dist2(poly[i, 0], poly[i, 1], ax, ay, bx, by))
+        best = min(best, point_seg_dist2(ax, ay, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
+        best = min(best, point_seg_dist2(bx, by, poly[i, 0], poly[i, 1], poly[j, 0], poly[j, 1]))
+    return math.sqrt(best)
 
 
 @njit(cache=True)
@@ -208,31 +216,45 @@ def point_speed(poly, x, y, th, v, w) -> float:
     s = v * math.sin(th)
     best = 0.0
     for i in range(poly.shape[0]):
-        best = max(best, math.hypot(c - w * (poly[i, 1] - y), s + w * (poly[i, 0] - x)))
-    return best
+        vx = c - w * (poly[i, 1] - y)
+        vy = s + w * (poly[i, 0] - x)
+        best = max(best, vx * vx + vy * vy)
+    return math.sqrt(best)
 
 
 @njit(cache=True)
-def _prepare(verts, segs, x, y, th, v_max, w_max, T):
-    """The robot polygon placed at ``(x, y, th)`` and its gap to every segment that a
-    control with ``|v| <= v_max`` [unit/s] and ``|w| <= w_max`` [rad/s] held for ``T`` [s]
-    could touch (``inf`` for the others): what every collision query of one pose starts
-    from. A motion whose points travel at most ``d`` can only touch the segments with gap
-    ``<= d`` (the broad phase of :func:`_sweep_hit`); a gap of 0 is an overlap at the pose
-    itself."""
-    poly = np.empty_like(verts)
-    place(verts, x, y, th, poly)
-    lc = 0.0
+def _radius(verts) -> float:
+    """Largest distance of a polygon vertex from the body origin (the axle centre) [unit]."""
+    r2 = 0.0
     for i in range(verts.shape[0]):
-        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
-    reach = (v_max + lc * w_max) * T + GAP_SLACK
+        r2 = max(r2, verts[i, 0] * verts[i, 0] + verts[i, 1] * verts[i, 1])
+    return math.sqrt(r2)
+
+
+@njit(cache=True)
+def _gaps(poly, segs, x, y, lc, reach):
+    """Gap of the world polygon ``poly`` (axle centre ``(x, y)``, radius ``lc``) to every
+    segment that a body point travelling at most ``reach`` [unit] could touch, ``inf`` for
+    the others. A motion whose points travel at most ``d`` can only touch the segments with
+    gap ``<= d`` (the broad phase of :func:`_sweep_hit`); a gap of 0 is an overlap."""
     gaps = np.full(segs.shape[0], math.inf)
     for k in range(segs.shape[0]):
         ax, ay, bx, by = segs[k, 0, 0], segs[k, 0, 1], segs[k, 1, 0], segs[k, 1, 1]
         # body points stay within lc of the axle centre, which moves at most reach
-        if point_seg_dist(x, y, ax, ay, bx, by) <= lc + reach:
+        if point_seg_dist(x, y, ax, ay, bx, by) <= lc + reach + GAP_SLACK:
             gaps[k] = poly_seg_gap(poly, ax, ay, bx, by)
-    return poly, gaps
+    return gaps
+
+
+@njit(cache=True)
+def _prepare(verts, segs, x, y, th, v_max, w_max, T):
+    """The robot polygon placed at ``(x, y, th)`` and its :func:`_gaps` for the controls
+    with ``|v| <= v_max`` [unit/s] and ``|w| <= w_max`` [rad/s] held for ``T`` [s]: what
+    every collision query of one pose starts from."""
+    poly = np.empty_like(verts)
+    place(verts, x, y, th, poly)
+    lc = _radius(verts)
+    return poly, _gaps(poly, segs, x, y, lc, (v_max + lc * w_max) * T)
 
 
 @njit(cache=True)
@@ -431,19 +453,6 @@ def ccu_batch_parallel(verts, segs, qs, vr, vl, T, B, u_max, tol, params):
 
 
 @njit(cache=True)
-def box_safe_one(verts, segs, x, y, th, vr, vl, u, T, B, params) -> bool:
-    """No sampled control of the box at ``u`` around ``(vr, vl)`` (nor the nominal, nor the
-    pose itself) collides within ``T``: one step of :func:`ccu_one`'s bisection."""
-    poly, gaps = _prepare(verts, segs, x, y, th, *_box_speeds(vr, vl, u, B), T)
-    if _static_hit(gaps):
-        return False
-    if _sweep_hit(poly, segs, gaps, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):
-        return False
-    first = np.zeros(1, dtype=np.int64)
-    return _box_safe(poly, segs, gaps, x, y, th, vr, vl, u, T, B, params, first)
-
-
-@njit(cache=True)
 def clearance_one(verts, segs, x, y, th) -> float:
     """Distance between the robot at ``(x, y, th)`` and the nearest segment (0 on overlap)."""
     poly = np.empty_like(verts)
@@ -471,19 +480,26 @@ def arc_step(x, y, th, v, w, t):
 def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods) -> bool:
     """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
     (plus the deviation that wheel-speed errors up to ``cu`` can accumulate) free of the
-    segments: the first period with its whole perturbation box (:func:`box_safe_one`), the
-    braking periods as nominal sweeps of the robot grown by all deviations.
-    ``limits`` = ``(a_max, alpha_max, v_max, w_max)``; ``dirs`` are the polygon's offset
-    directions. See :class:`agents.command_check.CommandCheck`."""
-    lc = 0.0
-    for i in range(verts.shape[0]):
-        lc = max(lc, math.hypot(verts[i, 0], verts[i, 1]))
-    grown = np.empty_like(verts)
+    segments: the first period with its whole perturbation box (as one step of
+    :func:`ccu_one`), the braking periods as nominal sweeps of the robot grown by all
+    deviations, the stopped robot statically. ``limits`` = ``(a_max, alpha_max, v_max,
+    w_max)``; ``dirs`` are the polygon's offset directions. See
+    :class:`agents.command_check.CommandCheck`.
+
+    Early exit: the robot checked at period ``k`` lies within ``R_k`` (what its points can
+    travel in periods ``k, k+1, ...`` plus the later growth) of the robot at period ``k``,
+    so a robot at least ``R_k`` from every segment is safe for the rest of the sequence."""
+    lc = _radius(verts)
+    dmax = _radius(dirs)
+    vs = np.empty(max_periods)
+    ws = np.empty(max_periods)
+    ms = np.empty(max_periods)
     e_p = 0.0
     e_th = 0.0
-    dv = limits[0] * T
-    dw = limits[1] * T
+    n = 0
     for k in range(max_periods):
+        vs[k] = v
+        ws[k] = w
         vr = v + 0.5 * B * w
         vl = v - 0.5 * B * w
         # deviation that this period's wheel errors can add by its end
@@ -491,23 +507,47 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
         d_th = cu * (abs(vr) + abs(vl)) * T / B
         # first period: the exact perturbation box; later ones: the nominal sweep of a robot
         # grown by every deviation up to the period's end (cheaper, conservative)
-        m = margin + e_p + lc * e_th if k == 0 else margin + e_p + d_p + lc * (e_th + d_th)
-        for i in range(verts.shape[0]):
-            grown[i, 0] = verts[i, 0] + m * dirs[i, 0]
-            grown[i, 1] = verts[i, 1] + m * dirs[i, 1]
-        if k == 0:
-            if not box_safe_one(grown, segs, x, y, th, vr, vl, cu, T, B, params):
-                return False
-        elif swept_collides_one(grown, segs, x, y, th, v, w, T):
-            return False
+        ms[k] = margin if k == 0 else margin + e_p + d_p + lc * (e_th + d_th)
+        n = k + 1
         if v == 0.0 and w == 0.0:
-            return True
+            break
         e_p += d_p
         e_th += d_th
-        x, y, th = arc_step(x, y, th, v, w, T)
-        v = min(max(0.0, v - dv, -limits[2]), v + dv, limits[2])
-        w = min(max(0.0, w - dw, -limits[3]), w + dw, limits[3])
-    return False
+        v = min(max(0.0, v - limits[0] * T, -limits[2]), v + limits[0] * T, limits[2])
+        w = min(max(0.0, w - limits[1] * T, -limits[3]), w + limits[1] * T, limits[3])
+    if vs[n - 1] != 0.0 or ws[n - 1] != 0.0:
+        return False  # no stop within max_periods
+    # rest[k]: what the points of the robot checked at periods >= k travel, plus growth
+    r_max = lc + ms[n - 1] * dmax
+    rest = np.empty(n + 1)
+    rest[n] = 0.0
+    for k in range(n - 1, -1, -1):
+        if k == 0:
+            v_b, w_b = _box_speeds(vs[0] + 0.5 * B * ws[0], vs[0] - 0.5 * B * ws[0], cu, B)
+        else:
+            v_b, w_b = abs(vs[k]), abs(ws[k])
+        rest[k] = rest[k + 1] + (v_b + r_max * w_b) * T
+    grown = np.empty_like(verts)
+    poly = np.empty_like(verts)
+    for k in range(n):
+        for i in range(verts.shape[0]):
+            grown[i, 0] = verts[i, 0] + ms[k] * dirs[i, 0]
+            grown[i, 1] = verts[i, 1] + ms[k] * dirs[i, 1]
+        place(grown, x, y, th, poly)
+        reach = rest[k] + (ms[n - 1] - ms[k]) * dmax
+        gaps = _gaps(poly, segs, x, y, _radius(grown), reach)
+        if np.min(gaps) > reach + GAP_SLACK:
+            return True
+        if _static_hit(gaps) or _sweep_hit(poly, segs, gaps, x, y, th, vs[k], ws[k], T):
+            return False
+        if k == 0:
+            vr = vs[0] + 0.5 * B * ws[0]
+            vl = vs[0] - 0.5 * B * ws[0]
+            first = np.zeros(1, dtype=np.int64)
+            if not _box_safe(poly, segs, gaps, x, y, th, vr, vl, cu, T, B, params, first):
+                return False
+        x, y, th = arc_step(x, y, th, vs[k], ws[k], T)
+    return True
 
 
 @njit(cache=True)

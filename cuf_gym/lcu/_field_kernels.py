@@ -125,7 +125,7 @@ def near_segments(seg, grid, x, y, idx, xs, ys, ds):
         a = ex * tx + ey * ty
         b = -ex * ty + ey * tx
         ax = abs(a) - 0.5 * seg[k, 4]
-        d = abs(b) if ax <= 0.0 else math.hypot(ax, b)
+        d = abs(b) if ax <= 0.0 else math.sqrt(ax * ax + b * b)
         if d > reach:
             continue
         j = n
