@@ -3,6 +3,17 @@
 Path frame at the reference point R (the projection of the robot on the path): ``y_e``
 lateral offset [unit], positive on the left of the path direction; ``theta_e`` heading
 error [rad]; ``kappa_R`` path curvature at R [1/unit]. All functions take plain floats.
+
+The law (6.6) here is ``w_e = -(v / l_c) k1 atan(y_e / l_c) - (|v| / l_c) k2 theta_e``:
+both terms carry ``1 / l_c``. SPEC §5 writes the heading term as ``k2 |v| theta_e``;
+the ``1 / l_c`` is the seed's own form, which its equations need: its (6.16) bound on
+``k2`` (the noise term of (6.15) carries ``k1 / l_c``, so ``k2`` must too), its curvature
+(6.17) ``(1 / l_c)(-k1 atan(y_e / l_c) - sign(v) k2 theta_e)``, and its reported
+convergence (with SPEC's form and the seed's gains the slow mode decays at
+``k1 / (k2 l_c^2)`` per unit of path: 10 units of lateral error take hundreds of seconds,
+against the 50 s of the seed's Fig. 6.2). SPEC's form is this one with ``k2 / l_c`` for
+``k2``; the Lyapunov argument (6.7)-(6.11) holds for both, with
+``V' = -(k2 |v| / l_c) theta_e sin(theta_e) <= 0`` for either sign of ``v``.
 """
 
 from __future__ import annotations
@@ -20,8 +31,9 @@ __all__ = [
 
 
 def omega_error(v: float, y_e: float, theta_e: float, k1: float, k2: float, l_c: float) -> float:
-    """Control law (6.6): ``w_e = -(k1 v / l_c) atan(y_e / l_c) - k2 |v| theta_e`` [rad/s]."""
-    return -(k1 * v / l_c) * math.atan(y_e / l_c) - k2 * abs(v) * theta_e
+    """Control law (6.6): ``w_e = -(k1 v / l_c) atan(y_e / l_c) - (k2 |v| / l_c) theta_e``
+    [rad/s] (see the module docstring for the ``1 / l_c`` of the heading term)."""
+    return -(k1 * v / l_c) * math.atan(y_e / l_c) - (k2 * abs(v) / l_c) * theta_e
 
 
 def commanded_curvature(
@@ -31,16 +43,17 @@ def commanded_curvature(
 
     Both terms are proportional to ``v``, so the curvature depends only on the errors,
     the gains and the sign of ``v`` (6.17): ``kappa_R cos(theta_e) / (1 - kappa_R y_e)
-    - (k1 / l_c) atan(y_e / l_c) - direction k2 theta_e``.
+    - (k1 atan(y_e / l_c) + direction k2 theta_e) / l_c``.
     """
     denom = 1.0 - kappa_r * y_e
     ref = kappa_r * math.cos(theta_e) / denom if denom > 1e-6 else 0.0
-    return ref - (k1 / l_c) * math.atan(y_e / l_c) - direction * k2 * theta_e
+    return ref - (k1 * math.atan(y_e / l_c) + direction * k2 * theta_e) / l_c
 
 
 def lyapunov(y_e: float, theta_e: float, k1: float, l_c: float) -> float:
     """Lyapunov function (6.7): ``k1 [r atan r - ln(1 + r^2) / 2] + 1 - cos theta_e``,
-    ``r = y_e / l_c``; non-increasing along noise-free closed-loop motion (6.11)."""
+    ``r = y_e / l_c``; non-increasing along noise-free closed-loop motion (6.11):
+    ``V' = -(k2 |v| / l_c) theta_e sin(theta_e)``."""
     r = y_e / l_c
     return k1 * (r * math.atan(r) - 0.5 * math.log1p(r * r)) + 1.0 - math.cos(theta_e)
 

@@ -37,13 +37,13 @@ def test_lyapunov_non_increasing_on_noise_free_closed_loop(v):
     k1, k2, lc, dt = 10.0, 5.0, 14.32, 0.005
     q = np.array([0.0, 10.0, 1.2 if v > 0 else -1.2])
     values = []
-    for _ in range(int(200 / dt)):
+    for _ in range(int(60 / dt)):
         y_e, th = q[1], float(wrap_angle(q[2]))
         values.append(lyapunov(y_e, th, k1, lc))
         q = integrate_arc(q, v, commanded_curvature(y_e, th, 0.0, int(np.sign(v)), k1, k2, lc) * v, dt)
     values = np.array(values)
     assert np.all(np.diff(values) <= 1e-9)
-    assert values[-1] < 0.05 * values[0]  # slow: l_c = 14.32 makes (6.6) gentle
+    assert values[-1] < 1e-6 * values[0]  # 60 s with Table 6.1's gains
 
 
 def test_lyapunov_values():
