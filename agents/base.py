@@ -60,7 +60,7 @@ class ClassicalAgent(Agent):
 
     def __init__(self, env: gym.Env, params: Any = None, **overrides: Any) -> None:
         base = env.unwrapped
-        for attr in ("robot", "scenario", "field", "T", "decode_observation", "action_from_vw"):
+        for attr in ("robot", "scenario", "field", "T", "observed_pose", "action_from_vw"):
             if not hasattr(base, attr):
                 raise TypeError(f"{type(base).__name__} is not a cuf_gym environment (no {attr!r})")
         self.env = base
@@ -92,7 +92,7 @@ class ClassicalAgent(Agent):
 
     def sensed_pose(self, observation: Any) -> NDArray[np.float64]:
         """The observed (noisy) pose ``(x, y, theta)`` carried by ``observation``."""
-        return np.asarray(self.env.decode_observation(observation)["pose"], dtype=np.float64)
+        return self.env.observed_pose(observation)
 
     def to_action(self, v: float, w: float) -> NDArray[np.float32]:
         """The action that commands ``(v, w)`` [unit/s, rad/s]."""

@@ -76,9 +76,6 @@ class RobustFollowerParams:
         takes several periods).
     :param recovery_cycles: forward-backward cycles before re-checking ``lcu_min``.
     :param verify_commands: check commands with the exact swept collision.
-    :param check_below: skip the exact check when the estimated LCU stays above this (and
-        above ``SF`` times the LCU its curvature requires, (6.23)) at every pose of the
-        command followed by braking to a stop: far from the walls, nearly straight.
     :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
         from the env's sensor-noise bounds (``e_p + l_c e_theta``).
     """
@@ -102,7 +99,6 @@ class RobustFollowerParams:
     leg_periods: int = 4
     recovery_cycles: int = 2
     verify_commands: bool = True
-    check_below: float = 1.0
     sensing_margin: float | None = None
 
     def __post_init__(self) -> None:
@@ -203,7 +199,7 @@ class RobustFollower(ClassicalAgent):
         v = self.direction * safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
         w_ref = kappa_r * v * math.cos(theta_e) / max(1.0 - kappa_r * y_e, 1e-6)
         # heading error at which (6.6) asks for w_e = 0: what the turn must stop at
-        settle = -self.direction * (p.k1 / (p.k2 * p.l_c)) * math.atan(y_e / p.l_c)
+        settle = -self.direction * (p.k1 / p.k2) * math.atan(y_e / p.l_c)
         w_e = self._stoppable(kappa * v - w_ref, theta_e - settle)
         return v, w_ref + w_e
 
@@ -303,16 +299,9 @@ class RobustFollower(ClassicalAgent):
         p = self.params
         if not p.verify_commands:
             return command
-        check = self._checker()
-        ahead = np.array(check.braking_poses(q, *command))
-        lcu_ahead = float(np.min(self.field(ahead, direction=1 if command[0] >= 0 else -1)))
-        kappa = command[1] / command[0] if command[0] != 0.0 else math.inf
-        lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        if lcu_ahead >= max(p.check_below, p.safety_factor * lcu_req):
-            return command  # a nearly straight motion far from every wall, all the way to a stop
         brake = clip(0.0, 0.0)
         candidates = [command, clip(0.5 * command[0], 0.5 * command[1]), clip(0.0, command[1]), brake]
-        safe = check.first_safe(q, candidates)
+        safe = self._checker().first_safe(q, candidates)
         if safe is None:
             self.unverified_steps += 1
             return brake

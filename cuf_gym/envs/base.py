@@ -186,6 +186,16 @@ class RobotEnv(gym.Env):
             a0, a1 = (v + half) / self.wheel_max, (v - half) / self.wheel_max
         return np.array([min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)], dtype=np.float32)
 
+    def observed_pose(self, obs: NDArray | dict) -> NDArray[np.float64]:
+        """The observed pose ``(x, y, theta)`` [unit, unit, rad], world frame, carried by
+        ``obs``: ``decode_observation(obs)["pose"]`` without decoding the other parts."""
+        return self._pose(self.layout.unpack(obs, ("pose",))["pose"])
+
+    def _pose(self, part: NDArray[np.float64]) -> NDArray[np.float64]:
+        px, py, c, s = part
+        cx, cy, hx, hy = self._scales
+        return np.array([cx + px * hx, cy + py * hy, math.atan2(s, c)])
+
     def decode_observation(self, obs: NDArray | dict) -> dict[str, Any]:
         """Physical quantities carried by an observation of this env (for classical
         agents that must use only what the observation carries).
@@ -202,9 +212,7 @@ class RobotEnv(gym.Env):
         r = self.robot
         out: dict[str, Any] = {}
         if "pose" in parts:
-            px, py, c, s = parts["pose"]
-            cx, cy, hx, hy = self._scales
-            out["pose"] = np.array([cx + px * hx, cy + py * hy, math.atan2(s, c)])
+            out["pose"] = self._pose(parts["pose"])
         if "velocity" in parts:
             out["v"], out["w"] = float(parts["velocity"][0]) * r.v_max, float(parts["velocity"][1]) * r.w_max
         if self.TASK_PART in parts:

@@ -141,14 +141,21 @@ class ObservationLayout:
             return flat
         return {p: flat[s].copy() for p, s in self.slices.items()}
 
-    def unpack(self, obs: NDArray | dict[str, NDArray]) -> dict[str, NDArray[np.float64]]:
-        """Per-part ``float64`` arrays of an observation (flat array or dict)."""
+    def unpack(
+        self, obs: NDArray | dict[str, NDArray], names: tuple[str, ...] | None = None
+    ) -> dict[str, NDArray[np.float64]]:
+        """Per-part ``float64`` arrays of an observation (flat array or dict): all parts,
+        or only ``names``."""
+        names = self.parts if names is None else names
+        unknown = [p for p in names if p not in self.slices]
+        if unknown:
+            raise ValueError(f"observations of this env have no parts {unknown}; they have {self.parts}")
         if isinstance(obs, dict):
-            missing = [p for p in self.parts if p not in obs]
+            missing = [p for p in names if p not in obs]
             if missing:
                 raise ValueError(f"observation lacks parts {missing}")
-            return {p: np.asarray(obs[p], dtype=np.float64).reshape(-1) for p in self.parts}
+            return {p: np.asarray(obs[p], dtype=np.float64).reshape(-1) for p in names}
         flat = np.asarray(obs, dtype=np.float64).reshape(-1)
         if flat.shape[0] != self.size:
             raise ValueError(f"observation has {flat.shape[0]} entries, expected {self.size}")
-        return {p: flat[s] for p, s in self.slices.items()}
+        return {p: flat[self.slices[p]] for p in names}
