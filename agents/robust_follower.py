@@ -13,13 +13,15 @@ Every period:
    (6.19)-(6.24), within the velocity and acceleration limits.
 
 Additions to the seed. Under the acceleration limits the law (6.6) overshoots its heading
-and the robot cannot stop at once, so turn rates are kept stoppable and the curvature is
-kept by slowing down when the turn rate lags. ``verify_commands`` (on by default): before
+and the robot cannot stop at once, so turn rates are kept stoppable and the commanded
+curvature is kept within the limits (by the speed, not by clipping ``v`` and ``w`` apart).
+``verify_commands`` (on by default): before
 a command is sent, it and the hardest braking after it are checked with the exact swept
 collision of the whole perturbation box (``cu_robot``) and a robot grown by the sensing
 error (:class:`agents.command_check.CommandCheck`); an unsafe command is replaced by the
 nearest verified slower one within the acceleration limits, or by the hardest braking.
-The seed's controller relies on the safety factor alone.
+The seed's controller relies on the safety factor alone. A robot that the check keeps at
+rest for ``stall_periods`` starts recovery even above ``lcu_min``.
 """
 
 from __future__ import annotations
@@ -78,6 +80,9 @@ class RobustFollowerParams:
     :param verify_commands: check commands with the exact swept collision.
     :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
         from the env's sensor-noise bounds (``e_p + l_c e_theta``).
+    :param stall_periods: periods at rest with every moving command refused by the check
+        after which recovery starts although the LCU is above ``lcu_min`` (a tight corner:
+        the way on is blocked, the way out is the recovery's manoeuvre).
     """
 
     k1: float = 10.0
@@ -100,6 +105,7 @@ class RobustFollowerParams:
     recovery_cycles: int = 2
     verify_commands: bool = True
     sensing_margin: float | None = None
+    stall_periods: int = 4
 
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "l_c", "k1_recov", "k2_recov", "V"):
@@ -143,7 +149,7 @@ class RobustFollower(ClassicalAgent):
         self.lcu = math.nan
         self.target: NDArray[np.float64] | None = None
         self._theta_m = 0.0
-        self._periods = self._moving = self._legs = 0
+        self._periods = self._moving = self._legs = self._stalled = 0
         self._check: CommandCheck | None = None
         self._workspace = None
 
@@ -176,6 +182,9 @@ class RobustFollower(ClassicalAgent):
             if command is not None:
                 break
         v, w = self._limit(*(command or (0.0, 0.0)), q)
+        asked = command is not None and command != (0.0, 0.0)
+        stalled = self.mode is Mode.FOLLOWING and asked and v == 0.0 and w == 0.0
+        self._stalled = self._stalled + 1 if stalled else 0
         self._v, self._w = v, w
         return self.to_action(v, w)
 
@@ -189,10 +198,10 @@ class RobustFollower(ClassicalAgent):
     def _follow(self, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
         """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24)."""
         p = self.params
-        if self.lcu < p.lcu_min:
+        if self.lcu < p.lcu_min or self._stalled >= p.stall_periods:
             self.mode = Mode.TURNING
             self.recovery_count += 1
-            self._periods = 0
+            self._periods = self._stalled = 0
             return None
         kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
@@ -274,20 +283,27 @@ class RobustFollower(ClassicalAgent):
         return v, kappa * v
 
     def _keep_curvature(self, v: float, w: float) -> tuple[float, float]:
-        """Slow down when the angular acceleration limit cannot deliver ``w`` this period,
-        so that the commanded curvature ``w / v`` (what the law (6.6) prescribes) is still
-        followed: a long robot that keeps its speed while its turn rate lags overshoots."""
+        """The fastest command along the curvature ``kappa = w / v`` that the law (6.6)
+        prescribes, no faster than ``v``, within this period's velocity and acceleration
+        limits: clipping ``v`` and ``w`` separately would change the curvature (from rest,
+        a gentle arc becomes a tight turn), and a long robot that keeps its speed while its
+        turn rate lags overshoots. Where no speed keeps the curvature, the slowest
+        reachable speed."""
         if abs(v) < 1e-9:
-            return v, w
-        r, dw = self.robot, self.robot.alpha_max * self.T
-        lo, hi = max(-r.w_max, self._w - dw), min(r.w_max, self._w + dw)
-        if lo <= w <= hi:
-            return v, w
-        w_ok = min(max(w, lo), hi)
+            return v, w  # a turn in place
+        r, T = self.robot, self.T
+        v_lo, v_hi = max(-r.v_max, self._v - r.a_max * T), min(r.v_max, self._v + r.a_max * T)
+        w_lo, w_hi = max(-r.w_max, self._w - r.alpha_max * T), min(r.w_max, self._w + r.alpha_max * T)
         kappa = w / v
-        if w_ok * w <= 0:  # cannot even turn the right way: go as slow as possible
-            return 0.0, w_ok
-        return w_ok / kappa, w_ok
+        lo, hi = (max(0.0, v_lo), min(v, v_hi)) if v > 0 else (max(v, v_lo), min(0.0, v_hi))
+        if kappa != 0.0:
+            a, b = sorted((w_lo / kappa, w_hi / kappa))
+            lo, hi = max(lo, a), min(hi, b)
+        if lo <= hi:
+            v_ok = hi if v > 0 else lo
+            return v_ok, kappa * v_ok
+        v_ok = min(max(0.0, v_lo), v_hi)
+        return v_ok, min(max(kappa * v_ok, w_lo), w_hi)
 
     def _limit(self, v: float, w: float, q: NDArray[np.float64]) -> tuple[float, float]:
         """Velocity and acceleration limits, then (optionally) the command check."""

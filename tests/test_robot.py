@@ -211,3 +211,35 @@ def test_inflated_pushes_every_edge_out_by_the_margin():
     assert grown.wheelbase == robot.wheelbase
     with pytest.raises(ValueError):
         robot.inflated(-1.0)
+
+
+@pytest.mark.parametrize("e_p, e_th", [(0.0, 0.05), (0.1, 0.2), (0.0, 0.36), (0.3, 0.6), (0.05, 1.0)])
+def test_error_hull_contains_the_robot_at_every_nearby_pose(e_p, e_th):
+    """Body points of the default robot (vertices, edge points, interior points) under
+    position errors up to e_p and heading errors up to e_th (the extremes included) stay
+    inside the error hull; it is tighter than the uniform inflation by e_p + l_c e_th."""
+    robot = Robot.default()
+    hull = robot.error_hull(e_p, e_th)
+    rng = np.random.default_rng(0)
+    v = robot.vertices
+    lam = rng.dirichlet(np.ones(len(v)), 2000)
+    edge_t = rng.uniform(0, 1, (2000, 1))
+    k = rng.integers(0, len(v), 2000)
+    points = np.concatenate([v, lam @ v, v[k] + edge_t * (np.roll(v, -1, axis=0)[k] - v[k])])
+    dth = rng.uniform(-e_th, e_th, len(points))
+    dth[: len(v)] = e_th
+    ang = rng.uniform(0, 2 * np.pi, len(points))
+    rad = e_p * np.sqrt(rng.uniform(0, 1, len(points)))
+    c, s = np.cos(dth), np.sin(dth)
+    moved = np.stack([c * points[:, 0] - s * points[:, 1], s * points[:, 0] + c * points[:, 1]], axis=1)
+    moved += np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
+    hv = hull.vertices
+    edges = np.roll(hv, -1, axis=0) - hv
+    # inside a counter-clockwise convex polygon: left of (or on) every edge
+    cross = edges[None, :, 0] * (moved[:, None, 1] - hv[None, :, 1]) - edges[None, :, 1] * (
+        moved[:, None, 0] - hv[None, :, 0]
+    )
+    assert np.all(cross >= -1e-9)
+    uniform = robot.inflated(e_p + robot.characteristic_length * e_th)
+    area = lambda p: 0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(p[:, 1], np.roll(p[:, 0], -1)))  # noqa: E731
+    assert area(hv) <= area(uniform.vertices) + 1e-9

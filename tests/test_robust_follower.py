@@ -152,15 +152,15 @@ def test_accepted_commands_and_their_braking_are_exactly_free():
 def reference_is_safe(check: CommandCheck, q, v: float, w: float, margin: float) -> bool:
     """CommandCheck.is_safe spelled out with the public API, one period at a time (no
     broad phase, no early exit): the command with its whole sampled perturbation box,
-    then the nominal braking sweeps of the robot grown by the accumulated deviation."""
+    then the nominal braking sweeps of the error hull of the accumulated deviation."""
     r, ws, cu, T = check.robot, check.workspace, check.cu_robot, check.T
-    B, lc = r.wheelbase, r.characteristic_length
+    B = r.wheelbase
     e_p = e_th = 0.0
     for k in range(check.max_periods):
         vr, vl = v + 0.5 * B * w, v - 0.5 * B * w
         d_p = cu * max(abs(vr), abs(vl)) * T + e_th * abs(v) * T
         d_th = cu * (abs(vr) + abs(vl)) * T / B
-        grown = r.inflated(margin if k == 0 else margin + e_p + d_p + lc * (e_th + d_th))
+        grown = r.inflated(margin) if k == 0 else r.error_hull(margin + e_p + d_p, e_th + d_th)
         if collides(grown, ws, q) or swept_collides(grown, ws, q, v, w, T):
             return False
         if k == 0:

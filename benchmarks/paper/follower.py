@@ -34,8 +34,10 @@ speed (6.24), and the walls are 60 units away) and the pose noise is uniform in
 ``(dx, dy, dtheta) = (0.7, 0.7, 0.1)``, so the sensed lateral error is off by at most
 ``0.7 |sin theta_R| + 0.7 |cos theta_R| <= 0.99 <= Dy = 1`` (0.7 on the straight path)
 and the sensed heading by at most ``Dtheta = 0.1``. §6.3: wheel-speed noise ``cu_robot``
-(0.2, sim4 0.4) as in the seed and the env's default pose noise ``(0.1, 0.1, 0.01)``
-(the seed does not state its sensing noise there).
+(0.2, sim4 0.4) and no pose noise, as in the seed: "the control uncertainty is introduced
+by corrupting the control command ... with uniformly distributed random numbers generated
+from the interval [-CU_robot, CU_robot]", ``CU_robot`` being "the maximum overall control
+uncertainty ... due to both sensory and control uncertainties".
 
 Episode length. §6.1 cases run for the seed's fixed durations (50 s, 60 s) unless the
 path end is reached first. In ``general`` the seed's times (75, 75, 145, 165, 70 s) are
@@ -123,7 +125,7 @@ def offset_start(scenario: str, s: float, y_e: float, theta_e: float) -> tuple[f
 
 
 SEC61_NOISE = (0.7, 0.7, 0.1)
-SEC63_NOISE = (0.1, 0.1, 0.01)
+SEC63_NOISE = (0.0, 0.0, 0.0)
 
 
 def build_cases() -> dict[str, Case]:

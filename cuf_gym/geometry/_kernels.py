@@ -477,12 +477,35 @@ def arc_step(x, y, th, v, w, t):
 
 
 @njit(cache=True)
+def error_hull(verts, dirs, e_p, e_th, out) -> None:
+    """Write into ``out`` the vertices (body frame) of a convex polygon that contains the
+    robot ``verts`` at every pose within ``e_p`` [unit] in position and ``e_th`` [rad] in
+    heading of the nominal one: a body point at ``r`` from the axle centre moves by at most
+    ``e_p + r e_th``. Vertex ``i`` is pushed out along its offset direction ``dirs[i]`` by
+    ``e_p + r_i e_th`` with ``r_i`` its own distance from the axle centre, which covers the
+    points along the edges (``r`` is convex along an edge, the offset linear) while ``e_th``
+    is at most ``tan(alpha / 2)`` for every exterior angle ``alpha``
+    (``|dirs[i]| = 1 / cos(alpha_i / 2)``); beyond that every vertex takes the largest
+    ``r_i``."""
+    m = verts.shape[0]
+    cap = math.inf
+    for i in range(m):
+        cap = min(cap, math.sqrt(max(0.0, dirs[i, 0] * dirs[i, 0] + dirs[i, 1] * dirs[i, 1] - 1.0)))
+    lc = _radius(verts)
+    for i in range(m):
+        r = math.sqrt(verts[i, 0] * verts[i, 0] + verts[i, 1] * verts[i, 1]) if e_th <= cap else lc
+        g = e_p + r * e_th
+        out[i, 0] = verts[i, 0] + g * dirs[i, 0]
+        out[i, 1] = verts[i, 1] + g * dirs[i, 1]
+
+
+@njit(cache=True)
 def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods) -> bool:
     """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
     (plus the deviation that wheel-speed errors up to ``cu`` can accumulate) free of the
     segments: the first period with its whole perturbation box (as one step of
-    :func:`ccu_one`), the braking periods as nominal sweeps of the robot grown by all
-    deviations, the stopped robot statically. ``limits`` = ``(a_max, alpha_max, v_max,
+    :func:`ccu_one`), the braking periods as nominal sweeps of the :func:`error_hull` of
+    all deviations, the stopped robot statically. ``limits`` = ``(a_max, alpha_max, v_max,
     w_max)``; ``dirs`` are the polygon's offset directions. See
     :class:`agents.command_check.CommandCheck`.
 
@@ -493,7 +516,8 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
     dmax = _radius(dirs)
     vs = np.empty(max_periods)
     ws = np.empty(max_periods)
-    ms = np.empty(max_periods)
+    ms_p = np.empty(max_periods)  # position part of the growth, margin included [unit]
+    ms_th = np.empty(max_periods)  # heading part [rad]
     e_p = 0.0
     e_th = 0.0
     n = 0
@@ -507,7 +531,8 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
         d_th = cu * (abs(vr) + abs(vl)) * T / B
         # first period: the exact perturbation box; later ones: the nominal sweep of a robot
         # grown by every deviation up to the period's end (cheaper, conservative)
-        ms[k] = margin if k == 0 else margin + e_p + d_p + lc * (e_th + d_th)
+        ms_p[k] = margin if k == 0 else margin + e_p + d_p
+        ms_th[k] = 0.0 if k == 0 else e_th + d_th
         n = k + 1
         if v == 0.0 and w == 0.0:
             break
@@ -518,7 +543,9 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
     if vs[n - 1] != 0.0 or ws[n - 1] != 0.0:
         return False  # no stop within max_periods
     # rest[k]: what the points of the robot checked at periods >= k travel, plus growth
-    r_max = lc + ms[n - 1] * dmax
+    # the largest growth of a vertex bounds its change between periods
+    m_last = ms_p[n - 1] + lc * ms_th[n - 1]
+    r_max = lc + m_last * dmax
     rest = np.empty(n + 1)
     rest[n] = 0.0
     for k in range(n - 1, -1, -1):
@@ -530,11 +557,9 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
     grown = np.empty_like(verts)
     poly = np.empty_like(verts)
     for k in range(n):
-        for i in range(verts.shape[0]):
-            grown[i, 0] = verts[i, 0] + ms[k] * dirs[i, 0]
-            grown[i, 1] = verts[i, 1] + ms[k] * dirs[i, 1]
+        error_hull(verts, dirs, ms_p[k], ms_th[k], grown)
         place(grown, x, y, th, poly)
-        reach = rest[k] + (ms[n - 1] - ms[k]) * dmax
+        reach = rest[k] + (m_last - ms_p[k]) * dmax
         gaps = _gaps(poly, segs, x, y, _radius(grown), reach)
         if np.min(gaps) > reach + GAP_SLACK:
             return True

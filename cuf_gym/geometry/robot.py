@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _kernels
+
 __all__ = ["Robot"]
 
 # Robot.default(): an asymmetric convex pentagon in the body frame [unit], counter-clockwise.
@@ -150,9 +152,20 @@ class Robot:
         """The polygon with every edge pushed outward by ``margin`` [unit] (same wheelbase
         and limits). It contains every point within ``margin`` of this robot, so a check
         with it covers a pose error of ``e_p + l_c e_theta <= margin``."""
-        if not (np.isfinite(margin) and margin >= 0):
-            raise ValueError(f"margin must be finite and non-negative, got {margin}")
-        grown = self.vertices + margin * self.offset_directions
+        return self.error_hull(margin, 0.0)
+
+    def error_hull(self, position_error: float, heading_error: float) -> Robot:
+        """A convex polygon (same wheelbase and limits) that contains this robot at every
+        pose within ``position_error`` [unit] and ``heading_error`` [rad] of the nominal
+        one, body frame. Tighter than ``inflated(e_p + l_c e_theta)``: each vertex grows
+        by its own distance from the axle centre (see
+        :func:`cuf_gym.geometry._kernels.error_hull`)."""
+        for name, value in (("position_error", position_error), ("heading_error", heading_error)):
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be finite and non-negative, got {value}")
+        grown = np.empty_like(self.vertices)
+        e_p, e_th = float(position_error), float(heading_error)
+        _kernels.error_hull(self.vertices, self.offset_directions, e_p, e_th, grown)
         return Robot(grown, self.wheelbase, self.v_max, self.w_max, self.a_max, self.alpha_max)
 
     def to_dict(self) -> dict:
