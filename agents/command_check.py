@@ -22,6 +22,7 @@ never collides, up to the sampling of the perturbation box and the sensing bound
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 import numpy as np
@@ -46,7 +47,8 @@ class CommandCheck:
     :param n_side: box-boundary samples per side.
     :param wall_margin: distance to a wall that already counts as collision [unit].
     :param max_periods: longest braking sequence checked; a command that needs more to
-        stop is rejected.
+        stop is rejected. ``None``: what the hardest braking from the top speeds takes,
+        plus the stopped period.
     :param strict: always grow the robot by the whole sensing margin. Then no motion is
         accepted while the sensed robot is closer to a wall than that margin (the robot
         waits); otherwise the margin shrinks to 90 % of the sensed clearance there, which
@@ -62,7 +64,7 @@ class CommandCheck:
         T: float,
         n_side: int = 8,
         wall_margin: float = 0.0,
-        max_periods: int = 12,
+        max_periods: int | None = None,
         strict: bool = True,
     ) -> None:
         self.robot = robot
@@ -71,6 +73,10 @@ class CommandCheck:
         self.sensing_margin = float(sensing_margin)
         self.T = float(T)
         self.wall_margin = float(wall_margin)
+        if max_periods is None:
+            stop_v = math.ceil(robot.v_max / (robot.a_max * self.T) - 1e-9)
+            stop_w = math.ceil(robot.w_max / (robot.alpha_max * self.T) - 1e-9)
+            max_periods = max(stop_v, stop_w) + 1
         self.max_periods = int(max_periods)
         self.strict = bool(strict)
         self._dirs = robot.offset_directions

@@ -41,11 +41,13 @@ def test_follower_benchmark_smoke(tmp_path: Path) -> None:
     assert (tmp_path / "follower_sim2.png").stat().st_size > 10_000
     table = (tmp_path / "follower_table.md").read_text()
     assert "| sim2 | RobustFollower |" in table and "ConventionalFollower" in table
+    assert "| sim2 | RobustFollower, SF only |" in table
     saved = json.loads(json_path.read_text())
     assert saved["benchmark"] == "paper_follower" and "environment" in saved
     case = saved["cases"]["sim2"]
     assert set(payload["cases"]) == {"sim2"}
     assert case["robust"]["time"] <= 3.0 + 1e-9
+    assert not case["seed_only"]["params"]["verify_commands"] and case["robust"]["params"]["verify_commands"]
     assert case["setup"]["start_pose"] == [-17.0, 8.0, -0.2]
     # the seed's settling time (35 s) lies past this short run: no steady-state bounds
     assert case["robust"]["steady_from"] == 35.0 and case["robust"]["y_e_range"] is None

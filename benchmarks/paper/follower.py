@@ -6,8 +6,10 @@ Run::
 
 Runs :class:`agents.RobustFollower` on each case below (one episode, fixed seed), draws
 one figure per case like the seed's Fig. 6.2-6.3 and 6.8-6.12, and prints ONE table of
-the results beside the seed's reported numbers, with :class:`agents.ConventionalFollower`
-(law (6.6) at constant speed, same gains) in the table for comparison. Writes
+the results beside the seed's reported numbers. The table has two more rows per case:
+the seed's algorithm alone (``RobustFollower(verify_commands=False)``: the safe speed
+(6.24) and recovery, no command check) and :class:`agents.ConventionalFollower` (law (6.6)
+at constant speed, same gains). Writes
 ``<out>/follower_<case>.png``, ``<out>/follower_table.md`` (``--out`` defaults to
 ``benchmarks/paper/figures``) and the JSON ``benchmarks/results/paper_follower.json``
 (``--json PATH`` writes it elsewhere). Runtime: a few seconds once the LCU templates
@@ -49,7 +51,9 @@ Steady state. The error bounds are over ``t >= t_ss``: the seed's stated settlin
 where it gives one (sim2 35 s, sim3 87 s, sim4 20 s, sim5 27 s), otherwise the last 40 %
 of the run (``t_ss = 0.6 t_end``: straight, polynomial, sim1). Errors ``(y_e, theta_e)``
 are those of the true pose (every period, the start included), the projection hinted by
-the previous one as in the env.
+the previous one as in the env. The column "in seed's bounds from" is the first time from
+which both errors stay inside the seed's reported bounds to the end ("-": they end
+outside).
 
 Figures: (a) workspace, path and trajectory (axle centre; recovery periods in orange),
 robot outlines every 10 s and at the end, temporary targets ``R_temp``; (b) ``y_e`` and
@@ -193,9 +197,16 @@ def reset_options(case: Case) -> dict[str, Any]:
     return {} if case.start is None else {"start": case.start}
 
 
-def run_robust(case: Case, seed: int, max_time: float | None) -> tuple[Episode, RobustFollower]:
+SEED_ONLY = "RobustFollower, SF only"  # the seed's Algorithm 6.2 without the command check
+
+
+def run_robust(
+    case: Case, seed: int, max_time: float | None, verify: bool = True
+) -> tuple[Episode, RobustFollower]:
+    """RobustFollower with the case's parameters; ``verify=False`` is the seed's algorithm
+    alone (speed by the safety factor, no command check)."""
     env = make_env(case, max_time)
-    agent = RobustFollower(env, **case.follower)
+    agent = RobustFollower(env, **case.follower, verify_commands=verify)
     return run_episode(env, agent, seed=seed, options=reset_options(case), record_state=RECORD), agent
 
 
@@ -242,8 +253,23 @@ def _rounded(values: Sequence[float] | None, digits: int = 3) -> list[float] | N
     return None if values is None else [round(float(v), digits) for v in values]
 
 
-def summarize(case: Case, ep: Episode, T: float, robust: RobustFollower | None) -> dict[str, Any]:
-    """The table's numbers of one episode (see the module docstring for steady state)."""
+def within_bounds_from(case: Case, t: np.ndarray, ye: np.ndarray, te: np.ndarray) -> float | None:
+    """First time [s] from which ``y_e`` and ``theta_e`` stay inside the seed's reported
+    steady-state bounds to the end of the run (``None`` if they end outside)."""
+    lo_y, hi_y = case.seed_result["y_e"]
+    lo_t, hi_t = case.seed_result["theta_e"]
+    inside = (ye >= lo_y) & (ye <= hi_y) & (te >= lo_t) & (te <= hi_t)
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(t[outside[-1] + 1]) if len(outside) else 0.0
+
+
+def summarize(
+    case: Case, ep: Episode, T: float, robust: RobustFollower | None, label: str | None = None
+) -> dict[str, Any]:
+    """The table's numbers of one episode (see the module docstring for steady state);
+    ``label`` names the agent in the table (default its class)."""
     err = path_errors(case, ep.true_poses)
     t = T * np.arange(len(err))
     t_end = float(t[-1])
@@ -252,7 +278,7 @@ def summarize(case: Case, ep: Episode, T: float, robust: RobustFollower | None) 
     ye, te = err[ss, 1], err[ss, 2]
     v = np.array([info["command"][0] for info in ep.infos]) if ep.infos else np.zeros(0)
     out: dict[str, Any] = {
-        "agent": type(robust).__name__ if robust is not None else "ConventionalFollower",
+        "agent": label or (type(robust).__name__ if robust is not None else "ConventionalFollower"),
         "time": t_end,
         "reached": ep.reached,
         "collided": ep.collided,
@@ -261,6 +287,7 @@ def summarize(case: Case, ep: Episode, T: float, robust: RobustFollower | None) 
         "y_e_range": _rounded([ye.min(), ye.max()]) if ss.any() else None,
         "theta_e_range": _rounded([te.min(), te.max()], 4) if ss.any() else None,
         "abs_y_e_max": round(float(np.abs(ye).max()), 3) if ss.any() else None,
+        "within_seed_bounds_from": within_bounds_from(case, t, err[:, 1], err[:, 2]),
         "abs_theta_e_max": round(float(np.abs(te).max()), 4) if ss.any() else None,
         "mean_speed": round(float(np.abs(v).mean()), 3) if len(v) else None,
         "final_s": round(float(err[-1, 0]), 2),
@@ -439,14 +466,14 @@ def seed_text(case: Case) -> str:
 
 HEADER = (
     "case", "agent", "end", "time [s]", "recoveries (starts [s])", "t_ss [s]", "y_e range",
-    "theta_e range", "mean speed", "seed reported",
+    "theta_e range", "in seed's bounds from [s]", "mean speed", "seed reported",
 )  # fmt: skip
 
 
 def table_rows(results: dict[str, dict[str, Any]], cases: dict[str, Case]) -> list[list[str]]:
     rows = []
     for name, res in results.items():
-        for s in (res["robust"], res["conventional"]):
+        for s in (res["robust"], res["seed_only"], res["conventional"]):
             if "recoveries" in s:
                 first = [f"{a:g}" for a, _ in s["recovery_spans"][:MAX_STARTS]]
                 starts = ", ".join(first) + (", ..." if len(s["recovery_spans"]) > MAX_STARTS else "")
@@ -455,7 +482,9 @@ def table_rows(results: dict[str, dict[str, Any]], cases: dict[str, Case]) -> li
                 rec = "-"
             rows.append([
                 name, s["agent"], _end(s), f"{s['time']:g}", rec, f"{s['steady_from']:g}",
-                _fmt_range(s["y_e_range"]), _fmt_range(s["theta_e_range"]), f"{s['mean_speed']}",
+                _fmt_range(s["y_e_range"]), _fmt_range(s["theta_e_range"]),
+                "-" if s["within_seed_bounds_from"] is None else f"{s['within_seed_bounds_from']:g}",
+                f"{s['mean_speed']}",
                 seed_text(cases[name]) if s is res["robust"] else "",
             ])  # fmt: skip
     return rows
@@ -517,9 +546,11 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         ep, agent = run_robust(case, args.seed, args.max_time)
         T = agent.T
         conv = run_conventional(case, agent, args.seed, args.max_time)
+        seed_ep, seed_agent = run_robust(case, args.seed, args.max_time, verify=False)
         robust_summary = summarize(case, ep, T, agent)
         res = {
             "robust": robust_summary,
+            "seed_only": summarize(case, seed_ep, T, seed_agent, SEED_ONLY),
             "conventional": summarize(case, conv, T, None),
             "gains": k2_note(case, agent),
             "setup": {
@@ -548,7 +579,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     defs = (
         f"Seed {args.seed}. Steady state: t >= t_ss, the seed's settling time where it states one, "
         f"else the last {STEADY_FRACTION:.0%} of the run. Errors of the true pose. "
-        "ConventionalFollower: law (6.6) at constant speed 1, same gains.\n\n"
+        f"{SEED_ONLY}: the seed's Algorithm 6.2 alone (safe speed by the safety factor, "
+        "no command check). ConventionalFollower: law (6.6) at constant speed 1, same gains.\n\n"
     )
     md.write_text(f"# Robust path following vs the seed (`benchmarks/paper/follower.py`)\n\n{defs}"
                   + markdown_table(rows))  # fmt: skip

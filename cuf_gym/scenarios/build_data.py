@@ -36,13 +36,16 @@ backward ``V = -1`` where stated), measured with ``--stats``:
 ``straight`` (SPEC §5 reported result)
     Path along the x axis from (-10, 0) to (90, 0); start (0, 10, pi/2), i.e.
     ``(y_e, theta_e) = (10, pi/2)``; goal (90, 0, 0). Walls: a rectangle
-    [-70, 160] x [-60, 60] (60 units from the path; LCU is capped at 10 there).
+    [-70, 160] x [-60, 60] (60 units from the path; LCU is capped at 10 there). Robot:
+    the default one with the §6.1 limits (``a_max`` 0.1 unit/s^2, ``alpha_max`` 10 rad/s^2:
+    the seed ramps ``v`` at 0.1 unit/s^2 and states no angular acceleration limit).
 
 ``polynomial`` (SPEC §5 reported result)
     Path y = 6 x (x - 30)(x - 60) / 10392.3 for x in [0, 60] (an S: +6 at x = 12.7,
     -6 at x = 47.3, |curvature| up to 0.067), spline through points every 2 units of x.
     Start (0, -2, 0.6), 2 units to the right of the path start, heading 0.2 below the
-    path's; goal = path end. Walls: a rectangle [-60, 120] x [-60, 60].
+    path's; goal = path end. Walls: a rectangle [-60, 120] x [-60, 60]. Robot as for
+    ``straight``.
 """
 
 from __future__ import annotations
@@ -156,12 +159,20 @@ def general() -> Scenario:
     )
 
 
+def _sec61_robot() -> Robot:
+    """The default robot with the limits of the seed's §6.1 simulations: ``v`` ramped at
+    0.1 unit/s^2, ``v`` and ``w_e`` within [-1, 1] and no stated angular acceleration
+    limit (10 rad/s^2 here: any turn rate is reached within one period)."""
+    r = Robot.default()
+    return Robot(r.vertices, r.wheelbase, r.v_max, r.w_max, a_max=0.1, alpha_max=10.0)
+
+
 def straight() -> Scenario:
     path = ReferencePath.from_waypoints(np.array([[-10.0, 0.0], [90.0, 0.0]]))
     box = np.array([[-70.0, -60.0], [160.0, -60.0], [160.0, 60.0], [-70.0, 60.0]])
     return Scenario(
         name="straight",
-        robot=Robot.default(),
+        robot=_sec61_robot(),
         workspace=Workspace.boundary(box),
         path=path,
         start=(0.0, 10.0, float(_r(np.pi / 2))),
@@ -183,7 +194,7 @@ def polynomial() -> Scenario:
     goal = tuple(float(v) for v in _r(path.pose(path.length)))
     return Scenario(
         name="polynomial",
-        robot=Robot.default(),
+        robot=_sec61_robot(),
         workspace=Workspace.boundary(box),
         path=path,
         start=(0.0, -2.0, start_heading),
