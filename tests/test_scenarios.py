@@ -21,7 +21,14 @@ def test_names_lists_shipped_files() -> None:
 def test_shipped_scenario_loads_and_is_free(name: str) -> None:
     sc = load(name)
     assert sc.name == name
-    assert sc.robot == Robot.default()
+    default = Robot.default()
+    # the seed's robot everywhere (same polygon, so the shipped templates serve every map)
+    np.testing.assert_array_equal(sc.robot.vertices, default.vertices)
+    assert sc.robot.geometry_key == default.geometry_key
+    if name in ("straight", "polynomial"):  # the seed's §6.1 limits
+        assert (sc.robot.a_max, sc.robot.alpha_max) == (0.1, 10.0)
+    else:
+        assert sc.robot == default
     for pose in [sc.start, *sc.starts.values()]:
         assert not collides(sc.robot, sc.workspace, pose)
     assert not np.any(collides(sc.robot, sc.workspace, sc.path.sample_every(1.0)))
