@@ -85,6 +85,46 @@ def test_recovery_starts_below_lcu_min_and_ends_above_lcu_max():
     assert agent.recovery_count == 1
 
 
+class RefuseMotion:
+    """A command check that accepts only standing still."""
+
+    def first_safe(self, pose, candidates):
+        return next(((v, w) for v, w in candidates if v == 0.0 and w == 0.0), None)
+
+
+def test_recovery_starts_when_the_check_keeps_the_robot_at_rest():
+    """LCU well above lcu_min, every moving command refused: after stall_periods at rest
+    the follower starts the recovery (a tight corner)."""
+    env = make("general", cu_robot=0.0, sensor_noise=0.0)
+    agent = Scripted(env, stall_periods=3)
+    agent.script = ScriptedField([0.8] * 6)
+    agent._check, agent._workspace = RefuseMotion(), agent.scenario.workspace
+    obs, _ = env.reset(seed=0, options={"start": "sim1"})
+    modes = []
+    for k in range(6):
+        agent.script.k = k
+        obs, *_ = env.step(agent.act(obs))
+        modes.append(agent.mode)
+    assert modes[:3] == [Mode.FOLLOWING] * 3 and modes[3] is not Mode.FOLLOWING
+    assert agent.recovery_count == 1
+
+
+@pytest.mark.parametrize(
+    "last, asked, expected",
+    [
+        ((0.0, 0.0), (0.5, 0.1), (0.1, 0.02)),  # from rest: v by a_max T, w = kappa v
+        ((0.2, 0.0), (0.8, 0.4), (0.2, 0.1)),  # w lags: no faster than kappa = 0.5 allows
+        ((1.0, 0.0), (1.0, 0.5), (0.9, 0.1)),  # no speed keeps kappa: slowest reachable
+        ((0.3, 0.05), (-0.2, 0.0), (0.2, 0.0)),  # cannot reverse yet: stop as fast as possible
+    ],
+)
+def test_keep_curvature_within_the_limits(last, asked, expected):
+    """Table 6.1 limits, T = 0.5: |dv| <= 0.1 and |dw| <= 0.1 per period."""
+    agent = RobustFollower(make("general"))
+    agent._v, agent._w = last
+    np.testing.assert_allclose(agent._keep_curvature(*asked), expected, atol=1e-12)
+
+
 def test_stabilizing_legs_alternate_direction():
     env = make("general", cu_robot=0.0, sensor_noise=0.0)
     agent = Scripted(env, verify_commands=False, leg_periods=3, recovery_cycles=50)
