@@ -12,9 +12,11 @@ accepted only if it **and the hardest braking after it, down to a stop**, are sa
   the walls are closer than that unless ``strict`` (such a pose cannot be told apart from a
   colliding one), plus the simulator's collision margin;
 * each later braking period starts from the nominal predicted pose, with the polygon
-  grown further by the deviation that the wheel-speed errors of the earlier periods can
-  have caused (heading ``cu (|v_r| + |v_l|) T / B`` per period, position
-  ``cu max(|v_r|, |v_l|) T`` plus the heading error times the distance travelled).
+  replaced by its error hull (:meth:`cuf_gym.Robot.error_hull`: each vertex grown by the
+  position error plus its distance from the axle times the heading error) of the
+  deviation that the wheel-speed errors of the earlier periods can have caused (heading
+  ``cu (|v_r| + |v_l|) T / B`` per period, position ``cu max(|v_r|, |v_l|) T`` plus the
+  heading error times the distance travelled).
 
 Whoever follows an accepted command and then brakes whenever no new command is accepted
 never collides, up to the sampling of the perturbation box and the sensing bound.
@@ -29,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cuf_gym import Robot, Workspace
-from cuf_gym.geometry import _kernels, arc_pose, clearance, limit_command
+from cuf_gym.geometry import _kernels, clearance
 from cuf_gym.lcu.exact import box_params
 
 __all__ = ["CommandCheck"]
@@ -96,19 +98,6 @@ class CommandCheck:
                 self.max_periods,
             )
         )  # fmt: skip
-
-    def braking_poses(self, pose: ArrayLike, v: float, w: float) -> list[tuple[float, float, float]]:
-        """Nominal poses at the start of each period of ``(v, w)`` followed by the hardest
-        braking, up to the stop (at most ``max_periods``)."""
-        x, y, th = (float(c) for c in pose)
-        poses = [(x, y, th)]
-        for _ in range(self.max_periods):
-            if v == 0.0 and w == 0.0:
-                break
-            x, y, th = arc_pose(x, y, th, v, w, self.T)
-            poses.append((x, y, th))
-            v, w = limit_command(0.0, 0.0, v, w, self.robot, self.T)
-        return poses
 
     def first_margin(self, pose: ArrayLike) -> float:
         """Growth of the robot for the first period at the sensed ``pose`` [unit]."""
