@@ -34,7 +34,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from cuf_gym.geometry import limit_command, wrap
+from cuf_gym.geometry import command_bounds, limit_command, wrap
 
 from .base import ClassicalAgent
 from .command_check import CommandCheck
@@ -291,9 +291,7 @@ class RobustFollower(ClassicalAgent):
         reachable speed."""
         if abs(v) < 1e-9:
             return v, w  # a turn in place
-        r, T = self.robot, self.T
-        v_lo, v_hi = max(-r.v_max, self._v - r.a_max * T), min(r.v_max, self._v + r.a_max * T)
-        w_lo, w_hi = max(-r.w_max, self._w - r.alpha_max * T), min(r.w_max, self._w + r.alpha_max * T)
+        v_lo, v_hi, w_lo, w_hi = command_bounds(self._v, self._w, self.robot, self.T)
         kappa = w / v
         lo, hi = (max(0.0, v_lo), min(v, v_hi)) if v > 0 else (max(v, v_lo), min(0.0, v_hi))
         if kappa != 0.0:

@@ -1,7 +1,16 @@
 """Geometry kernel: robot, workspace, kinematics and collision (pure NumPy/Numba)."""
 
 from .collision import clearance, collides, swept_collides
-from .kinematics import arc_pose, integrate_arc, limit_command, vw_to_wheels, wheels_to_vw, wrap, wrap_angle
+from .kinematics import (
+    arc_pose,
+    command_bounds,
+    integrate_arc,
+    limit_command,
+    vw_to_wheels,
+    wheels_to_vw,
+    wrap,
+    wrap_angle,
+)
 from .robot import Robot
 from .workspace import Workspace
 
@@ -11,6 +20,7 @@ __all__ = [
     "arc_pose",
     "clearance",
     "collides",
+    "command_bounds",
     "integrate_arc",
     "limit_command",
     "swept_collides",

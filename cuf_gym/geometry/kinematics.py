@@ -15,7 +15,16 @@ from numpy.typing import ArrayLike, NDArray
 from . import _kernels
 from .robot import Robot
 
-__all__ = ["arc_pose", "integrate_arc", "limit_command", "vw_to_wheels", "wheels_to_vw", "wrap", "wrap_angle"]
+__all__ = [
+    "arc_pose",
+    "command_bounds",
+    "integrate_arc",
+    "limit_command",
+    "vw_to_wheels",
+    "wheels_to_vw",
+    "wrap",
+    "wrap_angle",
+]
 
 
 def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
@@ -70,12 +79,22 @@ def arc_pose(x: float, y: float, theta: float, v: float, w: float, t: float) -> 
     return _kernels.arc_step(float(x), float(y), float(theta), float(v), float(w), float(t))
 
 
+def command_bounds(v_prev: float, w_prev: float, robot: Robot, T: float) -> tuple[float, float, float, float]:
+    """``(v_lo, v_hi, w_lo, w_hi)`` [unit/s, rad/s]: the commands reachable within one
+    period ``T`` [s] from the previous command under the velocity and acceleration limits."""
+    dv, dw = robot.a_max * T, robot.alpha_max * T
+    return (
+        max(v_prev - dv, -robot.v_max),
+        min(v_prev + dv, robot.v_max),
+        max(w_prev - dw, -robot.w_max),
+        min(w_prev + dw, robot.w_max),
+    )
+
+
 def limit_command(
     v: float, w: float, v_prev: float, w_prev: float, robot: Robot, T: float
 ) -> tuple[float, float]:
     """Clip ``(v, w)`` [unit/s, rad/s] to the robot's velocity limits and to the
     acceleration limits over one period ``T`` [s] from the previous command."""
-    dv, dw = robot.a_max * T, robot.alpha_max * T
-    v = min(max(v, v_prev - dv, -robot.v_max), v_prev + dv, robot.v_max)
-    w = min(max(w, w_prev - dw, -robot.w_max), w_prev + dw, robot.w_max)
-    return float(v), float(w)
+    v_lo, v_hi, w_lo, w_hi = command_bounds(v_prev, w_prev, robot, T)
+    return float(min(max(v, v_lo), v_hi)), float(min(max(w, w_lo), w_hi))
