@@ -514,6 +514,8 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
     so a robot at least ``R_k`` from every segment is safe for the rest of the sequence."""
     lc = _radius(verts)
     dmax = _radius(dirs)
+    vr0 = v + 0.5 * B * w  # the command's wheel speeds: the centre of the first box
+    vl0 = v - 0.5 * B * w
     vs = np.empty(max_periods)
     ws = np.empty(max_periods)
     ms_p = np.empty(max_periods)  # position part of the growth, margin included [unit]
@@ -542,15 +544,15 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
         w = min(max(0.0, w - limits[1] * T, -limits[3]), w + limits[1] * T, limits[3])
     if vs[n - 1] != 0.0 or ws[n - 1] != 0.0:
         return False  # no stop within max_periods
-    # rest[k]: what the points of the robot checked at periods >= k travel, plus growth
     # the largest growth of a vertex bounds its change between periods
     m_last = ms_p[n - 1] + lc * ms_th[n - 1]
     r_max = lc + m_last * dmax
+    # rest[k]: what the points of the robot checked at periods >= k travel
     rest = np.empty(n + 1)
     rest[n] = 0.0
     for k in range(n - 1, -1, -1):
         if k == 0:
-            v_b, w_b = _box_speeds(vs[0] + 0.5 * B * ws[0], vs[0] - 0.5 * B * ws[0], cu, B)
+            v_b, w_b = _box_speeds(vr0, vl0, cu, B)
         else:
             v_b, w_b = abs(vs[k]), abs(ws[k])
         rest[k] = rest[k + 1] + (v_b + r_max * w_b) * T
@@ -566,10 +568,8 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
         if _static_hit(gaps) or _sweep_hit(poly, segs, gaps, x, y, th, vs[k], ws[k], T):
             return False
         if k == 0:
-            vr = vs[0] + 0.5 * B * ws[0]
-            vl = vs[0] - 0.5 * B * ws[0]
             first = np.zeros(1, dtype=np.int64)
-            if not _box_safe(poly, segs, gaps, x, y, th, vr, vl, cu, T, B, params, first):
+            if not _box_safe(poly, segs, gaps, x, y, th, vr0, vl0, cu, T, B, params, first):
                 return False
         x, y, th = arc_step(x, y, th, vs[k], ws[k], T)
     return True
