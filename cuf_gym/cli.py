@@ -56,12 +56,32 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run_demo)
 
 
+def _prepare_image_path(path: Path) -> None:
+    """Reject, before any work, an output path that matplotlib cannot write as an image,
+    and create its folder."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    allowed = sorted(FigureCanvasBase.get_supported_filetypes())
+    if path.suffix.lower().lstrip(".") not in allowed:
+        raise UsageError(
+            f"--out {str(path)!r}: not an image suffix ({path.suffix or 'none'}); "
+            f"use one of {', '.join('.' + s for s in allowed)}"
+        )
+    if path.is_dir():
+        raise UsageError(f"--out {str(path)!r} is a folder; give a file name such as {path / 'demo.png'}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out {str(path)!r}: cannot create its folder: {exc}") from exc
+
+
 def _run_demo(args: argparse.Namespace) -> int:
     from . import plotting, scenarios
     from .lcu import LCUField
 
     if args.poses < 0:
         raise UsageError(f"--poses must be >= 0, got {args.poses}")
+    _prepare_image_path(args.out)
     t0 = time.perf_counter()
     try:
         sc = scenarios.load(args.scenario)

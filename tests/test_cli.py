@@ -43,3 +43,34 @@ def test_unknown_scenario_clean_error(tmp_path, capsys):
     assert err.startswith("cuf-gym: error: unknown scenario 'no_such_scenario'")
     assert "general" in err and "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["x.txt", "x", "figure.PNG.bak"])
+def test_demo_rejects_non_image_suffix(tmp_path, capsys, name):
+    out = tmp_path / name
+    assert main(["demo", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"cuf-gym: error: --out {str(out)!r}: not an image suffix")
+    assert ".png" in err and ".pdf" in err and ".svg" in err
+    assert not out.exists()
+
+
+def test_demo_rejects_folder_and_unwritable_place(tmp_path, capsys):
+    folder = tmp_path / "figs.png"
+    folder.mkdir()
+    assert main(["demo", "--out", str(folder)]) == 2
+    assert f"--out {str(folder)!r} is a folder" in capsys.readouterr().err
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    out = blocker / "demo.png"
+    assert main(["demo", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"cuf-gym: error: --out {str(out)!r}: cannot create its folder")
+    assert err.count("\n") == 1
+
+
+def test_demo_image_suffix_is_case_insensitive(tmp_path):
+    out = tmp_path / "demo.PNG"
+    assert main(["demo", "--poses", "0", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
