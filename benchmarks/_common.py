@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
+import os
 import platform
 import sys
 import time
@@ -16,6 +18,8 @@ from cuf_gym.geometry import collides
 from cuf_gym.scenarios import Scenario
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
+#: The modules whose versions :func:`environment` records (``None`` where not importable).
+PACKAGES = ("cuf_gym", "numpy", "numba", "pymunk", "gymnasium", "matplotlib", "stable_baselines3", "torch")
 
 
 def free_configurations(
@@ -48,17 +52,20 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
 
 
 def environment() -> dict:
-    """Versions and platform, recorded with every result."""
+    """Versions and platform, recorded with every result. A package is looked up without
+    importing it (``torch`` alone would take seconds); one that cannot be imported, such
+    as the optional ``stable_baselines3`` on the base install, is recorded as ``None``."""
     versions = {}
-    for pkg in ("cuf_gym", "numpy", "numba", "pymunk", "gymnasium", "stable-baselines3", "torch"):
+    for pkg in PACKAGES:
         try:
-            versions[pkg] = metadata.version(pkg)
+            versions[pkg] = metadata.version(pkg) if importlib.util.find_spec(pkg) else None
         except metadata.PackageNotFoundError:
             versions[pkg] = None
     return {
         "python": sys.version.split()[0],
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
         "versions": versions,
     }
 

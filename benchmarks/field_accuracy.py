@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/field_accuracy.py [--n 2000] [--seed 0]
+    python -m benchmarks.field_accuracy [--n 2000] [--seed 0]
 
 (a) The ``general`` reference path sampled every period (0.5 unit of arc length, heading
 along the path), forward motion. (b) ``--n`` random free configurations, drawn in equal
@@ -20,10 +20,9 @@ import argparse
 
 import numpy as np
 
+from benchmarks._common import free_configurations, save_results
 from cuf_gym import scenarios
 from cuf_gym.lcu import LCUField, exact_lcu
-
-from _common import free_configurations, save_results
 
 LOW = 0.05
 

@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/follower_safety.py [--episodes 200] [--workers 2]
+    python -m benchmarks.follower_safety [--episodes 200] [--workers 2]
 
 For ``general`` and ``passage90``, at ``cu_robot`` 0.2 and 0.4 (the env's wheel-speed
 noise and the follower's assumed bound), ``--episodes`` episodes per agent. Starts are
@@ -23,7 +23,7 @@ from multiprocessing import get_context
 
 import numpy as np
 
-from _common import save_results
+from benchmarks._common import save_results
 
 AGENTS = ("RobustFollower", "ConventionalFollower", "RegulatedPurePursuit")
 

@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/perf_field.py [--batch 1000000] [--seed 0]
+    python -m benchmarks.perf_field [--batch 1000000] [--seed 0]
 
 Prints the batched throughput of ``LCUField`` (configurations per second, one core), the
 median time of one single-pose query, of ``features`` (the environments' fused call) and
@@ -17,10 +17,9 @@ import time
 
 import numpy as np
 
+from benchmarks._common import free_configurations, median_time, save_results
 from cuf_gym import scenarios
 from cuf_gym.lcu import LCUField, exact_lcu
-
-from _common import free_configurations, median_time, save_results
 
 
 def main(argv: list[str] | None = None) -> dict:

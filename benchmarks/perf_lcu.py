@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/perf_lcu.py [--n 400] [--seed 0]
+    python -m benchmarks.perf_lcu [--n 400] [--seed 0]
 
 Prints the median time of one ``exact_lcu`` query (forward, ``V = 1``, ``T = 0.5``) over
 random free configurations of the ``general`` scenario, on one core, and the same for
@@ -16,10 +16,9 @@ import time
 
 import numpy as np
 
+from benchmarks._common import free_configurations, save_results
 from cuf_gym import scenarios
 from cuf_gym.lcu import exact_ccu, exact_lcu
-
-from _common import free_configurations, save_results
 
 
 def per_query_times(fn, qs: np.ndarray) -> np.ndarray:

@@ -1,28 +1,14 @@
-"""Smoke test of ``benchmarks/paper/follower.py``: one short case, every output written."""
+"""Smoke test of ``benchmarks.paper.follower``: one short case, every output written."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "paper" / "follower.py"
-
-
-def load_script():
-    """The script as a module (registered, as dataclasses need, under a private name)."""
-    name = "_paper_follower_script"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, SCRIPT)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
+from benchmarks.paper import follower
 
 
 def test_follower_benchmark_smoke(tmp_path: Path) -> None:
-    follower = load_script()
     json_path = tmp_path / "results.json"
     payload = follower.main(
         [
@@ -54,7 +40,7 @@ def test_follower_benchmark_smoke(tmp_path: Path) -> None:
 
 
 def test_cases_match_the_seed() -> None:
-    cases = load_script().build_cases()
+    cases = follower.build_cases()
     assert list(cases) == ["straight", "polynomial", "sim1", "sim2", "sim3", "sim4", "sim5"]
     poly = cases["polynomial"]
     assert poly.follower == {"l_c": 10.0, "k1": 20.0, "k2": 10.0} and poly.time_limit == 60.0

@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/paper/field_figures.py [--only fig5_3 fig5_9 ...] [--step 0.5] [--quiver-step 2]
+    python -m benchmarks.paper.field_figures [--only fig5_3 fig5_9 ...] [--step 0.5] [--quiver-step 2]
 
 Writes PNGs to ``benchmarks/paper/figures/`` and a ``field_figures.json`` with the numbers
 quoted in the titles, diagnostics, the run times, versions and platform (``--only``
@@ -32,14 +32,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from functools import lru_cache
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks._common import environment
 from cuf_gym import Robot, Workspace, plotting, scenarios
 from cuf_gym.geometry import collides
 from cuf_gym.lcu import LCUField
@@ -250,16 +249,6 @@ def fig6_7(out_dir: Path, step: float, quiver_step: float) -> tuple[Path, dict]:
     return plotting.save_figure(fig, out_dir / "fig6_7_general_gradient.png"), stats
 
 
-def _environment() -> dict:
-    versions = {}
-    for pkg in ("cuf_gym", "numpy", "numba", "matplotlib"):
-        try:
-            versions[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            versions[pkg] = None
-    return {"python": platform.python_version(), "platform": platform.platform(), "versions": versions}
-
-
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", choices=FIGURES, default=list(FIGURES), help="figures to make")
@@ -282,7 +271,7 @@ def main(argv: list[str] | None = None) -> dict:
         seconds = time.perf_counter() - t0
         results["figures"][name] = {"file": path.name, "seconds": seconds, **stats}
         print(f"{path}  ({seconds:.1f} s)")
-    results["environment"] = _environment()
+    results["environment"] = environment()
     summary.write_text(json.dumps(results, indent=2))
     print(summary)
     return results

@@ -2,7 +2,7 @@
 
 Run::
 
-    python benchmarks/paper/follower.py [--cases straight polynomial sim1 ...] [--seed 0] [--out DIR]
+    python -m benchmarks.paper.follower [--cases straight polynomial sim1 ...] [--seed 0] [--out DIR]
 
 Runs :class:`agents.RobustFollower` on each case below (one episode, fixed seed), draws
 one figure per case like the seed's Fig. 6.2-6.3 and 6.8-6.12, and prints ONE table of
@@ -67,7 +67,6 @@ Recovery periods (mode not ``following``) are shaded in (b)-(d).
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import time
@@ -81,6 +80,7 @@ import numpy as np
 
 import cuf_gym  # noqa: F401  (registers the environments)
 from agents import ConventionalFollower, Episode, Mode, RobustFollower, run_episode
+from benchmarks._common import environment, save_results
 from cuf_gym import plotting, scenarios
 
 FIG_DIR = Path(__file__).resolve().parent / "figures"
@@ -504,22 +504,11 @@ def text_table(rows: list[list[str]]) -> str:
     )
 
 
-def _common_module():
-    """``benchmarks/_common.py`` (one folder up; loaded by path, no ``sys.path`` edits)."""
-    spec = importlib.util.spec_from_file_location(
-        "_common", Path(__file__).resolve().parents[1] / "_common.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)  # type: ignore[union-attr]
-    return module
-
-
 def write_json(results: dict[str, Any], json_path: Path | None) -> Path:
-    common = _common_module()
     if json_path is None:
-        return common.save_results(RESULTS_NAME, results)
+        return save_results(RESULTS_NAME, results)
     json_path.parent.mkdir(parents=True, exist_ok=True)
-    payload = {"benchmark": RESULTS_NAME, **results, "environment": common.environment()}
+    payload = {"benchmark": RESULTS_NAME, **results, "environment": environment()}
     json_path.write_text(json.dumps(payload, indent=2, default=str))
     return json_path
 

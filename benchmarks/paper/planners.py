@@ -3,7 +3,7 @@ with figures like Fig. 4.7-4.8 (CCUF, coarse and fine control sets) and 5.5-5.6 
 
 Run::
 
-    python benchmarks/paper/planners.py [--scenarios passage90 general] [--parallel]
+    python -m benchmarks.paper.planners [--scenarios passage90 general] [--parallel]
 
 For each scenario it plans from ``scenario.start`` to ``scenario.goal`` with
 
@@ -37,7 +37,6 @@ within 5 % of the x20 run.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 import time
 from pathlib import Path
@@ -45,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.planning import CCUFPlanner, LCUFPlanner, Plan
+from benchmarks._common import save_results
 from cuf_gym import plotting, scenarios
 from cuf_gym.lcu import LCUField
 
@@ -85,16 +85,6 @@ HEADERS = [
     "goal d",
     "swept",
 ]
-
-
-def _common_module():
-    """``benchmarks/_common.py`` (one folder up; loaded by path, no ``sys.path`` edits)."""
-    spec = importlib.util.spec_from_file_location(
-        "_common", Path(__file__).resolve().parents[1] / "_common.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)  # type: ignore[union-attr]
-    return module
 
 
 def run_scenario(name: str, parallel: bool, large: float) -> tuple[dict[str, Plan], dict]:
@@ -224,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-figures", action="store_true")
     args = parser.parse_args(argv)
     results: dict = {
-        "command": "python benchmarks/paper/planners.py " + " ".join(argv or sys.argv[1:]),
+        "command": "python -m benchmarks.paper.planners " + " ".join(argv or sys.argv[1:]),
         "parallel": args.parallel,
         "scenarios": {},
     }
@@ -252,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
             print("figures:", ", ".join(entry["figures"]))
         results["scenarios"][name] = entry
     name = "planners_parallel" if args.parallel else "planners"
-    print("results:", _common_module().save_results(name, results))
+    print("results:", save_results(name, results))
     return 0
 
 

@@ -1,0 +1,1 @@
+"""Reproductions of the seed's figures and tables: ``python -m benchmarks.paper.<name>``."""
