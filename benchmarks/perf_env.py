@@ -3,8 +3,8 @@
 Run::
 
     . .venv/bin/activate
-    python benchmarks/perf_env.py                 # ~1 min: speed + 10,000-step collision check
-    python benchmarks/perf_env.py --profile       # also print a cProfile of the env step
+    python -m benchmarks.perf_env                 # ~1 min: speed + 10,000-step collision check
+    python -m benchmarks.perf_env --profile       # also print a cProfile of the env step
 
 Measures, in one process with fixed seeds, the steps per second of ``PathFollowing-v0``
 on ``general`` with the default (LCU) observations, default noise and uniformly random
@@ -19,7 +19,9 @@ actions (reset on termination or truncation), three ways:
 The ratio env / bare is the cost of everything the env adds over the physics floor.
 Then it runs :func:`cuf_gym.envs.validation.compare_with_exact` over 10,000 random
 periods near the walls of ``general`` (Pymunk must miss no exact swept collision).
-Results go to ``benchmarks/results/perf_env.json`` with versions and platform.
+Results go to ``benchmarks/results/perf_env.json`` with versions and platform
+(:func:`benchmarks._common.environment`; the optional ``stable_baselines3`` is recorded
+when installed, otherwise a note says it is not).
 """
 
 from __future__ import annotations
@@ -28,11 +30,8 @@ import argparse
 import cProfile
 import json
 import math
-import os
-import platform
 import pstats
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -40,7 +39,8 @@ import gymnasium as gym
 import numpy as np
 import pymunk
 
-import cuf_gym
+import cuf_gym  # noqa: F401  (registers the environments)
+from benchmarks._common import environment
 from cuf_gym import scenarios
 from cuf_gym.envs.simulation import DEFAULT_MARGIN, n_substeps
 from cuf_gym.envs.validation import compare_with_exact
@@ -119,21 +119,6 @@ def bare_loop(actions: np.ndarray, seed: int, cu: float = 0.2, T: float = 0.5) -
     return len(actions) / dt, resets, substeps / len(actions)
 
 
-def versions() -> dict:
-    import numba
-    import stable_baselines3
-
-    return {
-        "python": sys.version.split()[0],
-        "cuf_gym": cuf_gym.__version__,
-        "numpy": np.__version__,
-        "pymunk": pymunk.version,
-        "gymnasium": gym.__version__,
-        "numba": numba.__version__,
-        "stable_baselines3": stable_baselines3.__version__,
-    }
-
-
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=30_000, help="steps per timed run")
@@ -169,8 +154,7 @@ def main(argv: list[str] | None = None) -> dict:
         "substeps_per_step": runs["unwrapped"][0][2],
         "bare_substeps_per_step": runs["bare_pymunk"][0][2],
         "margin": DEFAULT_MARGIN,
-        "versions": versions(),
-        "platform": {"system": platform.platform(), "machine": platform.machine(), "cpus": os.cpu_count()},
+        "environment": environment(),
     }
     for k, v in speed.items():
         print(f"{k:>12}: {v:9.0f} steps/s  (runs: {', '.join(f'{r[0]:.0f}' for r in runs[k])})")
@@ -193,6 +177,8 @@ def main(argv: list[str] | None = None) -> dict:
         prof.disable()
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
 
+    if result["environment"]["versions"]["stable_baselines3"] is None:
+        print("note: stable_baselines3 is not installed (the 'rl' extra): its version is not recorded")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"wrote {args.out}")
