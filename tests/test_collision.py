@@ -18,7 +18,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cuf_gym.geometry import Robot, Workspace, collides, integrate_arc, swept_collides
+from cuf_gym.geometry import (
+    MAX_COORDINATE,
+    Robot,
+    Workspace,
+    clearance,
+    collides,
+    integrate_arc,
+    swept_collides,
+)
 
 RECT = np.array([[-1.0, -1.0], [3.0, -1.0], [3.0, 1.0], [-1.0, 1.0]])
 
@@ -177,16 +185,39 @@ def test_bad_configurations_raise(rect, bad):
         swept_collides(rect, ws, bad, 1.0, 0.0, 1.0)
 
 
-def test_flat_six_vector_is_not_two_configurations(rect):
-    """A flat ``(6,)`` array is neither ``(3,)`` nor ``(K, 3)`` and must raise.
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (
+            [0.0, 2.0 * MAX_COORDINATE, 0.0],
+            r"configuration 0 = \[0.0, 2000000.0, 0.0\] is beyond MAX_COORDINATE",
+        ),
+        ([0.0, 0.0, -1e7], r"beyond MAX_COORDINATE = 1e\+06"),
+        ([[0.0, 0.0, 0.0], [np.nan, 0.0, 0.0]], r"configuration 1 = \[nan, 0.0, 0.0\] is not finite"),
+        ([[0.0, 0.0, 0.0], [-np.inf, 0.0, 0.0]], "configuration 1 .* not finite"),
+    ],
+)
+def test_huge_or_nan_configurations_name_the_pose(rect, bad, match):
+    """Every collision query rejects coordinates beyond the documented bound (and NaN),
+    naming the offending configuration; a pose at the bound is still answered."""
+    ws = Workspace.thin_wall([-5.0, 0.0], [5.0, 0.0])
+    far = [MAX_COORDINATE, -MAX_COORDINATE, 0.0]
+    assert not collides(rect, ws, far) and clearance(rect, ws, far) > 1e5
+    with pytest.raises(ValueError, match=match):
+        collides(rect, ws, bad)
+    with pytest.raises(ValueError, match=match):
+        swept_collides(rect, ws, bad, 1.0, 0.0, 1.0)
+    if np.ndim(bad) == 1:
+        with pytest.raises(ValueError, match=match):
+            clearance(rect, ws, bad)
 
-    Currently fails: ``collision.as_configs`` reshapes any 1-D input with
-    ``reshape(-1, 3)``, so ``(6,)`` becomes two configurations, and since it is flagged
-    ``single`` only the first result is returned (silently dropping the second pose).
-    """
+
+def test_flat_six_vector_is_not_two_configurations(rect):
+    """A flat ``(6,)`` array is neither ``(3,)`` nor ``(K, 3)`` and must raise, not be
+    read as two configurations of which only the first result is returned."""
     ws = Workspace.thin_wall([-5.0, 0.0], [5.0, 0.0])
     q6 = np.array([0.0, 20.0, 0.0, 0.0, 0.0, 0.0])  # second "pose" collides
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"shape \(3,\) or \(K, 3\).*got shape \(6,\)"):
         collides(rect, ws, q6)
 
 

@@ -8,7 +8,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from cuf_gym.geometry import integrate_arc, vw_to_wheels, wheels_to_vw, wrap_angle
+from cuf_gym.geometry import (
+    Robot,
+    arc_pose,
+    command_bounds,
+    integrate_arc,
+    vw_to_wheels,
+    wheels_to_vw,
+    wrap_angle,
+)
 
 
 def _ode(v: float, w: float, q0, t: float) -> np.ndarray:
@@ -74,7 +82,8 @@ def test_integrate_arc_matches_rk4(v, w, t):
 @settings(max_examples=200, deadline=None)
 @given(
     q=st.tuples(*[st.floats(-50, 50)] * 2, st.floats(-7, 7)),
-    v=st.floats(-3, 3),
+    # |v| below 1e-9 (e.g. 1e-158) only defeats the ODE reference's step-size control
+    v=st.one_of(st.just(0.0), st.floats(1e-9, 3), st.floats(-3, -1e-9)),
     w=st.one_of(st.just(0.0), st.floats(-1e-6, 1e-6), st.floats(-5, 5)),
     t=st.floats(0, 3),
 )
@@ -182,11 +191,37 @@ def test_wrap_angle_property(a):
 
 
 def test_wrap_angle_just_above_pi():
-    """The result must stay in (-pi, pi] also when rounding bites.
-
-    Currently fails: ``np.mod(pi - a, 2 pi)`` rounds up to exactly ``2 pi`` for
-    ``a = nextafter(pi, 4)``, so ``wrap_angle`` returns ``-pi``.
-    """
+    """The result must stay in (-pi, pi] also when rounding bites: ``np.mod(pi - a, 2 pi)``
+    rounds up to exactly ``2 pi`` for ``a = nextafter(pi, 4)``."""
     a = np.nextafter(np.pi, 4.0)  # pi + 4.4e-16
     out = float(wrap_angle(a))
     assert -np.pi < out <= np.pi
+
+
+def test_compiled_arc_is_the_numpy_arc():
+    """The kernels' arc (``arc_pose``, compiled) and ``integrate_arc`` (NumPy) are one
+    definition: equal to the last bit, straight lines and tiny turn rates included."""
+    rng = np.random.default_rng(11)
+    q = rng.uniform([-50, -50, -7], [50, 50, 7], (500, 3))
+    v = rng.uniform(-3, 3, 500)
+    w = np.concatenate([np.zeros(100), rng.uniform(-1e-9, 1e-9, 100), rng.uniform(-5, 5, 300)])
+    t = rng.uniform(0, 3, 500)
+    twin = np.array([arc_pose(*q[i], v[i], w[i], t[i]) for i in range(500)])
+    np.testing.assert_array_equal(twin, integrate_arc(q, v, w, t))
+
+
+@pytest.mark.parametrize("T", [0.1, 0.5, 2.0])
+def test_command_bounds_by_brute_force(T):
+    """The reachable interval is the hull of a dense scan of commands that satisfy the
+    speed and acceleration limits."""
+    robot = Robot.default()
+    rng = np.random.default_rng(int(T * 10))
+    scan_v = np.linspace(-robot.v_max, robot.v_max, 4001)
+    scan_w = np.linspace(-robot.w_max, robot.w_max, 4001)
+    for v_prev, w_prev in rng.uniform(-1.0, 1.0, (20, 2)):
+        ok_v = scan_v[np.abs(scan_v - v_prev) <= robot.a_max * T + 1e-12]
+        ok_w = scan_w[np.abs(scan_w - w_prev) <= robot.alpha_max * T + 1e-12]
+        lo_v, hi_v, lo_w, hi_w = command_bounds(v_prev, w_prev, robot, T)
+        step = 2.0 * robot.v_max / 4000
+        assert lo_v == pytest.approx(ok_v.min(), abs=step) and hi_v == pytest.approx(ok_v.max(), abs=step)
+        assert lo_w == pytest.approx(ok_w.min(), abs=step) and hi_w == pytest.approx(ok_w.max(), abs=step)

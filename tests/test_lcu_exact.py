@@ -325,10 +325,18 @@ def test_ccu_bad_wheel_speeds(default_robot, bend_ws):
         exact_ccu(default_robot, bend_ws, [0.0, 0.0, 0.0], 1.0, 1.0, 0.0)
 
 
-def test_flat_six_vector_rejected(default_robot, bend_ws):
-    """``q`` of shape ``(6,)`` must raise, not be read as two poses of which one is returned.
+@pytest.mark.parametrize("bad", [[2e6, 0.0, 0.0], [0.0, np.nan, 0.0], [[0.0, 0.0, 0.0], [0.0, -np.inf, 0.0]]])
+def test_huge_or_nan_configurations_raise(default_robot, bend_ws, bad):
+    """Exact LCU and CCU reject what the collision queries reject, before any bisection."""
+    match = "beyond MAX_COORDINATE" if np.isfinite(bad).all() else "not finite"
+    with pytest.raises(ValueError, match=match):
+        exact_lcu(default_robot, bend_ws, bad)
+    with pytest.raises(ValueError, match=match):
+        exact_ccu(default_robot, bend_ws, bad, 1.0, 0.5)
 
-    Currently fails (``collision.as_configs``, see ``test_collision.py``)."""
+
+def test_flat_six_vector_rejected(default_robot, bend_ws):
+    """``q`` of shape ``(6,)`` must raise, not be read as two poses of which one is returned."""
     with pytest.raises(ValueError):
         exact_lcu(default_robot, bend_ws, np.zeros(6))
 

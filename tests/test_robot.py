@@ -125,6 +125,24 @@ def test_from_hull_bad_points():
         Robot.from_hull(np.zeros((4, 3)), wheelbase=1.0)
 
 
+@pytest.mark.parametrize(
+    "pts, match",
+    [
+        ([[0.0, 0.0], [1.0, 1.0], [3.0, 3.0], [-2.0, -2.0]], "collinear points"),
+        ([[0.0, 0.0], [1.0, 1e-14], [2.0, 0.0]], "collinear points"),
+        ([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 0.0]], "at least 3 distinct points, got 2"),
+        ([[0.0, 0.0], [1.0, 0.0]], "at least 3 distinct points, got 2"),
+        ([[5.0, 5.0]] * 4, "at least 3 distinct points, got 1"),
+    ],
+)
+def test_from_hull_degenerate_points(pts, match):
+    """A set whose hull has no area is a one-line ``ValueError`` that names the points
+    (scipy's own error is a multi-line ``QhullError``)."""
+    with pytest.raises(ValueError, match=match) as err:
+        Robot.from_hull(np.array(pts), wheelbase=1.0)
+    assert "\n" not in str(err.value) and "positive area" in str(err.value)
+
+
 def test_default_robot():
     r = Robot.default()
     assert r.wheelbase == 3.0

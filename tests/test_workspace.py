@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from cuf_gym.geometry import Workspace
+from cuf_gym.geometry import MAX_COORDINATE, Workspace
 
 SQUARE = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
 
@@ -30,8 +30,8 @@ def _inside_square(p: np.ndarray) -> bool:
     "segs, match",
     [
         (np.array([[[0.0, 0.0], [1.0, 0.0]], [[2.0, 2.0], [2.0, 2.0]]]), "segment 1 has zero length"),
-        (np.array([[[0.0, 0.0], [np.nan, 0.0]]]), "finite"),
-        (np.array([[[0.0, 0.0], [np.inf, 0.0]]]), "finite"),
+        (np.array([[[0.0, 0.0], [np.nan, 0.0]]]), r"segment 0 = \[0.0, 0.0, nan, 0.0\] is not finite"),
+        (np.array([[[0.0, 0.0], [np.inf, 0.0]]]), "not finite"),
         (np.zeros((3, 4)), "shape"),
         (np.zeros((2, 3, 2)), "shape"),
         (np.zeros((2, 2, 3)), "shape"),
@@ -47,6 +47,20 @@ def test_empty_workspace_allowed():
     ws = Workspace(np.zeros((0, 2, 2)))
     assert len(ws) == 0
     assert len(Workspace([])) == 0
+
+
+def test_empty_workspace_has_no_bounds():
+    with pytest.raises(ValueError, match="empty workspace .* has no bounds; add segments"):
+        _ = Workspace([]).bounds
+
+
+@pytest.mark.parametrize("value", [MAX_COORDINATE * 1.5, -1e9, 1e300])
+def test_huge_coordinates_raise(value):
+    """Endpoints beyond ``MAX_COORDINATE`` are rejected with the segment and the bound;
+    endpoints at the bound are accepted."""
+    Workspace([[[0.0, 0.0], [MAX_COORDINATE, -MAX_COORDINATE]]])
+    with pytest.raises(ValueError, match=r"segment 1 = .* beyond MAX_COORDINATE = 1e\+06"):
+        Workspace([[[0.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [1.0, value]]])
 
 
 def test_segments_read_only_and_copied():
@@ -192,11 +206,8 @@ def test_malformed_file_raises_naming_file(tmp_path, content):
 
 
 def test_non_utf8_file_raises_naming_file(tmp_path):
-    """Binary garbage is 'not valid JSON' too: the error must name the file.
-
-    Currently fails: ``jsonio.read_json`` lets ``UnicodeDecodeError`` (from
-    ``Path.read_text``) escape without the path.
-    """
+    """Binary garbage is 'not valid JSON' too: the error must name the file (not a bare
+    ``UnicodeDecodeError`` from ``Path.read_text``)."""
     path = tmp_path / "binary_ws.json"
     path.write_bytes(b"\xff\xfe\x00garbage")
     with pytest.raises(ValueError, match="binary_ws.json"):

@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from cuf_gym.geometry import Robot, Workspace, wrap_angle
+from cuf_gym.geometry import Robot, Workspace, arc_delta, wrap_angle
 from cuf_gym.lcu import LCUField
 from cuf_gym.path import ReferencePath
 
@@ -343,17 +343,16 @@ class _Optimizer:
 
 
 def _rollout(start: NDArray[np.float64], u: NDArray[np.float64], T: float) -> NDArray[np.float64]:
-    """Vectorized :func:`rollout_controls` (prefix sums of the closed-form chords; equal up
-    to rounding)."""
+    """Vectorized :func:`rollout_controls` (prefix sums of the closed-form arcs of
+    :func:`~cuf_gym.geometry.arc_delta`; equal up to rounding). The heading change of a
+    period, ``2 (w T / 2)``, is exactly ``w T``, so the headings come first."""
     v, w = u[:, 0], u[:, 1]
-    h = 0.5 * w * T
     q = np.empty((len(u) + 1, 3))
     q[0] = start
-    q[1:, 2] = start[2] + np.cumsum(2.0 * h)
-    mid = q[:-1, 2] + h
-    chord = v * T * np.sinc(h / np.pi)
-    q[1:, 0] = start[0] + np.cumsum(chord * np.cos(mid))
-    q[1:, 1] = start[1] + np.cumsum(chord * np.sin(mid))
+    q[1:, 2] = start[2] + np.cumsum(w * T)
+    dx, dy, _ = arc_delta(q[:-1, 2], v, w, T)
+    q[1:, 0] = start[0] + np.cumsum(dx)
+    q[1:, 1] = start[1] + np.cumsum(dy)
     return q
 
 

@@ -2,6 +2,7 @@
 
 from .collision import clearance, collides, swept_collides
 from .kinematics import (
+    arc_delta,
     arc_pose,
     command_bounds,
     integrate_arc,
@@ -11,12 +12,15 @@ from .kinematics import (
     wrap,
     wrap_angle,
 )
+from .limits import MAX_COORDINATE
 from .robot import Robot
 from .workspace import Workspace
 
 __all__ = [
+    "MAX_COORDINATE",
     "Robot",
     "Workspace",
+    "arc_delta",
     "arc_pose",
     "clearance",
     "collides",

@@ -465,15 +465,29 @@ def clearance_one(verts, segs, x, y, th) -> float:
     return best
 
 
+def arc_delta(theta, v, w, t):
+    """The closed-form arc (SPEC §1): the change ``(dx, dy, dtheta)`` of the pose after
+    ``(v, w)`` [unit/s, rad/s] held for ``t`` [s] from heading ``theta`` [rad], world frame.
+
+    The chord ``v t sinc(w t / 2)`` along ``theta + w t / 2`` (exact for arcs, stable as
+    ``w -> 0``; NumPy's normalized ``sinc``). Plain NumPy on floats or broadcasting arrays
+    (:func:`cuf_gym.geometry.integrate_arc`, the LCUF rollout), and compiled for the
+    kernels as :func:`arc_step`: the one definition of the arc in the project."""
+    half = 0.5 * w * t
+    chord = v * t * np.sinc(half / np.pi)
+    mid = theta + half
+    return chord * np.cos(mid), chord * np.sin(mid), 2.0 * half
+
+
+_arc_delta = njit(cache=True, inline="always")(arc_delta)
+
+
 @njit(cache=True)
 def arc_step(x, y, th, v, w, t):
-    """Pose after ``(v, w)`` held for ``t`` from ``(x, y, th)``: the chord ``v t sinc(w t / 2)``
-    along ``th + w t / 2`` (the closed form of :func:`cuf_gym.geometry.integrate_arc`)."""
-    half = 0.5 * w * t
-    arg = math.pi * (half / math.pi) if half != 0.0 else math.pi * 1.0e-20
-    chord = v * t * (math.sin(arg) / arg)
-    mid = th + half
-    return x + chord * math.cos(mid), y + chord * math.sin(mid), th + 2.0 * half
+    """Pose after ``(v, w)`` held for ``t`` from ``(x, y, th)`` (:func:`arc_delta`, compiled;
+    heading not wrapped)."""
+    dx, dy, dth = _arc_delta(th, v, w, t)
+    return x + dx, y + dy, th + dth
 
 
 @njit(cache=True)
@@ -499,6 +513,19 @@ def error_hull(verts, dirs, e_p, e_th, out) -> None:
         out[i, 1] = verts[i, 1] + g * dirs[i, 1]
 
 
+def reachable_commands(v_prev, w_prev, dv, dw, v_max, w_max):
+    """``(v_lo, v_hi, w_lo, w_hi)`` [unit/s, rad/s]: the commands reachable in one period
+    from ``(v_prev, w_prev)`` with steps ``dv = a_max T``, ``dw = alpha_max T`` and the
+    speed limits ``|v| <= v_max``, ``|w| <= w_max``. Plain Python on floats (for
+    :func:`cuf_gym.geometry.command_bounds`) and compiled for :func:`braking_safe`: one
+    definition of the limits."""
+    v_lo, v_hi = max(v_prev - dv, -v_max), min(v_prev + dv, v_max)
+    return v_lo, v_hi, max(w_prev - dw, -w_max), min(w_prev + dw, w_max)
+
+
+_reachable_commands = njit(cache=True, inline="always")(reachable_commands)
+
+
 @njit(cache=True)
 def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods) -> bool:
     """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
@@ -507,7 +534,7 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
     :func:`ccu_one`), the braking periods as nominal sweeps of the :func:`error_hull` of
     all deviations, the stopped robot statically. ``limits`` = ``(a_max, alpha_max, v_max,
     w_max)``; ``dirs`` are the polygon's offset directions. See
-    :class:`agents.command_check.CommandCheck`.
+    :class:`cuf_gym.command_check.CommandCheck`.
 
     Early exit: the robot checked at period ``k`` lies within ``R_k`` (what its points can
     travel in periods ``k, k+1, ...`` plus the later growth) of the robot at period ``k``,
@@ -540,8 +567,10 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
             break
         e_p += d_p
         e_th += d_th
-        v = min(max(0.0, v - limits[0] * T, -limits[2]), v + limits[0] * T, limits[2])
-        w = min(max(0.0, w - limits[1] * T, -limits[3]), w + limits[1] * T, limits[3])
+        # the hardest braking: the reachable command closest to a stop
+        v_lo, v_hi, w_lo, w_hi = _reachable_commands(v, w, limits[0] * T, limits[1] * T, limits[2], limits[3])
+        v = min(max(0.0, v_lo), v_hi)
+        w = min(max(0.0, w_lo), w_hi)
     if vs[n - 1] != 0.0 or ws[n - 1] != 0.0:
         return False  # no stop within max_periods
     # the largest growth of a vertex bounds its change between periods

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
+from .limits import check_coordinates
 from .robot import Robot
 from .workspace import Workspace
 
@@ -21,14 +22,18 @@ PARALLEL_MIN = 256
 
 
 def as_configs(q: ArrayLike) -> tuple[NDArray[np.float64], bool]:
-    """``q`` as a contiguous ``(K, 3)`` float array and whether it was a single ``(3,)``."""
+    """``q`` as a contiguous ``(K, 3)`` float array and whether it was a single ``(3,)``.
+
+    ``ValueError`` for another shape, or a value that is not finite or beyond
+    :data:`~cuf_gym.geometry.limits.MAX_COORDINATE`."""
     arr = np.asarray(q, dtype=np.float64)
     single = arr.shape == (3,)
     arr = np.ascontiguousarray(arr.reshape(1, 3) if single else arr)
     if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"configurations must have shape (3,) or (K, 3), got {np.shape(q)}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("configurations must be finite (found NaN or inf)")
+        raise ValueError(
+            f"configurations must have shape (3,) or (K, 3) as (x, y, theta), got shape {np.shape(q)}"
+        )
+    check_coordinates(arr, "configuration")
     return arr, single
 
 

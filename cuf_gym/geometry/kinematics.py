@@ -13,9 +13,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
+from ._kernels import arc_delta
 from .robot import Robot
 
 __all__ = [
+    "arc_delta",
     "arc_pose",
     "command_bounds",
     "integrate_arc",
@@ -56,38 +58,29 @@ def vw_to_wheels(v: ArrayLike, w: ArrayLike, wheelbase: float) -> tuple[NDArray,
 def integrate_arc(q: ArrayLike, v: ArrayLike, w: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
     """Pose after holding ``(v, w)`` for ``t`` seconds from ``q``, in closed form.
 
-    Uses the chord form ``d = v t sinc(w t / 2)`` along heading ``theta + w t / 2``, which is
-    exact for arcs and stable as ``w -> 0``. The returned heading is not wrapped.
+    Uses the chord form ``d = v t sinc(w t / 2)`` along heading ``theta + w t / 2``
+    (:func:`arc_delta`), which is exact for arcs and stable as
+    ``w -> 0``. The returned heading is not wrapped.
     """
     q = np.asarray(q, dtype=np.float64)
     v, w, t = (np.asarray(a, dtype=np.float64) for a in (v, w, t))
-    half = 0.5 * w * t
-    chord = v * t * np.sinc(half / np.pi)
-    mid = q[..., 2] + half
-    return np.stack(
-        np.broadcast_arrays(
-            q[..., 0] + chord * np.cos(mid), q[..., 1] + chord * np.sin(mid), q[..., 2] + 2 * half
-        ),
-        axis=-1,
-    )
+    dx, dy, dth = _kernels.arc_delta(q[..., 2], v, w, t)
+    return np.stack(np.broadcast_arrays(q[..., 0] + dx, q[..., 1] + dy, q[..., 2] + dth), axis=-1)
 
 
 def arc_pose(x: float, y: float, theta: float, v: float, w: float, t: float) -> tuple[float, float, float]:
-    """Scalar twin of :func:`integrate_arc` for per-substep loops: the same operations
-    (chord ``v t sinc(w t / 2)`` along ``theta + w t / 2``, NumPy's ``sinc`` convention) on
-    floats, compiled. Heading not wrapped."""
+    """Scalar twin of :func:`integrate_arc` for per-substep loops: the same function
+    (:func:`arc_delta`) on floats, compiled. Heading not wrapped."""
     return _kernels.arc_step(float(x), float(y), float(theta), float(v), float(w), float(t))
 
 
 def command_bounds(v_prev: float, w_prev: float, robot: Robot, T: float) -> tuple[float, float, float, float]:
     """``(v_lo, v_hi, w_lo, w_hi)`` [unit/s, rad/s]: the commands reachable within one
-    period ``T`` [s] from the previous command under the velocity and acceleration limits."""
-    dv, dw = robot.a_max * T, robot.alpha_max * T
-    return (
-        max(v_prev - dv, -robot.v_max),
-        min(v_prev + dv, robot.v_max),
-        max(w_prev - dw, -robot.w_max),
-        min(w_prev + dw, robot.w_max),
+    period ``T`` [s] from the previous command under the velocity and acceleration limits
+    (:func:`cuf_gym.geometry._kernels.reachable_commands`, which the braking check of
+    :func:`~cuf_gym.geometry._kernels.braking_safe` compiles)."""
+    return _kernels.reachable_commands(
+        v_prev, w_prev, robot.a_max * T, robot.alpha_max * T, robot.v_max, robot.w_max
     )
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _kernels
+from .limits import check_coordinates
 
 __all__ = ["Robot"]
 
@@ -83,8 +84,7 @@ class Robot:
             raise ValueError(f"robot vertices must have shape (M, 2), got {verts.shape}")
         if verts.shape[0] < 3:
             raise ValueError(f"a robot polygon needs at least 3 vertices, got {verts.shape[0]}")
-        if not np.all(np.isfinite(verts)):
-            raise ValueError("robot vertices must be finite (found NaN or inf)")
+        check_coordinates(verts, "robot vertex")
         if _signed_area(verts) < 0:
             verts = verts[::-1].copy()
         problem = _convexity_problem(verts)
@@ -105,13 +105,34 @@ class Robot:
 
     @classmethod
     def from_hull(cls, points: ArrayLike, wheelbase: float, **limits: float) -> Robot:
-        """Build a robot from the convex hull of ``points`` ``(P, 2)`` in the body frame."""
-        from scipy.spatial import ConvexHull
+        """Build a robot from the convex hull of ``points`` ``(P, 2)`` in the body frame
+        [unit]; ``ValueError`` for fewer than 3 distinct or collinear points."""
+        from scipy.spatial import ConvexHull, QhullError
 
         pts = np.asarray(points, dtype=np.float64)
-        if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
-            raise ValueError("points must be a finite array of shape (P, 2)")
-        hull = ConvexHull(pts)  # scipy returns hull vertices counter-clockwise in 2-D
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ValueError(f"points must have shape (P, 2), got shape {pts.shape}")
+        check_coordinates(pts, "point")
+        distinct = np.unique(pts, axis=0)
+        if len(distinct) < 3:
+            raise ValueError(
+                f"Robot.from_hull needs at least 3 distinct points, got {len(distinct)} "
+                f"({distinct.tolist()}); pass the corners of a polygon with positive area"
+            )
+        centred = distinct - distinct.mean(axis=0)
+        if np.linalg.matrix_rank(centred, tol=1e-12 * max(1.0, float(np.abs(centred).max()))) < 2:
+            raise ValueError(
+                f"Robot.from_hull got collinear points ({distinct.tolist()}): their hull has no area; "
+                "pass the corners of a polygon with positive area"
+            )
+        try:
+            hull = ConvexHull(pts)  # scipy returns hull vertices counter-clockwise in 2-D
+        except QhullError as exc:  # a nearly degenerate set that passed the rank test
+            first = str(exc).strip().splitlines()[0]
+            raise ValueError(
+                f"Robot.from_hull: no convex hull of the points ({first}); "
+                "pass the corners of a polygon with positive area"
+            ) from exc
         return cls(pts[hull.vertices], wheelbase, **limits)
 
     @classmethod

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..jsonio import read_json, write_json_atomic
+from .limits import check_coordinates
 
 __all__ = ["Workspace"]
 
@@ -25,7 +26,8 @@ _VERSION = 1
 class Workspace:
     """Line-segment obstacles.
 
-    :param segments: ``(N, 2, 2)`` array, ``segments[k] = (P, Q)`` [unit].
+    :param segments: ``(N, 2, 2)`` array, ``segments[k] = (P, Q)`` [unit], every
+        coordinate finite and within :data:`~cuf_gym.geometry.limits.MAX_COORDINATE`.
     """
 
     segments: NDArray[np.float64]
@@ -36,8 +38,7 @@ class Workspace:
             segs = segs.reshape(0, 2, 2)
         if segs.ndim != 3 or segs.shape[1:] != (2, 2):
             raise ValueError(f"segments must have shape (N, 2, 2), got {segs.shape}")
-        if not np.all(np.isfinite(segs)):
-            raise ValueError("segments must be finite (found NaN or inf)")
+        check_coordinates(segs.reshape(-1, 4), "segment")
         lengths = np.hypot(*(segs[:, 1] - segs[:, 0]).T)
         if np.any(lengths <= 1e-12):
             k = int(np.argmax(lengths <= 1e-12))
@@ -57,7 +58,13 @@ class Workspace:
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
-        """``(xmin, ymin, xmax, ymax)`` of all segment endpoints [unit]."""
+        """``(xmin, ymin, xmax, ymax)`` of all segment endpoints [unit]; ``ValueError``
+        for a workspace without segments."""
+        if len(self) == 0:
+            raise ValueError(
+                "an empty workspace (no segments) has no bounds; "
+                "add segments, e.g. Workspace.boundary(polygon)"
+            )
         pts = self.segments.reshape(-1, 2)
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])

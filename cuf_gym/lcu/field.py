@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..geometry.collision import as_configs
+from ..geometry.limits import check_coordinates, check_pose
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from . import _field_kernels as fk
@@ -159,8 +160,7 @@ class LCUField:
         pts = np.asarray(xy, dtype=np.float64)
         single = pts.ndim == 1
         pts = np.ascontiguousarray(pts.reshape(-1, 2))
-        if not np.all(np.isfinite(pts)):
-            raise ValueError("positions must be finite")
+        check_coordinates(pts, "position")
         n = int(n_scan or 2 * self.templates.grid.n_theta)
         out = np.empty(len(pts))
         theta_m = np.empty(len(pts))
@@ -179,8 +179,7 @@ class LCUField:
 
     def pair(self, x: float, y: float, theta: float) -> tuple[float, float]:
         """Forward and backward estimated LCU at one pose, as floats, in one compiled call."""
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
-            raise ValueError("pose must be finite")
+        check_pose(x, y, theta)
         return fk.pair_point(*self._both(), float(x), float(y), float(theta))
 
     def features(self, q: ArrayLike, n_scan: int = 16, n_refine: int = 8) -> NDArray[np.float64]:
@@ -190,7 +189,6 @@ class LCUField:
         coarser search (``n_scan`` headings, ``n_refine`` golden-section steps) than
         :meth:`max_over_theta`. Returns a new array."""
         x, y, th = (float(v) for v in q)
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
-            raise ValueError("pose must be finite")
+        check_pose(x, y, th)
         fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), self._features_out)
         return self._features_out.copy()
