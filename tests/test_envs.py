@@ -67,7 +67,7 @@ def test_ids_registered_idempotently() -> None:
         import importlib
 
         importlib.reload(cuf_gym)
-    assert gym.spec(PF).max_episode_steps == 1000
+    assert gym.spec(PF).max_episode_steps is None  # the env's own time_limit ends episodes
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -137,7 +137,7 @@ def test_vector_envs_run() -> None:
     fns = [partial(gym.make, f"cuf_gym:{PF}"), partial(gym.make, f"cuf_gym:{PF}", scenario="random")]
     for vec in (gym.vector.SyncVectorEnv(fns), gym.vector.AsyncVectorEnv(fns, context="spawn")):
         obs, _ = vec.reset(seed=0)
-        assert obs.shape == (2, 18)
+        assert obs.shape == (2, 19)
         for _ in range(3):
             obs, rew, term, trunc, info = vec.step(vec.action_space.sample())
         assert rew.shape == (2,) and info["true_pose"].shape == (2, 3)
@@ -282,7 +282,11 @@ def test_collision_terminates_with_cost() -> None:
         if term or trunc:
             break
     assert term and info["collision"] and info["cost"] == 1.0 and not info["success"]
-    assert info["reward_collision"] == -1.0 and reward < -5.0
+    # a collision costs the progress of the whole path and the periods left to the limit
+    base = env.unwrapped
+    assert info["reward_collision"] == pytest.approx(-base.scenario.path.length / (base.robot.v_max * base.T))
+    assert info["reward_time"] == -1.0 - np.ceil((base.task.time_limit - info["t"]) / base.T - 1e-9)
+    assert reward < base.reward_weights.time * info["reward_time"] < 0.0
     assert 40.0 - 14.32 - DEFAULT_MARGIN - 0.5 <= info["true_pose"][0] <= 40.0 - 14.32
 
 
@@ -317,17 +321,19 @@ def test_navigation_goal_reached() -> None:
 def test_observation_modes_and_decoding() -> None:
     full = gym.make(PF, sensor_noise=0.0).unwrapped
     obs, info = full.reset(seed=0)
-    assert full.observation_space.shape == (18,)
+    assert full.observation_space.shape == (19,)
     d = full.decode_observation(obs)
     assert d["y_e"] == pytest.approx(info["y_e"], abs=1e-5)
     assert d["theta_e"] == pytest.approx(info["theta_e"], abs=1e-5)
     assert d["s"] == pytest.approx(info["s"], abs=1e-3)
     assert d["lcu_forward"] == pytest.approx(info["lcu_true_forward"], rel=1e-5)
-    assert gym.make(PF, obs_mode="no_lcu").observation_space.shape == (11,)
+    assert gym.make(PF, obs_mode="no_lcu").observation_space.shape == (12,)
+    assert gym.make(PF, obs_mode="policy").observation_space.shape == (15,)
+    assert gym.make(PF, obs_mode="policy_no_lcu").observation_space.shape == (8,)
     assert gym.make(PF, obs_mode=("pose", "lcu"), n_rays=0).observation_space.shape == (11,)
     lidar = gym.make(NAV, n_rays=16).unwrapped
     obs, _ = lidar.reset(seed=0)
-    assert lidar.observation_space.shape == (34,)
+    assert lidar.observation_space.shape == (35,)
     ranges = lidar.decode_observation(obs)["lidar"]
     assert np.all(ranges > 0) and np.all(ranges <= lidar.lidar_range) and np.any(ranges < lidar.lidar_range)
     with pytest.raises(ValueError, match="obs_mode"):

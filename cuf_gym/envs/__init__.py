@@ -25,6 +25,7 @@ __all__ = [
     "PathFollowingEnv",
     "RewardWeights",
     "Simulation",
+    "Task",
     "register_envs",
 ]
 
@@ -33,18 +34,17 @@ ENV_IDS = ("cuf_gym/PathFollowing-v0", "cuf_gym/Navigation-v0")
 
 
 def register_envs() -> None:
-    """Register :data:`ENV_IDS` with Gymnasium (idempotent)."""
+    """Register :data:`ENV_IDS` with Gymnasium (idempotent). No ``max_episode_steps``:
+    an episode ends by time only through the env's own ``time_limit`` [s]."""
     if "cuf_gym/PathFollowing-v0" not in registry:
         register(
             id="cuf_gym/PathFollowing-v0",
             entry_point="cuf_gym.envs.path_following:PathFollowingEnv",
-            max_episode_steps=1000,
         )
     if "cuf_gym/Navigation-v0" not in registry:
         register(
             id="cuf_gym/Navigation-v0",
             entry_point="cuf_gym.envs.navigation:NavigationEnv",
-            max_episode_steps=1000,
         )
 
 
@@ -58,6 +58,7 @@ _LAZY = {
     "PathFollowingEnv": ".path_following",
     "RewardWeights": ".config",
     "Simulation": ".simulation",
+    "Task": ".task",
 }
 
 

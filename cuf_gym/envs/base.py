@@ -7,7 +7,11 @@ command ``(v_c, w_c)`` -> wheel speeds times ``(1 + U[-cu_robot, cu_robot])`` (S
 every substep -> bounded uniform sensor noise on the pose -> observation, reward terms,
 episode end. All randomness comes from ``self.np_random``, in a fixed order per step
 (two wheel factors, or two per substep with ``noise_per_substep``, then three sensor
-offsets); a zero noise level draws nothing.
+offsets); a zero noise level draws nothing. At reset: the corridor (``scenario="random"``),
+then the start (``starts="random"``), then the sensor offsets.
+
+What a model-based agent may know is published at every reset as :attr:`RobotEnv.task`
+(:class:`~.task.Task`): agents bind to it, not to the env.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -27,15 +31,16 @@ from ..geometry.collision import collides
 from ..geometry.kinematics import limit_command, wrap
 from ..geometry.robot import Robot
 from ..lcu.field import LCUField
-from ..scenarios import Scenario
+from ..scenarios import Pose, Scenario
+from .actions import ActionMap
 from .config import GoalTolerance, RewardWeights
-from .observation import ObservationLayout, resolve_parts, squash, unsquash
+from .observation import ObservationCodec, ObservationLayout, resolve_parts
 from .simulation import DEFAULT_MARGIN, Simulation, n_substeps
+from .starts import draw_start
+from .task import Task
 
 __all__ = ["RobotEnv"]
 
-_TWO_PI = 2.0 * math.pi
-_GRAD_SCALE = 1.0  # [1/unit] scale of the squashed LCU gradient
 _COMMON_OPTIONS = frozenset({"start", "direction", "command"})
 
 
@@ -55,8 +60,8 @@ class RobotEnv(gym.Env):
 
     Hooks for tasks: :attr:`TASK_PART` (name of the task's observation part),
     :attr:`TASK_OPTIONS` (extra ``reset`` options), :meth:`_task_reset`,
-    :meth:`_task_true`, :meth:`_task_observe`, :meth:`_reward_terms`, :meth:`_is_success`,
-    :meth:`_decode_task`, :meth:`_task_info`.
+    :meth:`_task_true`, :meth:`_task_quantities`, :meth:`_reward_terms`,
+    :meth:`_is_success`, :meth:`_episode_progress`, :meth:`_task_info`.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
@@ -65,6 +70,7 @@ class RobotEnv(gym.Env):
     #: Names of the reward terms (weights in :class:`RewardWeights`, values in ``info``).
     REWARD_TERMS: ClassVar[tuple[str, ...]] = (
         "progress",
+        "time",
         "lateral",
         "heading",
         "effort",
@@ -79,7 +85,7 @@ class RobotEnv(gym.Env):
         *,
         render_mode: str | None = None,
         T: float = 0.5,
-        action_mode: str = "vw",
+        action_mode: Literal["vw", "wheels"] = "vw",
         wheel_max: float | None = None,
         cu_robot: float = 0.2,
         noise_per_substep: bool = False,
@@ -93,26 +99,20 @@ class RobotEnv(gym.Env):
         tolerance: GoalTolerance | None = None,
         time_limit: float | None = None,
         lcu_V: float = 1.0,
+        starts: Literal["scenario", "random"] = "scenario",
         render_lcu: bool = False,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
             )
-        if action_mode not in ("vw", "wheels"):
-            raise ValueError(f"action_mode must be 'vw' or 'wheels', got {action_mode!r}")
         self._fixed_scenario = _resolve_scenario(scenario)
         self.scenario_spec = "random" if self._fixed_scenario is None else self._fixed_scenario.name
         self.robot: Robot = Robot.default() if self._fixed_scenario is None else self._fixed_scenario.robot
         self.l_c = self.robot.characteristic_length
-        self.T = float(T)
-        if not (math.isfinite(self.T) and self.T > 0):
-            raise ValueError(f"T must be a positive period [s], got {T}")
-        self.action_mode = action_mode
+        self.T = _positive(T, "T", "a period [s]")
         r = self.robot
-        self.wheel_max = r.v_max if wheel_max is None else float(wheel_max)
-        if not (math.isfinite(self.wheel_max) and self.wheel_max > 0):
-            raise ValueError(f"wheel_max must be a positive speed [unit/s], got {wheel_max}")
+        self.actions = ActionMap(r, action_mode, r.v_max if wheel_max is None else float(wheel_max))
         self.cu_robot = float(cu_robot)
         if not (math.isfinite(self.cu_robot) and self.cu_robot >= 0):
             raise ValueError(f"cu_robot must be a finite fraction >= 0, got {cu_robot}")
@@ -120,18 +120,23 @@ class RobotEnv(gym.Env):
         sn = np.broadcast_to(np.asarray(sensor_noise, dtype=np.float64), (3,))
         if not (np.all(np.isfinite(sn)) and np.all(sn >= 0)):
             raise ValueError(f"sensor_noise must be 3 finite bounds >= 0 (dx, dy, dtheta), got {sn}")
-        self.sensor_noise = tuple(float(v) for v in sn)
+        self.sensor_noise = (float(sn[0]), float(sn[1]), float(sn[2]))
         self.n_rays = int(n_rays)
         self.lidar_range = float(lidar_range)
         if self.n_rays < 0 or not (self.lidar_range > 0):
-            raise ValueError("need n_rays >= 0 and lidar_range > 0")
+            raise ValueError(f"need n_rays >= 0 and lidar_range > 0, got {n_rays} and {lidar_range}")
         self.margin = float(margin)
+        if not (math.isfinite(self.margin) and self.margin > 0):
+            raise ValueError(f"margin must be a positive distance [unit], got {margin}")
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
         self.tolerance = tolerance if tolerance is not None else GoalTolerance()
         if not (isinstance(self.reward_weights, RewardWeights) and isinstance(self.tolerance, GoalTolerance)):
             raise TypeError("reward_weights must be RewardWeights and tolerance GoalTolerance")
-        self.time_limit_arg = None if time_limit is None else float(time_limit)
-        self.lcu_V = float(lcu_V)
+        self.time_limit_arg = None if time_limit is None else _positive(time_limit, "time_limit", "[s]")
+        self.lcu_V = _positive(lcu_V, "lcu_V", "a speed [unit/s]")
+        if starts not in ("scenario", "random"):
+            raise ValueError(f"starts must be 'scenario' or 'random', got {starts!r}")
+        self.starts = starts
         self.render_mode = render_mode
         self.render_lcu = bool(render_lcu)
 
@@ -143,7 +148,9 @@ class RobotEnv(gym.Env):
 
         self._scenario: Scenario | None = self._fixed_scenario
         self._field: LCUField | None = None
+        self._task: Task | None = None
         self._sim: Simulation | None = None
+        self._ended: str | None = None
         self._renderer = None
         self._trail: list[tuple[float, float]] = []
 
@@ -155,6 +162,15 @@ class RobotEnv(gym.Env):
         if self._scenario is None:
             raise RuntimeError("scenario='random' draws its corridor at reset(): call reset() first")
         return self._scenario
+
+    @property
+    def task(self) -> Task:
+        """What a model-based agent may know of the current episode (:class:`~.task.Task`:
+        robot, map, path, period, noise bounds, margin, time limit, the observation codec
+        and the estimated field); a new one at every reset."""
+        if self._task is None:
+            raise RuntimeError("the task is set by reset(): call reset() first")
+        return self._task
 
     @property
     def field(self) -> LCUField:
@@ -174,70 +190,40 @@ class RobotEnv(gym.Env):
         """The true pose ``(x, y, theta)`` (privileged; agents should use observations)."""
         return self._q
 
+    @property
+    def sensed_pose(self) -> tuple[float, float, float]:
+        """The pose the robot's sensors gave at the last reset or step ``(x, y, theta)``
+        [unit, unit, rad], world frame (what the observation carries, unrounded)."""
+        return self._q_obs
+
+    @property
+    def command(self) -> tuple[float, float]:
+        """The command ``(v, w)`` [unit/s, rad/s] applied in the last period (the initial
+        command after reset): the acceleration limits of the next one start from it."""
+        return self._v_cmd, self._w_cmd
+
     def action_from_vw(self, v: float, w: float) -> NDArray[np.float32]:
-        """The action that requests ``(v, w)`` [unit/s, rad/s] (inverse of the action
-        mapping, clipped to ``[-1, 1]``). The env still applies the acceleration limits
-        relative to the previous command."""
-        r = self.robot
-        if self.action_mode == "vw":
-            a0, a1 = v / r.v_max, w / r.w_max
-        else:
-            half = 0.5 * r.wheelbase * w
-            a0, a1 = (v + half) / self.wheel_max, (v - half) / self.wheel_max
-        return np.array([min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)], dtype=np.float32)
+        """The action that requests ``(v, w)`` [unit/s, rad/s] (``task.actions.from_vw``).
+        The env still applies the acceleration limits relative to the previous command."""
+        return self.actions.from_vw(v, w)
 
     def observed_pose(self, obs: NDArray | dict) -> NDArray[np.float64]:
         """The observed pose ``(x, y, theta)`` [unit, unit, rad], world frame, carried by
-        ``obs``: ``decode_observation(obs)["pose"]`` without decoding the other parts."""
-        return self._pose(self.layout.unpack(obs, ("pose",))["pose"])
-
-    def _pose(self, part: NDArray[np.float64]) -> NDArray[np.float64]:
-        px, py, c, s = part
-        cx, cy, hx, hy = self._scales
-        return np.array([cx + px * hx, cy + py * hy, math.atan2(s, c)])
+        ``obs`` (``task.codec.pose``)."""
+        return self.task.codec.pose(obs)
 
     def decode_observation(self, obs: NDArray | dict) -> dict[str, Any]:
-        """Physical quantities carried by an observation of this env (for classical
-        agents that must use only what the observation carries).
-
-        Keys, for the parts present: ``pose`` (observed ``(x, y, theta)``), ``v``, ``w``
-        (current command); PathFollowing: ``y_e``, ``theta_e``, ``kappa_R``, ``s``,
-        ``direction``; Navigation: ``goal_distance``, ``goal_bearing``,
-        ``goal_heading_error``; ``lcu_forward``, ``lcu_backward``, ``lcu_gradient``
-        ``(2,)``, ``lcu_max``, ``theta_m``; ``lidar`` ranges [unit]. Values are float32
-        round-offs of the env's float64 quantities, and the pose is clipped to the
-        workspace bounds. Scales follow the current scenario (call after reset).
-        """
-        parts = self.layout.unpack(obs)
-        r = self.robot
-        out: dict[str, Any] = {}
-        if "pose" in parts:
-            out["pose"] = self._pose(parts["pose"])
-        if "velocity" in parts:
-            out["v"], out["w"] = float(parts["velocity"][0]) * r.v_max, float(parts["velocity"][1]) * r.w_max
-        if self.TASK_PART in parts:
-            out.update(self._decode_task(parts[self.TASK_PART]))
-        if "lcu" in parts:
-            u = self.field.u_max
-            f, b, gx, gy, m, c, s = parts["lcu"]
-            out.update(
-                lcu_forward=f * u,
-                lcu_backward=b * u,
-                lcu_max=m * u,
-                theta_m=math.atan2(s, c),
-                lcu_gradient=np.array([unsquash(gx, _GRAD_SCALE), unsquash(gy, _GRAD_SCALE)]),
-            )
-        if "lidar" in parts:
-            out["lidar"] = parts["lidar"] * self.lidar_range
-        return out
+        """Physical quantities carried by an observation of this env's current episode
+        (``task.codec.decode``; see :meth:`~.observation.ObservationCodec.decode`)."""
+        return self.task.codec.decode(obs)
 
     # ------------------------------------------------------------------ reset / step
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode. ``options``: ``start`` (a pose ``(x, y, theta)`` or the name
-        of one of the scenario's ``starts``), ``direction`` (``+1``/``-1``, default the
-        named start's or ``+1``), ``command`` (initial ``(v, w)``, default ``(0, 0)``),
-        plus the task's (see the task docstring). A start in collision raises
-        ``ValueError``."""
+        of one of the scenario's ``starts``; default the scenario's start, or a random one
+        with ``starts="random"``), ``direction`` (``+1``/``-1``, default the start's),
+        ``command`` (initial ``(v, w)``, default ``(0, 0)``), plus the task's (see the task
+        docstring). A start in collision or outside the map raises ``ValueError``."""
         super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - _COMMON_OPTIONS - self.TASK_OPTIONS
@@ -267,32 +253,54 @@ class RobotEnv(gym.Env):
         self._check_start(start)
         self._q = (start[0], start[1], wrap(start[2]))
         self._sim.set_pose(*self._q)
-        x0, y0, x1, y1 = sc.workspace.bounds
-        self._scales = (
-            0.5 * (x0 + x1),
-            0.5 * (y0 + y1),
-            max(0.5 * (x1 - x0), 1.0),
-            max(0.5 * (y1 - y0), 1.0),
-        )
-        self._diagonal = max(math.hypot(x1 - x0, y1 - y0), 1.0)
         derived_limit = 4.0 * sc.path.length / r.v_max + 60.0
         self._time_limit = self.time_limit_arg if self.time_limit_arg is not None else derived_limit
         self._t = 0.0
         self._n_sub = 0
+        self._ended = None
         self._trail = [self._q[:2]]
         self._s = None
         self._update_true_path()
         self._task_reset(options)
-        obs = self._observe(reset=True)
-        terms = dict.fromkeys(self.REWARD_TERMS, 0.0)
-        info = self._info(terms, False)
+        self._task = self._make_task()
+        obs = self._observe()
+        info = self._info(dict.fromkeys(self.REWARD_TERMS, 0.0), False)
         if self.render_mode == "human":
             self.render()
         return obs, info
 
-    def _start_pose(self, start: Any) -> tuple[tuple[float, float, float], int]:
+    def _make_task(self) -> Task:
+        sc = self.scenario
+        codec = ObservationCodec(
+            self.layout,
+            sc.workspace.bounds,
+            self.robot.v_max,
+            self.robot.w_max,
+            self.l_c,
+            sc.path.length,
+            self._time_limit,
+            self.lidar_range,
+        )
+        return Task(
+            scenario=sc,
+            T=self.T,
+            cu_robot=self.cu_robot,
+            sensor_noise=self.sensor_noise,
+            margin=self.margin,
+            lcu_V=self.lcu_V,
+            direction=self._direction,
+            time_limit=self._time_limit,
+            actions=self.actions,
+            codec=codec,
+            goal=self._episode_goal(),
+            _field=self.field,
+        )
+
+    def _start_pose(self, start: Any) -> tuple[Pose, int]:
         sc = self.scenario
         if start is None:
+            if self.starts == "random":
+                return draw_start(sc, self.np_random, self.field, self.margin)
             return sc.start, 1
         if isinstance(start, str):
             return sc.start_pose(start), sc.direction(start)
@@ -301,15 +309,21 @@ class RobotEnv(gym.Env):
             raise ValueError(f"options['start'] must be a finite pose (x, y, theta) or a name: {start!r}")
         return (float(q[0]), float(q[1]), float(q[2])), 1
 
-    def _check_start(self, q: tuple[float, float, float]) -> None:
-        """Raise ``ValueError`` if the robot at ``q`` touches a wall capsule (Pymunk); the
-        exact polygon test (slower) only runs then, to word the message."""
+    def _check_start(self, q: Pose) -> None:
+        """Raise ``ValueError`` if the start is outside the workspace bounds or the robot
+        there touches a wall capsule (Pymunk); the exact polygon test (slower) only runs
+        then, to word the message."""
         assert self._sim is not None
+        pose = tuple(round(v, 4) for v in q)
+        where = f"start pose (x, y, theta) = {pose} in scenario {self.scenario.name!r}"
+        x0, y0, x1, y1 = self.scenario.workspace.bounds
+        if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
+            raise ValueError(
+                f"{where} is outside the map: x must lie in [{x0:g}, {x1:g}] and y in [{y0:g}, {y1:g}]"
+            )
         self._sim.set_pose(*q)
         if not self._sim.in_collision():
             return
-        pose = tuple(round(v, 4) for v in q)
-        where = f"start pose (x, y, theta) = {pose} in scenario {self.scenario.name!r}"
         if collides(self.robot, self.scenario.workspace, q):
             raise ValueError(f"{where} is in collision: the robot polygon overlaps or touches a wall")
         raise ValueError(
@@ -318,34 +332,50 @@ class RobotEnv(gym.Env):
         )
 
     def step(self, action: NDArray | Sequence[float]):
-        """Apply one action for one control period ``T`` (see the class docstring)."""
-        sim = self._sim
-        if sim is None:
+        """Apply one action for one control period ``T`` (see the class docstring).
+
+        :raises RuntimeError: before :meth:`reset`, or after the episode ended.
+        :raises ValueError: an action that is not 2 finite numbers.
+        """
+        if self._sim is None:
             raise RuntimeError("call reset() before step()")
-        try:
-            a0, a1 = action  # type: ignore[misc]
-            a0, a1 = float(a0), float(a1)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must have shape (2,), got {np.shape(action)}") from None
-        if not (math.isfinite(a0) and math.isfinite(a1)):
-            raise ValueError(f"action must be finite, got {action!r}")
-        a0 = -1.0 if a0 < -1.0 else (1.0 if a0 > 1.0 else a0)
-        a1 = -1.0 if a1 < -1.0 else (1.0 if a1 > 1.0 else a1)
-        r, T = self.robot, self.T
-        B = r.wheelbase
-        if self.action_mode == "vw":
-            v_t, w_t = a0 * r.v_max, a1 * r.w_max
-        else:
-            v_t = 0.5 * (a0 + a1) * self.wheel_max
-            w_t = (a0 - a1) * self.wheel_max / B
-            v_t = min(max(v_t, -r.v_max), r.v_max)
-            w_t = min(max(w_t, -r.w_max), r.w_max)
+        if self._ended is not None:
+            raise RuntimeError(f"the episode has ended ({self._ended}): call reset() before step() again")
+        v_t, w_t = self.actions.to_vw(action)
         v_prev, w_prev = self._v_cmd, self._w_cmd
-        v_c, w_c = limit_command(v_t, w_t, v_prev, w_prev, r, T)
+        v_c, w_c = limit_command(v_t, w_t, v_prev, w_prev, self.robot, self.T)
         self._v_cmd, self._w_cmd = v_c, w_c
         self._dv, self._dw = v_c - v_prev, w_c - w_prev
+        x, y, th, collided = self._move(v_c, w_c)
+        self._q = (x, y, wrap(th))
+        self._t += self.T
+        if self.render_mode is not None:
+            self._trail.append((x, y))
 
-        # Wheel speeds with multiplicative uniform noise (SPEC §5), then the exact arc.
+        self._update_true_path()
+        self._task_true()
+        obs = self._observe()
+        success = (not collided) and self._is_success()
+        terms = self._reward_terms(collided, success)
+        w = self.reward_weights
+        reward = 0.0
+        for name, value in terms.items():
+            reward += getattr(w, name) * value
+        terminated = collided or success
+        truncated = (not terminated) and self._t >= self._time_limit - 1e-9
+        if terminated or truncated:
+            self._ended = "collision" if collided else ("goal reached" if success else "time limit")
+        info = self._info(terms, collided, success)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, truncated, info
+
+    def _move(self, v_c: float, w_c: float) -> tuple[float, float, float, bool]:
+        """Wheel speeds of the command with multiplicative uniform noise, then the exact
+        arc in the simulation: the end pose and whether it collided."""
+        sim, r, T = self._sim, self.robot, self.T
+        assert sim is not None
+        B = r.wheelbase
         vr, vl = v_c + 0.5 * B * w_c, v_c - 0.5 * B * w_c
         cu = self.cu_robot
         rand = self.np_random.random
@@ -362,26 +392,7 @@ class RobotEnv(gym.Env):
                 vr *= 1.0 + cu * (2.0 * rand() - 1.0)
                 vl *= 1.0 + cu * (2.0 * rand() - 1.0)
             x, y, th, collided, self._n_sub = sim.advance(0.5 * (vr + vl), (vr - vl) / B, T)
-        self._q = (x, y, wrap(th))
-        self._t += T
-        if self.render_mode is not None:
-            self._trail.append((x, y))
-
-        self._update_true_path()
-        self._task_true()
-        obs = self._observe(reset=False)
-        success = (not collided) and self._is_success()
-        terms = self._reward_terms(collided, success)
-        w = self.reward_weights
-        reward = 0.0
-        for name, value in terms.items():
-            reward += getattr(w, name) * value
-        terminated = collided or success
-        truncated = (not terminated) and self._t >= self._time_limit - 1e-9
-        info = self._info(terms, collided, success)
-        if self.render_mode == "human":
-            self.render()
-        return obs, reward, terminated, truncated, info
+        return x, y, th, collided
 
     # ------------------------------------------------------------------ internals
     def _update_true_path(self) -> None:
@@ -392,8 +403,8 @@ class RobotEnv(gym.Env):
         self._s, self._y_e, self._kappa = p.s, p.y_e, p.kappa_R
         self._theta_e = wrap(th - p.theta_R)
 
-    def _observe(self, reset: bool):
-        """Draw the sensor noise, compute the observed quantities and pack them."""
+    def _observe(self):
+        """Draw the sensor noise, compute the observed quantities and encode them."""
         x, y, th = self._q
         dx, dy, dth = self.sensor_noise
         rand = self.np_random.random
@@ -405,41 +416,26 @@ class RobotEnv(gym.Env):
             xo, yo, tho = x, y, th
         self._q_obs = (xo, yo, tho)
         field = self.field
+        quantities: dict[str, Sequence[float]] = {}
         f_obs = field.features(self._q_obs) if "lcu" in self.obs_parts else None
+        if f_obs is not None:
+            quantities["lcu"] = (f_obs[0], f_obs[1], f_obs[2], f_obs[3], f_obs[4], wrap(f_obs[5] - tho))
         if f_obs is not None and (xo, yo, tho) == self._q:
             self._lcu_true = (f_obs[0], f_obs[1])
         else:  # forward and backward LCU at the true pose, without the costly max over heading
-            q = self._q
-            self._lcu_true = field.pair(*q)
-        values: list[float] = []
+            self._lcu_true = field.pair(*self._q)
         for part in self.obs_parts:
             if part == "pose":
-                cx, cy, hx, hy = self._scales
-                px, py = (xo - cx) / hx, (yo - cy) / hy
-                px, py = min(max(px, -1.0), 1.0), min(max(py, -1.0), 1.0)
-                values += [px, py, math.cos(tho), math.sin(tho)]
+                quantities["pose"] = self._q_obs
             elif part == "velocity":
-                values += [self._v_cmd / self.robot.v_max, self._w_cmd / self.robot.w_max]
+                quantities["velocity"] = (self._v_cmd, self._w_cmd)
             elif part == self.TASK_PART:
-                values += self._task_observe(xo, yo, tho, reset)
-            elif part == "lcu":
-                f = f_obs
-                u = field.u_max
-                tm = f[5]
-                values += [
-                    f[0] / u,
-                    f[1] / u,
-                    squash(f[2], _GRAD_SCALE),
-                    squash(f[3], _GRAD_SCALE),
-                    f[4] / u,
-                    math.cos(tm),
-                    math.sin(tm),
-                ]
+                quantities[part] = self._task_quantities(xo, yo, tho)
+            elif part == "time":
+                quantities["time"] = (self._time_limit - self._t,)
             elif part == "lidar":
-                rng_max = self.lidar_range
-                ranges = self._sim.lidar(self.n_rays, rng_max)  # type: ignore[union-attr]
-                values += [d / rng_max for d in ranges]
-        return self.layout.pack(values)
+                quantities["lidar"] = self._sim.lidar(self.n_rays, self.lidar_range)  # type: ignore[union-attr]
+        return self.task.codec.encode(quantities)
 
     def _info(self, terms: dict[str, float], collided: bool, success: bool = False) -> dict[str, Any]:
         info: dict[str, Any] = {f"reward_{k}": v for k, v in terms.items()}
@@ -468,13 +464,19 @@ class RobotEnv(gym.Env):
         return self._direction
 
     def _common_terms(self, collided: bool, success: bool) -> dict[str, float]:
+        """The reward terms every task shares (see the task docstring): ``time`` (-1 a
+        period; a collision also charges the periods left to the time limit), ``effort``,
+        ``smoothness``, ``collision`` (minus the progress of a whole episode) and
+        ``success``."""
         r, T = self.robot, self.T
         vn, wn = self._v_cmd / r.v_max, self._w_cmd / r.w_max
         dvn, dwn = self._dv / (r.a_max * T), self._dw / (r.alpha_max * T)
+        left = max(0.0, math.ceil((self._time_limit - self._t) / T - 1e-9)) if collided else 0.0
         return {
+            "time": -1.0 - left,
             "effort": -0.5 * (vn * vn + wn * wn),
             "smoothness": -0.5 * (dvn * dvn + dwn * dwn),
-            "collision": -1.0 if collided else 0.0,
+            "collision": -self._episode_progress() if collided else 0.0,
             "success": 1.0 if success else 0.0,
         }
 
@@ -485,8 +487,18 @@ class RobotEnv(gym.Env):
     def _task_true(self) -> None:
         """Update the task's true-state quantities after a step (path errors are done)."""
 
-    def _task_observe(self, xo: float, yo: float, tho: float, reset: bool) -> list[float]:
-        """Entries of the task's observation part at the observed pose."""
+    def _episode_goal(self) -> Pose:
+        """The goal pose of the episode (after :meth:`_task_reset`)."""
+        return self.scenario.goal
+
+    def _episode_progress(self) -> float:
+        """The ``progress`` reward of a whole episode at this reset (in periods at
+        ``v_max``): what a collision costs."""
+        raise NotImplementedError
+
+    def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
+        """Physical quantities of the task's observation part at the observed pose
+        (see :meth:`~.observation.ObservationCodec.encode`)."""
         raise NotImplementedError
 
     def _reward_terms(self, collided: bool, success: bool) -> dict[str, float]:
@@ -495,10 +507,6 @@ class RobotEnv(gym.Env):
 
     def _is_success(self) -> bool:
         """Whether the true state reached the task's end."""
-        raise NotImplementedError
-
-    def _decode_task(self, values: NDArray[np.float64]) -> dict[str, Any]:
-        """Physical quantities of the task part (see :meth:`decode_observation`)."""
         raise NotImplementedError
 
     def _task_info(self, info: dict[str, Any]) -> None:
@@ -541,3 +549,11 @@ class RobotEnv(gym.Env):
         state["_field"] = None  # rebuilt on use from memoized templates
         state["_renderer"] = None
         return state
+
+
+def _positive(value: float, name: str, what: str) -> float:
+    """``value`` as a float, or ``ValueError`` naming it unless finite and positive."""
+    x = float(value)
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"{name} must be a positive number, {what}, got {value!r}")
+    return x

@@ -22,25 +22,35 @@ class RewardWeights:
     docstrings for each term's definition). All weights are dimensionless and ``>= 0``;
     the sign of each term is part of its definition (penalties are ``<= 0``).
 
+    The defaults rank what matters: at full speed on the path a period earns about
+    ``1 - 0.25 = 0.75``, so a run at half the speed earns a third less; a collision costs
+    the progress of a whole episode and the time cost of every period left to the time
+    limit, so it is worse than any run that reaches the end and worse than standing still.
+
     :param progress: progress along the path (PathFollowing) or toward the goal
         (Navigation) per step, in units of ``v_max T`` (so ``+1`` at full speed).
-    :param lateral: PathFollowing: ``-|y_e| / l_c``; Navigation: ``-d / D`` (distance to
+    :param time: ``-1`` per period; on a collision also minus the periods left to the
+        time limit (the crashed robot spends them).
+    :param lateral: PathFollowing: ``-|y_e|`` [unit]; Navigation: ``-d / D`` (distance to
         the goal over the workspace diagonal).
     :param heading: PathFollowing: ``-|theta_e| / pi``; Navigation: ``-|heading error| /
         pi``, faded in linearly within ``l_c`` of the goal.
     :param effort: ``-((v / v_max)^2 + (w / w_max)^2) / 2`` of the command.
     :param smoothness: ``-((dv / (a_max T))^2 + (dw / (alpha_max T))^2) / 2``, the command
         change relative to its limit.
-    :param collision: ``-1`` on the step that collides.
+    :param collision: on the step that collides, minus the ``progress`` of a whole episode
+        (PathFollowing: ``length / (v_max T)``; Navigation: the start's goal distance over
+        ``v_max T``).
     :param success: ``+1`` on the step that reaches the end of the path / the goal.
     """
 
     progress: float = 1.0
+    time: float = 0.25
     lateral: float = 0.1
     heading: float = 0.1
     effort: float = 0.01
-    smoothness: float = 0.01
-    collision: float = 10.0
+    smoothness: float = 0.05
+    collision: float = 1.0
     success: float = 10.0
 
     def __post_init__(self) -> None:

@@ -7,12 +7,10 @@ import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..geometry.collision import collides
 from ..geometry.kinematics import wrap
 from .base import RobotEnv
-from .observation import unsquash
 
 __all__ = ["NavigationEnv"]
 
@@ -36,7 +34,7 @@ class NavigationEnv(RobotEnv):
 
     ## Observation Space
 
-    A flat ``Box`` (float32), shape ``(18,)`` with the defaults (or a ``Dict`` with
+    A flat ``Box`` (float32), shape ``(19,)`` with the defaults (or a ``Dict`` with
     ``dict_obs=True``), all at the **observed** pose; ``d`` is the distance to the goal
     and ``b`` the goal bearing in the robot frame:
 
@@ -49,34 +47,38 @@ class NavigationEnv(RobotEnv):
     | 7-8   | ``cos b``, ``sin b``, goal bearing            | rad    | -1  | 1   |
     | 9-10  | ``cos``, ``sin`` of ``theta - theta_goal``    | rad    | -1  | 1   |
     | 11-17 | LCU part (as PathFollowing 11-17)             | -      | see | PF  |
-    | 18... | ``n_rays`` lidar ranges ``/ lidar_range``     | unit   | 0   | 1   |
+    | 18    | time left ``/ time_limit``                    | s      | 0   | 1   |
+    | 19... | ``n_rays`` lidar ranges ``/ lidar_range``     | unit   | 0   | 1   |
 
-    ``obs_mode``: ``"full"``, ``"no_lcu"`` or a tuple from ``("pose", "velocity",
-    "goal", "lcu", "lidar")``.
+    ``obs_mode``: ``"full"``, ``"no_lcu"``, ``"policy"``, ``"policy_no_lcu"`` (as
+    PathFollowing) or a tuple from ``("pose", "velocity", "goal", "lcu", "time",
+    "lidar")``.
 
     ## Rewards
 
     Weighted terms of :class:`RewardWeights` from the true pose (each in
     ``info["reward_<name>"]``): ``progress`` ``(d_prev - d) / (v_max T)``; ``lateral``
     ``-d / D`` (``D`` the workspace diagonal); ``heading`` ``-|theta - theta_goal| / pi
-    * max(0, 1 - d / l_c)`` (only near the goal); ``effort``, ``smoothness``,
-    ``collision``, ``success`` as PathFollowing. ``info`` carries the same keys as
+    * max(0, 1 - d / l_c)`` (only near the goal); ``time``, ``effort``, ``smoothness``,
+    ``success`` as PathFollowing; ``collision`` minus the start's goal distance over
+    ``v_max T`` (the progress of a whole episode). ``info`` carries the same keys as
     PathFollowing (``s``, ``y_e``, ``theta_e`` against the scenario's path, for
     diagnostics only; ``lcu_true`` in the direction of the commanded ``v``, forward
     when ``v = 0``) plus ``goal_distance`` and ``goal_heading_error``.
 
     ## Starting State
 
-    The scenario's ``start``, command ``(0, 0)``; ``reset(options=...)`` takes
-    ``start`` (pose or start name), ``command`` and ``goal`` (a pose, default the
-    scenario's ``goal``; a goal in collision raises ``ValueError``).
+    The scenario's ``start`` (or a random one with ``starts="random"``), command
+    ``(0, 0)``; ``reset(options=...)`` takes ``start`` (pose or start name), ``command``
+    and ``goal`` (a pose, default the scenario's ``goal``; a goal in collision or outside
+    the workspace bounds raises ``ValueError``).
 
     ## Episode End
 
     Termination: collision, or the goal reached (``d <= tolerance.distance`` = 1.5 unit
     and ``|theta - theta_goal| <= tolerance.heading`` = 0.3 rad). Truncation: the time
-    limit (default ``4 length / v_max + 60`` s with the scenario's path length) and
-    ``max_episode_steps=1000``.
+    limit (default ``4 length / v_max + 60`` s with the scenario's path length), the only
+    one. Stepping after the end without ``reset()`` raises ``RuntimeError``.
 
     ## Arguments
 
@@ -87,7 +89,7 @@ class NavigationEnv(RobotEnv):
     >>> env = gym.make("cuf_gym/Navigation-v0", scenario="general", sensor_noise=0.0)
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape
-    (18,)
+    (19,)
 
     ## Version History
 
@@ -107,11 +109,21 @@ class NavigationEnv(RobotEnv):
         g = np.asarray(goal, dtype=np.float64)
         if g.shape != (3,) or not np.all(np.isfinite(g)):
             raise ValueError(f"options['goal'] must be a finite pose (x, y, theta), got {goal!r}")
+        x0, y0, x1, y1 = self.scenario.workspace.bounds
+        if not (x0 <= g[0] <= x1 and y0 <= g[1] <= y1):
+            raise ValueError(
+                f"goal pose {tuple(g.round(4))} is outside the map: x must lie in [{x0:g}, {x1:g}] "
+                f"and y in [{y0:g}, {y1:g}]"
+            )
         if collides(self.robot, self.scenario.workspace, g):
-            raise ValueError(f"goal pose {tuple(g.round(4))} is in collision with a wall")
+            raise ValueError(
+                f"goal pose {tuple(g.round(4))} is in collision with a wall; move it into free space"
+            )
         self._goal = (float(g[0]), float(g[1]), float(g[2]))
+        self._diagonal = max(math.hypot(x1 - x0, y1 - y0), 1.0)
         self._d = None
         self._task_true()
+        self._d_start = self._d
 
     def _task_true(self) -> None:
         x, y, th = self._q
@@ -120,20 +132,16 @@ class NavigationEnv(RobotEnv):
         self._d_prev = d if self._d is None else self._d
         self._d, self._he = d, wrap(th - gth)
 
-    def _task_observe(self, xo: float, yo: float, tho: float, reset: bool) -> list[float]:
+    def _episode_goal(self) -> tuple[float, float, float]:
+        return self._goal
+
+    def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
         gx, gy, gth = self._goal
         d = math.hypot(gx - xo, gy - yo)
-        b = math.atan2(gy - yo, gx - xo) - tho
-        he = tho - gth
-        return [d / (d + self.l_c), math.cos(b), math.sin(b), math.cos(he), math.sin(he)]
+        return (d, math.atan2(gy - yo, gx - xo) - tho, tho - gth)
 
-    def _decode_task(self, values: NDArray[np.float64]) -> dict[str, Any]:
-        u, cb, sb, ch, sh = values
-        return {
-            "goal_distance": unsquash(u, self.l_c) if u > 0 else 0.0,
-            "goal_bearing": math.atan2(sb, cb),
-            "goal_heading_error": math.atan2(sh, ch),
-        }
+    def _episode_progress(self) -> float:
+        return self._d_start / (self.robot.v_max * self.T)
 
     def _is_success(self) -> bool:
         return self._d <= self.tolerance.distance and abs(self._he) <= self.tolerance.heading

@@ -1,38 +1,65 @@
-"""Observation layout: named parts, their bounds, flat / dict spaces, packing.
+"""Observations: named parts, their bounds, flat / dict spaces, and the codec between
+physical quantities and normalized entries.
 
-An observation is the concatenation, in a fixed order, of *parts*; every entry is
-normalized to ``[-1, 1]`` (or ``[0, 1]``). The entries of each part (``l_c`` the
-robot's characteristic length, ``u_max`` the LCU cap, ``sq(x, c) = x / (|x| + c)`` an
-invertible squashing of the real line onto ``(-1, 1)``):
+An observation is the concatenation, in a fixed order, of *parts*; every entry lies in
+``[-1, 1]`` (or ``[0, 1]``). The entries of each part (``l_c`` the robot's
+characteristic length; ``sq(x, c) = x / (|x| + c)``, an invertible squashing of the real
+line onto ``(-1, 1)`` that is linear with slope ``1 / c`` near 0):
 
 ========== ====================================================================
 part       entries
 ========== ====================================================================
 pose       ``(x - x_c) / h_x``, ``(y - y_c) / h_y`` (workspace bounds centre and
            half extents, clipped to ``[-1, 1]``), ``cos theta``, ``sin theta``
-           of the **observed** (noisy) pose
+           of the **observed** (noisy) pose, world frame
 velocity   ``v / v_max``, ``w / w_max`` of the current command
-path       ``sq(y_e, l_c)``, ``theta_e / pi``, ``sq(kappa_R l_c, 1)``,
+path       ``sq(y_e, 2 unit)``, ``theta_e / pi``, ``sq(kappa_R l_c, 1)``,
            ``s / length`` (in ``[0, 1]``), direction of motion ``+-1``
 goal       ``d / (d + l_c)`` (in ``[0, 1)``), ``cos``/``sin`` of the goal bearing
            in the robot frame, ``cos``/``sin`` of ``theta - theta_goal``
-lcu        LCU forward ``/ u_max``, LCU backward ``/ u_max`` (in ``[0, 1]``),
-           ``sq(dLCU/dx, 1)``, ``sq(dLCU/dy, 1)`` [gradient in 1/unit], maximum over
-           heading ``/ u_max``, ``cos``/``sin`` of its heading ``theta_m``, all at the
-           observed pose
+lcu        ``sq(LCU, 1)`` forward and backward (in ``[0, 1)``; 0.2 reads 0.17,
+           1 reads 0.5), ``sq(dLCU/dx, 1)``, ``sq(dLCU/dy, 1)`` [gradient in
+           1/unit, world frame], ``sq(max over heading, 1)``, ``cos``/``sin`` of
+           ``theta_m - theta`` (the heading of that maximum relative to the robot's),
+           all at the observed pose
+time       time left ``/ time_limit`` (in ``[0, 1]``)
 lidar      ``n_rays`` ranges ``/ max_range`` (in ``[0, 1]``)
 ========== ====================================================================
+
+:class:`ObservationCodec` encodes and decodes; it holds every scale, so an observation
+can be decoded without the env (``env.unwrapped.task.codec``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-__all__ = ["PART_ENTRIES", "ObservationLayout", "resolve_parts", "squash", "unsquash"]
+__all__ = [
+    "GRAD_SCALE",
+    "LCU_SCALE",
+    "PART_ENTRIES",
+    "PRESETS",
+    "Y_E_SCALE",
+    "ObservationCodec",
+    "ObservationLayout",
+    "resolve_parts",
+    "squash",
+    "unsquash",
+]
+
+#: Scale of the lateral error ``y_e`` in the path part [unit].
+Y_E_SCALE = 2.0
+#: Scale of the LCU values in the lcu part (dimensionless).
+LCU_SCALE = 1.0
+#: Scale of the LCU gradient in the lcu part [1/unit].
+GRAD_SCALE = 1.0
 
 #: Names, lower and upper bounds of the entries of each fixed-size part.
 PART_ENTRIES: dict[str, tuple[tuple[str, ...], tuple[float, ...], tuple[float, ...]]] = {
@@ -53,9 +80,17 @@ PART_ENTRIES: dict[str, tuple[tuple[str, ...], tuple[float, ...], tuple[float, .
         (0.0, 0.0, -1.0, -1.0, 0.0, -1.0, -1.0),
         (1.0,) * 7,
     ),
+    "time": (("time_left",), (0.0,), (1.0,)),
 }
 #: Parts in observation order; ``path``/``goal`` exist in one task each, ``lidar`` with rays.
-PART_ORDER = ("pose", "velocity", "path", "goal", "lcu", "lidar")
+PART_ORDER = ("pose", "velocity", "path", "goal", "lcu", "time", "lidar")
+#: ``obs_mode`` presets: the parts each leaves out of all available ones.
+PRESETS: dict[str, tuple[str, ...]] = {
+    "full": (),
+    "no_lcu": ("lcu",),
+    "policy": ("pose",),
+    "policy_no_lcu": ("pose", "lcu"),
+}
 
 
 def squash(x: float, c: float) -> float:
@@ -71,18 +106,19 @@ def unsquash(u: float, c: float) -> float:
 def resolve_parts(obs_mode: str | Sequence[str], task_part: str, n_rays: int) -> tuple[str, ...]:
     """The parts selected by ``obs_mode``, in observation order.
 
-    Presets: ``"full"`` (pose, velocity, the task part, lcu, and lidar if ``n_rays > 0``),
-    ``"no_lcu"`` (``"full"`` without lcu). Or a sequence of part names.
+    Presets (:data:`PRESETS`): ``"full"`` (pose, velocity, the task part, lcu, time, and
+    lidar if ``n_rays > 0``), ``"no_lcu"`` (``"full"`` without lcu), ``"policy"`` (without
+    the map-frame pose, whose meaning changes from map to map: what a learned policy
+    should see), ``"policy_no_lcu"``. Or a sequence of part names.
     """
-    available = ["pose", "velocity", task_part, "lcu"] + (["lidar"] if n_rays > 0 else [])
+    available = ["pose", "velocity", task_part, "lcu", "time"] + (["lidar"] if n_rays > 0 else [])
     if isinstance(obs_mode, str):
-        presets = {"full": available, "no_lcu": [p for p in available if p != "lcu"]}
-        if obs_mode not in presets:
+        if obs_mode not in PRESETS:
             raise ValueError(
-                f"unknown obs_mode {obs_mode!r}: use a preset {sorted(presets)} or a tuple of "
+                f"unknown obs_mode {obs_mode!r}: use a preset {sorted(PRESETS)} or a tuple of "
                 f"part names from {available}"
             )
-        chosen = presets[obs_mode]
+        chosen = [p for p in available if p not in PRESETS[obs_mode]]
     else:
         chosen = list(obs_mode)
         unknown = [p for p in chosen if p not in available]
@@ -159,3 +195,137 @@ class ObservationLayout:
         if flat.shape[0] != self.size:
             raise ValueError(f"observation has {flat.shape[0]} entries, expected {self.size}")
         return {p: flat[self.slices[p]] for p in names}
+
+
+@dataclass(frozen=True)
+class ObservationCodec:
+    """Encodes physical quantities into observations of a :class:`ObservationLayout` and
+    decodes them back, with every scale it needs (no env required).
+
+    :param layout: the parts and spaces.
+    :param bounds: workspace bounds ``(x_min, y_min, x_max, y_max)`` [unit], world frame.
+    :param v_max: speed limit [unit/s]. :param w_max: turn-rate limit [rad/s].
+    :param l_c: the robot's characteristic length [unit].
+    :param path_length: length of the reference path [unit] (the ``path`` part).
+    :param time_limit: episode time limit [s] (the ``time`` part).
+    :param lidar_range: range of the lidar rays [unit].
+    """
+
+    layout: ObservationLayout
+    bounds: tuple[float, float, float, float]
+    v_max: float
+    w_max: float
+    l_c: float
+    path_length: float
+    time_limit: float
+    lidar_range: float
+
+    @property
+    def _scales(self) -> tuple[float, float, float, float]:
+        x0, y0, x1, y1 = self.bounds
+        return 0.5 * (x0 + x1), 0.5 * (y0 + y1), max(0.5 * (x1 - x0), 1.0), max(0.5 * (y1 - y0), 1.0)
+
+    def encode(self, quantities: Mapping[str, Sequence[float]]) -> NDArray[np.float32] | dict[str, Any]:
+        """The observation of ``quantities``, one entry per part of the layout:
+
+        ``pose``: ``(x, y, theta)`` [unit, unit, rad]; ``velocity``: ``(v, w)`` [unit/s,
+        rad/s]; ``path``: ``(y_e, theta_e, kappa_R, s, direction)`` [unit, rad, 1/unit,
+        unit, +-1]; ``goal``: ``(d, bearing, heading_error)`` [unit, rad, rad];
+        ``lcu``: ``(forward, backward, dLCU/dx, dLCU/dy, max over heading, theta_m -
+        theta)`` [-, -, 1/unit, 1/unit, -, rad]; ``time``: ``(time_left,)`` [s];
+        ``lidar``: ranges [unit].
+        """
+        values: list[float] = []
+        for part in self.layout.parts:
+            q = quantities[part]
+            if part == "pose":
+                cx, cy, hx, hy = self._scales
+                px, py = (q[0] - cx) / hx, (q[1] - cy) / hy
+                values += [min(max(px, -1.0), 1.0), min(max(py, -1.0), 1.0), math.cos(q[2]), math.sin(q[2])]
+            elif part == "velocity":
+                values += [q[0] / self.v_max, q[1] / self.w_max]
+            elif part == "path":
+                y_e, theta_e, kappa, s, direction = q
+                progress = min(max(s / self.path_length, 0.0), 1.0)
+                values += [
+                    squash(y_e, Y_E_SCALE),
+                    theta_e / math.pi,
+                    squash(kappa * self.l_c, 1.0),
+                    progress,
+                    float(direction),
+                ]
+            elif part == "goal":
+                d, b, he = q
+                values += [d / (d + self.l_c), math.cos(b), math.sin(b), math.cos(he), math.sin(he)]
+            elif part == "lcu":
+                f, bw, gx, gy, m, rel = q
+                values += [
+                    squash(f, LCU_SCALE),
+                    squash(bw, LCU_SCALE),
+                    squash(gx, GRAD_SCALE),
+                    squash(gy, GRAD_SCALE),
+                    squash(m, LCU_SCALE),
+                    math.cos(rel),
+                    math.sin(rel),
+                ]
+            elif part == "time":
+                values.append(min(max(q[0] / self.time_limit, 0.0), 1.0))
+            else:  # lidar
+                values += [d / self.lidar_range for d in q]
+        return self.layout.pack(values)
+
+    def pose(self, obs: NDArray | dict) -> NDArray[np.float64]:
+        """The observed pose ``(x, y, theta)`` [unit, unit, rad], world frame, clipped to the
+        workspace bounds: ``decode(obs)["pose"]`` without decoding the other parts."""
+        px, py, c, s = self.layout.unpack(obs, ("pose",))["pose"]
+        cx, cy, hx, hy = self._scales
+        return np.array([cx + px * hx, cy + py * hy, math.atan2(s, c)])
+
+    def decode(self, obs: NDArray | dict) -> dict[str, Any]:
+        """Physical quantities carried by ``obs``; keys for the parts present: ``pose``
+        (observed ``(x, y, theta)``), ``v``, ``w`` (current command); path: ``y_e``,
+        ``theta_e``, ``kappa_R``, ``s``, ``direction``; goal: ``goal_distance``,
+        ``goal_bearing``, ``goal_heading_error``; lcu: ``lcu_forward``, ``lcu_backward``,
+        ``lcu_gradient`` ``(2,)``, ``lcu_max``, ``theta_m_relative`` (and ``theta_m``, world
+        frame, when the pose is present); time: ``time_left`` [s]; lidar: ``lidar`` ranges
+        [unit]. Values are float32 round-offs of the env's float64 quantities."""
+        parts = self.layout.unpack(obs)
+        out: dict[str, Any] = {}
+        if "pose" in parts:
+            out["pose"] = self.pose(obs)
+        if "velocity" in parts:
+            vn, wn = parts["velocity"]
+            out["v"], out["w"] = float(vn) * self.v_max, float(wn) * self.w_max
+        if "path" in parts:
+            ye, te, ka, prog, d = parts["path"]
+            out.update(
+                y_e=unsquash(ye, Y_E_SCALE),
+                theta_e=te * math.pi,
+                kappa_R=unsquash(ka, 1.0) / self.l_c,
+                s=prog * self.path_length,
+                direction=int(round(d)),
+            )
+        if "goal" in parts:
+            u, cb, sb, ch, sh = parts["goal"]
+            out.update(
+                goal_distance=unsquash(u, self.l_c) if u > 0 else 0.0,
+                goal_bearing=math.atan2(sb, cb),
+                goal_heading_error=math.atan2(sh, ch),
+            )
+        if "lcu" in parts:
+            f, b, gx, gy, m, c, s = parts["lcu"]
+            rel = math.atan2(s, c)
+            out.update(
+                lcu_forward=unsquash(f, LCU_SCALE),
+                lcu_backward=unsquash(b, LCU_SCALE),
+                lcu_max=unsquash(m, LCU_SCALE),
+                theta_m_relative=rel,
+                lcu_gradient=np.array([unsquash(gx, GRAD_SCALE), unsquash(gy, GRAD_SCALE)]),
+            )
+            if "pose" in out:
+                out["theta_m"] = math.remainder(out["pose"][2] + rel, 2.0 * math.pi)
+        if "time" in parts:
+            out["time_left"] = float(parts["time"][0]) * self.time_limit
+        if "lidar" in parts:
+            out["lidar"] = parts["lidar"] * self.lidar_range
+        return out

@@ -5,12 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
 from ..geometry.kinematics import wrap
 from .base import RobotEnv
-from .observation import squash, unsquash
 
 __all__ = ["PathFollowingEnv"]
 
@@ -50,36 +46,40 @@ class PathFollowingEnv(RobotEnv):
 
     A flat ``Box`` (float32) of the parts chosen by ``obs_mode``, in this order (or a
     ``Dict`` of the same parts with ``dict_obs=True``); with the default ``"full"`` and
-    ``n_rays=0`` its shape is ``(18,)``. ``l_c`` is the robot's characteristic length,
-    ``u_max`` the LCU cap (10), ``sq(x, c) = x / (|x| + c)``. Pose, path errors and LCU
-    are those of the **observed** (noisy) pose. :meth:`decode_observation` inverts it.
+    ``n_rays=0`` its shape is ``(19,)``. ``l_c`` is the robot's characteristic length,
+    ``sq(x, c) = x / (|x| + c)`` (linear with slope ``1 / c`` near 0, so an LCU of 0.2
+    reads 0.17 and 1 reads 0.5). Pose, path errors and LCU are those of the **observed**
+    (noisy) pose. ``task.codec.decode`` (or :meth:`decode_observation`) inverts it.
 
-    | Num   | Observation                                   | Unit   | Min | Max |
-    |-------|-----------------------------------------------|--------|-----|-----|
-    | 0     | ``x`` normalized by the workspace bounds      | -      | -1  | 1   |
-    | 1     | ``y`` normalized by the workspace bounds      | -      | -1  | 1   |
-    | 2     | ``cos theta``                                 | -      | -1  | 1   |
-    | 3     | ``sin theta``                                 | -      | -1  | 1   |
-    | 4     | ``v / v_max`` (current command)               | -      | -1  | 1   |
-    | 5     | ``w / w_max`` (current command)               | -      | -1  | 1   |
-    | 6     | ``sq(y_e, l_c)``, lateral error               | unit   | -1  | 1   |
-    | 7     | ``theta_e / pi``, heading error               | rad    | -1  | 1   |
-    | 8     | ``sq(kappa_R l_c, 1)``, path curvature at R   | 1/unit | -1  | 1   |
-    | 9     | ``s / length``, progress                      | -      | 0   | 1   |
-    | 10    | direction of motion (+1 forward, -1 backward) | -      | -1  | 1   |
-    | 11    | LCU forward ``/ u_max``                       | -      | 0   | 1   |
-    | 12    | LCU backward ``/ u_max``                      | -      | 0   | 1   |
-    | 13    | ``sq(dLCU/dx, 1)``                            | 1/unit | -1  | 1   |
-    | 14    | ``sq(dLCU/dy, 1)``                            | 1/unit | -1  | 1   |
-    | 15    | maximum of LCU over heading ``/ u_max``       | -      | 0   | 1   |
-    | 16    | ``cos theta_m`` (heading of that maximum)     | -      | -1  | 1   |
-    | 17    | ``sin theta_m``                               | -      | -1  | 1   |
-    | 18... | ``n_rays`` lidar ranges ``/ lidar_range``     | unit   | 0   | 1   |
+    | Num   | Observation                                          | Unit   | Min | Max |
+    |-------|------------------------------------------------------|--------|-----|-----|
+    | 0     | ``x`` normalized by the workspace bounds             | -      | -1  | 1   |
+    | 1     | ``y`` normalized by the workspace bounds             | -      | -1  | 1   |
+    | 2     | ``cos theta``                                        | -      | -1  | 1   |
+    | 3     | ``sin theta``                                        | -      | -1  | 1   |
+    | 4     | ``v / v_max`` (current command)                      | -      | -1  | 1   |
+    | 5     | ``w / w_max`` (current command)                      | -      | -1  | 1   |
+    | 6     | ``sq(y_e, 2)``, lateral error                        | unit   | -1  | 1   |
+    | 7     | ``theta_e / pi``, heading error                      | rad    | -1  | 1   |
+    | 8     | ``sq(kappa_R l_c, 1)``, path curvature at R          | 1/unit | -1  | 1   |
+    | 9     | ``s / length``, progress                             | -      | 0   | 1   |
+    | 10    | direction of motion (+1 forward, -1 backward)        | -      | -1  | 1   |
+    | 11    | ``sq(LCU forward, 1)``                               | -      | 0   | 1   |
+    | 12    | ``sq(LCU backward, 1)``                              | -      | 0   | 1   |
+    | 13    | ``sq(dLCU/dx, 1)`` (world frame)                     | 1/unit | -1  | 1   |
+    | 14    | ``sq(dLCU/dy, 1)``                                   | 1/unit | -1  | 1   |
+    | 15    | ``sq(maximum of LCU over heading, 1)``               | -      | 0   | 1   |
+    | 16    | ``cos(theta_m - theta)`` (heading of that maximum)   | -      | -1  | 1   |
+    | 17    | ``sin(theta_m - theta)``                             | -      | -1  | 1   |
+    | 18    | time left ``/ time_limit``                           | s      | 0   | 1   |
+    | 19... | ``n_rays`` lidar ranges ``/ lidar_range``            | unit   | 0   | 1   |
 
-    ``obs_mode="no_lcu"`` drops 11-17; a tuple of part names from ``("pose",
-    "velocity", "path", "lcu", "lidar")`` picks parts. The projection on the path uses
-    the previous ``s`` as a hint (window 5 unit), so ``s`` does not jump to a nearby
-    branch of the path.
+    ``obs_mode`` presets: ``"full"``; ``"no_lcu"`` drops 11-17; ``"policy"`` drops the
+    map-frame pose 0-3 (its meaning changes from map to map: what a learned policy should
+    see); ``"policy_no_lcu"`` drops both. Or a tuple of part names from ``("pose",
+    "velocity", "path", "lcu", "time", "lidar")``. The projection on the path uses the
+    previous ``s`` as a hint (window 5 unit), so ``s`` does not jump to a nearby branch
+    of the path.
 
     ## Rewards
 
@@ -88,10 +88,16 @@ class PathFollowingEnv(RobotEnv):
     ``info["reward_<name>"]``):
 
     - ``progress`` [1]: ``direction * (s - s_prev) / (v_max T)``, +1 at full speed along the path;
-    - ``lateral`` [0.1]: ``-|y_e| / l_c``;  ``heading`` [0.1]: ``-|theta_e| / pi``;
+    - ``time`` [0.25]: ``-1`` per period; on a collision also minus the periods left to
+      the time limit;
+    - ``lateral`` [0.1]: ``-|y_e|`` [unit];  ``heading`` [0.1]: ``-|theta_e| / pi``;
     - ``effort`` [0.01]: ``-((v / v_max)^2 + (w / w_max)^2) / 2``;
-    - ``smoothness`` [0.01]: ``-((dv / (a_max T))^2 + (dw / (alpha_max T))^2) / 2``;
-    - ``collision`` [10]: ``-1`` on the colliding step;  ``success`` [10]: ``+1`` at the end.
+    - ``smoothness`` [0.05]: ``-((dv / (a_max T))^2 + (dw / (alpha_max T))^2) / 2``;
+    - ``collision`` [1]: ``-length / (v_max T)`` (the progress of the whole path) on the
+      colliding step;  ``success`` [10]: ``+1`` at the end.
+
+    So a faster run to the end earns more (a period at full speed earns about 0.75), and
+    a collision is worse than reaching the end at any speed and worse than standing still.
 
     ``info`` also has ``cost`` (1.0 on collision else 0.0, Safety-Gymnasium's
     convention), ``collision``, ``success``, ``true_pose``, ``observed_pose``,
@@ -101,12 +107,16 @@ class PathFollowingEnv(RobotEnv):
 
     ## Starting State
 
-    The scenario's ``start`` (``general``: ``(-25, 5, -0.02)``) with command ``(0, 0)``.
+    The scenario's ``start`` (``general``: ``(-25, 5, -0.02)``) with command ``(0, 0)``;
+    with ``starts="random"``, a start drawn from the env's generator at every reset
+    (:mod:`cuf_gym.envs.starts`: near the path, near the walls, backward runs, the named
+    starts), so that automatic resets (SB3, vector envs) see many starts.
     ``reset(options=...)``: ``start`` = a pose ``(x, y, theta)`` or the name of a
     scenario start (``"sim1"``, ``"sim2"``, ``"sim3"`` in ``general``; ``"sim3"``
     drives backward), ``direction`` (+1/-1), ``command`` (initial ``(v, w)``). A start
-    that overlaps a wall, or is closer than ``margin`` to one, raises ``ValueError``.
-    ``scenario="random"`` draws a :func:`~cuf_gym.scenarios.random_corridor` from the
+    outside the workspace bounds, overlapping a wall, or closer than ``margin`` to one,
+    raises ``ValueError``. ``scenario="random"`` draws a
+    :func:`~cuf_gym.scenarios.random_corridor` (seed in ``[0, 2**31 - 1)``) from the
     reset's ``np_random`` (same seed, same corridor).
 
     ## Episode End
@@ -115,7 +125,9 @@ class PathFollowingEnv(RobotEnv):
     pose stops at that substep), or the end of the path reached (true ``s`` within
     ``tolerance.distance`` = 1.5 unit of the end in the direction of motion).
     Truncation: the time limit ``time_limit`` [s] (default ``4 length / v_max + 60``,
-    288 s on ``general``) and ``max_episode_steps=1000`` of the registration.
+    288 s on ``general``), the only limit (the registration sets no
+    ``max_episode_steps``). Stepping after the end without ``reset()`` raises
+    ``RuntimeError``.
 
     ## Arguments
 
@@ -126,20 +138,25 @@ class PathFollowingEnv(RobotEnv):
     dtheta)`` [unit, unit, rad], ``(0.1, 0.1, 0.01)``), ``obs_mode`` (``"full"``),
     ``dict_obs`` (False), ``n_rays`` (0), ``lidar_range`` [unit] (30), ``margin``
     [unit] (0.2), ``reward_weights`` (:class:`RewardWeights`), ``tolerance``
-    (:class:`GoalTolerance`), ``time_limit`` [s], ``lcu_V`` [unit/s] (1, nominal speed
-    of the LCU field), ``render_lcu`` (False: heat map of the maximum LCU over heading).
+    (:class:`GoalTolerance`), ``time_limit`` [s] (> 0), ``lcu_V`` [unit/s] (1, nominal
+    speed of the LCU field), ``starts`` (``"scenario"`` or ``"random"``), ``render_lcu``
+    (False: heat map of the maximum LCU over heading).
+
+    What a model-based agent may know (robot, map, path, ``T``, ``cu_robot``, noise
+    bounds, margin, time limit, codec, field) is ``env.unwrapped.task``
+    (:class:`~cuf_gym.envs.task.Task`), set at every reset.
 
     >>> import gymnasium as gym
     >>> import cuf_gym
     >>> env = gym.make("cuf_gym/PathFollowing-v0", scenario="general", cu_robot=0.2)
     >>> obs, info = env.reset(seed=0, options={"start": "sim2"})
     >>> obs.shape
-    (18,)
+    (19,)
     >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
     ## Version History
 
-    - v0: initial version.
+    - v0: initial version (observations, rewards and the time limit as above).
     """
 
     TASK_PART = "path"
@@ -147,29 +164,10 @@ class PathFollowingEnv(RobotEnv):
     def _task_reset(self, options: dict[str, Any]) -> None:
         self._s_obs: float | None = None
 
-    def _task_observe(self, xo: float, yo: float, tho: float, reset: bool) -> list[float]:
-        path = self.scenario.path
-        p = path.project((xo, yo), self._s_obs)
+    def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
+        p = self.scenario.path.project((xo, yo), self._s_obs)
         self._s_obs = p.s
-        l_c = self.l_c
-        return [
-            squash(p.y_e, l_c),
-            wrap(tho - p.theta_R) / math.pi,
-            squash(p.kappa_R * l_c, 1.0),
-            min(max(p.s / path.length, 0.0), 1.0),
-            float(self._direction),
-        ]
-
-    def _decode_task(self, values: NDArray[np.float64]) -> dict[str, Any]:
-        l_c = self.l_c
-        ye, te, ka, prog, d = values
-        return {
-            "y_e": unsquash(ye, l_c),
-            "theta_e": te * math.pi,
-            "kappa_R": unsquash(ka, 1.0) / l_c,
-            "s": prog * self.scenario.path.length,
-            "direction": int(round(d)),
-        }
+        return (p.y_e, wrap(tho - p.theta_R), p.kappa_R, p.s, float(self._direction))
 
     def _is_success(self) -> bool:
         tol = self.tolerance.distance
@@ -177,10 +175,13 @@ class PathFollowingEnv(RobotEnv):
             return self._s >= self.scenario.path.length - tol
         return self._s <= tol
 
+    def _episode_progress(self) -> float:
+        return self.scenario.path.length / (self.robot.v_max * self.T)
+
     def _reward_terms(self, collided: bool, success: bool) -> dict[str, float]:
         terms = {
             "progress": self._direction * (self._s - self._s_prev) / (self.robot.v_max * self.T),
-            "lateral": -abs(self._y_e) / self.l_c,
+            "lateral": -abs(self._y_e),
             "heading": -abs(self._theta_e) / math.pi,
         }
         terms.update(self._common_terms(collided, success))
