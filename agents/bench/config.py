@@ -1,0 +1,165 @@
+"""What a benchmark run covers: :class:`BenchConfig` and its two presets.
+
+A run is the product agents x scenarios x ``cu_robot`` levels x seeds; every cell is one
+episode (:mod:`.episode`). Scenarios are the shipped maps (by name) and held-out random
+corridors (by seed, labelled ``corridor-<seed>`` as :func:`cuf_gym.scenarios.random_corridor`
+names them).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from cuf_gym import __version__
+from cuf_gym import scenarios as cuf_scenarios
+
+from .registry import agent_specs
+
+__all__ = [
+    "CORRIDOR_PREFIX",
+    "FIRST_HELD_OUT_SEED",
+    "HELD_OUT_CORRIDOR_SEEDS",
+    "BenchConfig",
+]
+
+#: Corridor seeds of the training env are drawn in ``[0, 2**31 - 1)``
+#: (``RobotEnv.reset`` with ``scenario="random"``), so a corridor from a seed at or above
+#: ``2**31`` is never seen in training: it is held out by construction, whatever the
+#: training run's seeds were.
+FIRST_HELD_OUT_SEED = 2**31
+
+#: The held-out corridor seeds the presets draw from (the default takes the first two).
+HELD_OUT_CORRIDOR_SEEDS: tuple[int, ...] = tuple(FIRST_HELD_OUT_SEED + k for k in range(10))
+
+#: Label prefix of a random-corridor scenario (``corridor-<seed>``).
+CORRIDOR_PREFIX = "corridor-"
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """One benchmark sweep.
+
+    :param agents: agent names of :func:`agents.bench.registry.agent_specs`.
+    :param maps: shipped scenario names (``cuf_gym.scenarios.names()``).
+    :param corridor_seeds: held-out corridor seeds, each ``>= 2**31`` (see
+        :data:`FIRST_HELD_OUT_SEED`).
+    :param cu_robots: wheel-speed noise levels ``cu_robot`` (fractions, ``>= 0``).
+    :param seeds: episodes per cell; cell seeds are ``0 .. seeds - 1`` (each gives the
+        env/agent seed and the start drawn for it, the same for every agent).
+    :param env_kwargs: keyword arguments for every env (JSON values, e.g.
+        ``{"time_limit": 20.0}``); an agent's own (a policy's ``obs_mode``) win.
+    """
+
+    agents: tuple[str, ...]
+    maps: tuple[str, ...] = ("general", "passage90")
+    corridor_seeds: tuple[int, ...] = HELD_OUT_CORRIDOR_SEEDS[:2]
+    cu_robots: tuple[float, ...] = (0.1, 0.2, 0.4)
+    seeds: int = 2
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("agents", "maps", "corridor_seeds", "cu_robots"):
+            values = tuple(getattr(self, name))
+            if len(set(values)) != len(values):
+                raise ValueError(f"{name} has duplicates: {values}")
+            object.__setattr__(self, name, values)
+        if not self.agents:
+            raise ValueError("no agents to run")
+        if not (self.maps or self.corridor_seeds):
+            raise ValueError("no scenarios to run")
+        low = [s for s in self.corridor_seeds if int(s) < FIRST_HELD_OUT_SEED]
+        if low:
+            raise ValueError(
+                f"corridor seeds {low} are below 2**31 = {FIRST_HELD_OUT_SEED}: the training env may "
+                "draw them, so they are not held out"
+            )
+        object.__setattr__(self, "corridor_seeds", tuple(int(s) for s in self.corridor_seeds))
+        cus = tuple(float(c) for c in self.cu_robots)
+        if not cus or any(not (c >= 0.0) for c in cus):
+            raise ValueError(f"cu_robots must be fractions >= 0, got {self.cu_robots}")
+        object.__setattr__(self, "cu_robots", cus)
+        if not (isinstance(self.seeds, int) and self.seeds >= 1):
+            raise ValueError(f"seeds must be an integer >= 1, got {self.seeds!r}")
+        try:
+            json.dumps(self.env_kwargs)
+        except TypeError as exc:
+            raise ValueError(f"env_kwargs must be JSON values: {exc}") from None
+        object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
+
+    @classmethod
+    def default(cls, agents: tuple[str, ...] | None = None) -> BenchConfig:
+        """The quick sweep of ``cuf-gym bench``: both shipped maps and two held-out
+        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 2 seeds (12 episodes per agent);
+        ``agents`` default to every registered agent."""
+        return cls(agents=_all_agents() if agents is None else tuple(agents))
+
+    @classmethod
+    def full(cls, agents: tuple[str, ...] | None = None) -> BenchConfig:
+        """The whole sweep of ``cuf-gym bench --full``: both shipped maps and ten held-out
+        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 10 seeds (360 episodes per agent)."""
+        return cls(
+            agents=_all_agents() if agents is None else tuple(agents),
+            corridor_seeds=HELD_OUT_CORRIDOR_SEEDS,
+            seeds=10,
+        )
+
+    def select(
+        self,
+        agents: tuple[str, ...] | None = None,
+        scenarios: tuple[str, ...] | None = None,
+        seeds: int | None = None,
+    ) -> BenchConfig:
+        """A copy restricted to some agents and scenarios, or with another seed count
+        (``None`` keeps the field). ``scenarios`` are shipped names and
+        ``corridor-<seed>`` labels. Raises ``ValueError`` naming what is unknown."""
+        changes: dict[str, Any] = {}
+        if agents is not None:
+            known = agent_specs()
+            unknown = [a for a in agents if a not in known]
+            if unknown:
+                raise ValueError(f"unknown agents {unknown}; known: {', '.join(known)}")
+            changes["agents"] = tuple(agents)
+        if scenarios is not None:
+            shipped = cuf_scenarios.names()
+            maps, corridors = [], []
+            for label in scenarios:
+                if label.startswith(CORRIDOR_PREFIX) and label[len(CORRIDOR_PREFIX) :].isdigit():
+                    corridors.append(int(label[len(CORRIDOR_PREFIX) :]))
+                elif label in shipped:
+                    maps.append(label)
+                else:
+                    raise ValueError(
+                        f"unknown scenario {label!r}; use {', '.join(shipped)} or corridor-<seed> "
+                        f"(seed >= 2**31, e.g. {CORRIDOR_PREFIX}{FIRST_HELD_OUT_SEED})"
+                    )
+            changes.update(maps=tuple(maps), corridor_seeds=tuple(corridors))
+        if seeds is not None:
+            changes["seeds"] = seeds
+        return replace(self, **changes)
+
+    @property
+    def scenarios(self) -> tuple[str, ...]:
+        """Scenario labels: the maps, then ``corridor-<seed>`` per held-out seed."""
+        return self.maps + tuple(f"{CORRIDOR_PREFIX}{s}" for s in self.corridor_seeds)
+
+    @property
+    def n_episodes(self) -> int:
+        """Episodes in the sweep."""
+        return len(self.agents) * len(self.scenarios) * len(self.cu_robots) * self.seeds
+
+    def to_dict(self) -> dict[str, Any]:
+        """The configuration as JSON values (lists for tuples)."""
+        return json.loads(json.dumps(asdict(self)))
+
+    def fingerprint(self) -> str:
+        """A stable 16-hex-digit hash of :meth:`to_dict` and the ``cuf_gym`` version: a
+        results file is only resumed by a run with the same fingerprint."""
+        blob = json.dumps({"config": self.to_dict(), "cuf_gym": __version__}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _all_agents() -> tuple[str, ...]:
+    return tuple(agent_specs())
