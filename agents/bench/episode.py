@@ -1,0 +1,250 @@
+"""One benchmark episode ``(agent, scenario, cu_robot, seed)`` -> one flat JSON record.
+
+The episode runs through :func:`agents.rollout.run_episode` from a start that depends on
+the scenario and the seed only (the same for every agent, :func:`start_for`); the record
+holds the outcome and the metrics below, all from the **true** poses (world frame):
+
+- ``success``, ``collision``, ``timeout`` (truncated: time limit or step limit), ``steps``,
+  ``time_s`` [s];
+- ``path_length`` [unit]: sum of the distances between consecutive true positions;
+- ``mean_abs_y_e``, ``max_abs_y_e`` [unit]: ``|y_e|`` of ``info`` (true lateral error
+  against the scenario's reference path; Navigation too, as a diagnostic) over the steps;
+- ``min_clearance`` [unit]: smallest :func:`cuf_gym.geometry.clearance` over the poses;
+- ``min_exact_lcu`` [-]: smallest :func:`cuf_gym.lcu.exact_lcu` (``V = +-lcu_V``, the
+  env's ``T``) over the poses, in the episode's direction of motion (Navigation: the sign
+  of the command applied from that pose, forward at ``v = 0``); every pose, the start
+  included, no subsampling (about 2 ms a pose on a corridor);
+- ``effort`` [-]: mean over the steps of ``(v / v_max)^2 + (w / w_max)^2`` of the command;
+- ``act_us`` [us]: median agent compute time per step (``Episode.act_seconds``; the
+  median, because a process's first episode also pays Numba's one-off kernel loading);
+- shielded agents only (``None`` otherwise): ``shield_us`` [us] median shield time per
+  step (``info["shield_seconds"]``), ``shield_interventions`` (steps with
+  ``info["shield_intervened"]``), ``shield_mean_change`` (mean ``info["shield_change"]``
+  over those steps, ``None`` without one);
+- ``t_opt_s`` [s] and ``barn`` (:func:`barn_score`);
+- ``trajectory``: every :data:`TRAJECTORY_STRIDE`-th true pose and the last, rounded to 3
+  decimals, ``[[x, y, theta], ...]``;
+- ``wall_s`` [s]: wall time of the whole record (episode and metrics).
+
+Same key, same record, except the wall-clock fields :data:`TIMING_FIELDS`.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import time
+from collections.abc import Mapping
+from typing import Any, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from cuf_gym import scenarios
+from cuf_gym.envs.simulation import DEFAULT_MARGIN
+from cuf_gym.geometry import clearance
+from cuf_gym.lcu import exact_lcu
+from cuf_gym.lcu.field import LCUField
+from cuf_gym.scenarios import Pose, Scenario
+
+from ..base import Agent
+from ..rollout import Episode, run_episode
+from .config import CORRIDOR_PREFIX
+from .registry import NAVIGATION, agent_specs, shield_wrapper
+
+__all__ = [
+    "GROUP_CORRIDORS",
+    "GROUP_MAPS",
+    "TIMING_FIELDS",
+    "TRAJECTORY_STRIDE",
+    "EpisodeKey",
+    "barn_score",
+    "load_scenario",
+    "optimal_time",
+    "run_record",
+    "scenario_group",
+    "start_for",
+]
+
+#: Record fields that are wall-clock measurements (not reproducible).
+TIMING_FIELDS = ("act_us", "shield_us", "wall_s")
+#: Every how many true poses the record's trajectory keeps one.
+TRAJECTORY_STRIDE = 4
+#: Scenario groups of the report.
+GROUP_MAPS = "shipped maps"
+GROUP_CORRIDORS = "held-out corridors"
+
+Cache = dict[tuple[str, str, float, str], tuple[gym.Env, Agent]]
+
+
+class EpisodeKey(NamedTuple):
+    """The cell of one episode; its record carries these four fields."""
+
+    agent: str
+    scenario: str
+    cu_robot: float
+    seed: int
+
+
+def scenario_group(label: str) -> str:
+    """:data:`GROUP_CORRIDORS` for ``corridor-<seed>``, else :data:`GROUP_MAPS`."""
+    return GROUP_CORRIDORS if label.startswith(CORRIDOR_PREFIX) else GROUP_MAPS
+
+
+@functools.cache
+def load_scenario(label: str) -> Scenario:
+    """The scenario of a label: ``corridor-<seed>`` is :func:`cuf_gym.scenarios.random_corridor`
+    of that seed, anything else a shipped name or JSON file (:func:`cuf_gym.scenarios.load`)."""
+    if label.startswith(CORRIDOR_PREFIX):
+        return scenarios.random_corridor(int(label[len(CORRIDOR_PREFIX) :]))
+    return scenarios.load(label)
+
+
+@functools.cache
+def _start_field(label: str) -> LCUField:
+    sc = load_scenario(label)
+    return LCUField(sc.robot, sc.workspace)
+
+
+@functools.cache
+def start_for(label: str, seed: int) -> tuple[Pose, int]:
+    """The start pose ``(x, y, theta)`` [unit, unit, rad] and direction of motion
+    (``+1``/``-1``) of the episodes with ``seed`` on scenario ``label``, for every agent:
+    ``cuf_gym.envs.starts.draw_start`` with ``numpy.random.default_rng(seed)`` (the field of
+    the default nominal speed and period, the default collision margin), or the
+    scenario's start, forward, where that function does not exist."""
+    sc = load_scenario(label)
+    try:
+        from cuf_gym.envs.starts import draw_start
+    except ImportError:
+        return sc.start, 1
+    pose, direction = draw_start(sc, np.random.default_rng(seed), _start_field(label), DEFAULT_MARGIN)
+    return (float(pose[0]), float(pose[1]), float(pose[2])), int(direction)
+
+
+def optimal_time(scenario: Scenario, start: Pose, direction: int, env_id: str, v_max: float) -> float:
+    """The BARN optimal time [s]: PathFollowing, the arc length from the start's projection
+    on the path to the path's end in the direction of motion (to ``s = 0`` backward), at
+    ``v_max`` [unit/s]; Navigation, the straight-line distance from start to goal at
+    ``v_max``."""
+    if env_id == NAVIGATION:
+        gx, gy, _ = scenario.goal
+        return math.hypot(gx - start[0], gy - start[1]) / v_max
+    s0 = scenario.path.project(start[:2]).s
+    return (scenario.path.length - s0 if direction > 0 else s0) / v_max
+
+
+def barn_score(success: bool, t: float, t_opt: float) -> float:
+    """BARN-style score ``success * t_opt / clip(t, 2 t_opt, 8 t_opt)`` in ``[0, 0.5]``
+    (times [s]); 0 for ``t_opt <= 0`` (a start at the end has no time to score)."""
+    if not success or t_opt <= 0.0:
+        return 0.0
+    return t_opt / min(max(t, 2.0 * t_opt), 8.0 * t_opt)
+
+
+def _build(key: EpisodeKey, env_kwargs: Mapping[str, Any]) -> tuple[gym.Env, Agent]:
+    specs = agent_specs()
+    if key.agent not in specs:
+        raise KeyError(f"unknown agent {key.agent!r}; known: {sorted(specs)}")
+    spec = specs[key.agent]
+    kwargs = {**env_kwargs, **spec.env_kwargs, "cu_robot": key.cu_robot}
+    env = gym.make(spec.env_id, scenario=load_scenario(key.scenario), **kwargs)
+    if spec.shield:
+        wrapper = shield_wrapper()
+        if wrapper is None:
+            raise RuntimeError(f"{key.agent} needs cuf_gym.wrappers.SafetyShield, which does not exist")
+        env = wrapper(env)
+    return env, spec.make(env)
+
+
+def _min_exact_lcu(env: gym.Env, poses: NDArray[np.float64], signs: NDArray[np.int_]) -> float:
+    """Smallest exact LCU over ``poses`` ``(K, 3)``, each in its direction ``signs`` ``(K,)``."""
+    base = env.unwrapped
+    sc = base.scenario
+    return min(
+        float(np.min(exact_lcu(sc.robot, sc.workspace, poses[signs == d], V=d * base.lcu_V, T=base.T)))
+        for d in (1, -1)
+        if np.any(signs == d)
+    )
+
+
+def _shield_fields(ep: Episode) -> dict[str, Any]:
+    intervened = [i for i in ep.infos if i.get("shield_intervened", False)]
+    changes = [float(i["shield_change"]) for i in intervened]
+    return {
+        "shield_us": 1e6 * float(np.median([i["shield_seconds"] for i in ep.infos])),
+        "shield_interventions": len(intervened),
+        "shield_mean_change": float(np.mean(changes)) if changes else None,
+    }
+
+
+def _trajectory(poses: NDArray[np.float64]) -> list[list[float]]:
+    keep = poses[::TRAJECTORY_STRIDE]
+    if (len(poses) - 1) % TRAJECTORY_STRIDE:
+        keep = np.vstack([keep, poses[-1]])
+    return np.round(keep, 3).tolist()
+
+
+def run_record(key: EpisodeKey, env_kwargs: Mapping[str, Any], cache: Cache | None = None) -> dict[str, Any]:
+    """Run the episode ``key`` and return its record (see the module docstring).
+
+    :param env_kwargs: the config's env keyword arguments (the agent's own override them).
+    :param cache: ``(env, agent)`` per agent, scenario, ``cu_robot`` and ``env_kwargs``,
+        reused across calls (episodes reset both); ``None`` builds them for this call.
+    """
+    t0 = time.perf_counter()
+    slot = (key.agent, key.scenario, key.cu_robot, json.dumps(dict(env_kwargs), sort_keys=True))
+    if cache is not None and slot in cache:
+        env, agent = cache[slot]
+    else:
+        env, agent = _build(key, env_kwargs)
+        if cache is not None:
+            cache[slot] = (env, agent)
+    spec = agent_specs()[key.agent]
+    navigation = spec.env_id == NAVIGATION
+    start, direction = start_for(key.scenario, key.seed)
+    options: dict[str, Any] = {"start": start} if navigation else {"start": start, "direction": direction}
+    ep = run_episode(env, agent, seed=key.seed, options=options)
+
+    base = env.unwrapped
+    robot, sc = base.robot, base.scenario
+    poses = ep.true_poses
+    commands = np.array([i["command"] for i in ep.infos])
+    abs_y_e = np.abs(ep.series("y_e"))
+    t = float(ep.infos[-1]["t"])
+    t_opt = optimal_time(sc, start, direction, spec.env_id, robot.v_max)
+    if navigation:  # the command applied from each pose (the last pose: the last command)
+        signs = np.where(np.append(commands[:, 0], commands[-1, 0]) >= 0.0, 1, -1)
+    else:
+        signs = np.full(len(poses), direction)
+    record: dict[str, Any] = {
+        **key._asdict(),
+        "group": scenario_group(key.scenario),
+        "env_id": spec.env_id,
+        "start": [round(v, 6) for v in start],
+        "direction": direction,
+        "success": ep.reached,
+        "collision": ep.collided,
+        "timeout": ep.truncated and not ep.terminated,
+        "steps": ep.steps,
+        "time_s": t,
+        "path_length": float(np.sum(np.hypot(*np.diff(poses[:, :2], axis=0).T))),
+        "mean_abs_y_e": float(abs_y_e.mean()),
+        "max_abs_y_e": float(abs_y_e.max()),
+        "min_clearance": min(clearance(robot, sc.workspace, q) for q in poses),
+        "min_exact_lcu": _min_exact_lcu(env, poses, signs),
+        "effort": float(np.mean((commands[:, 0] / robot.v_max) ** 2 + (commands[:, 1] / robot.w_max) ** 2)),
+        "act_us": 1e6 * float(np.median(ep.act_seconds)),
+        "shield_us": None,
+        "shield_interventions": None,
+        "shield_mean_change": None,
+        "t_opt_s": t_opt,
+        "barn": barn_score(ep.reached, t, t_opt),
+        "trajectory": _trajectory(poses),
+    }
+    if spec.shield:
+        record.update(_shield_fields(ep))
+    record["wall_s"] = time.perf_counter() - t0
+    return record
