@@ -1,4 +1,4 @@
-"""The seed's robust path-following simulations (seed §6.1 and §6.3, SPEC §5).
+"""The seed's robust path-following simulations (seed §6.1 and §6.3, docs/following.md).
 
 Run::
 
@@ -105,7 +105,7 @@ class Case:
     :param sensor_noise: the env's pose noise bounds ``(dx, dy, dtheta)`` [unit, unit, rad].
     :param follower: keyword overrides of :class:`agents.RobustFollowerParams`.
     :param settle: the seed's settling time [s] for the steady-state bounds, or ``None``.
-    :param seed_result: the seed's reported numbers (SPEC §5, seed §6.1/§6.3).
+    :param seed_result: the seed's reported numbers (seed §6.1/§6.3).
     :param frame_motion: panel (a) frames the motion, not the whole workspace (far walls).
     """
 
