@@ -1,18 +1,18 @@
-"""The path-following control law and safe speed of the seed's chapter 6 (SPEC §5).
+"""The path-following control law and safe speed of the seed's chapter 6 (docs/following.md).
 
 Path frame at the reference point R (the projection of the robot on the path): ``y_e``
 lateral offset [unit], positive on the left of the path direction; ``theta_e`` heading
 error [rad]; ``kappa_R`` path curvature at R [1/unit]. All functions take plain floats.
 
 The law (6.6) here is ``w_e = -(v / l_c) k1 atan(y_e / l_c) - (|v| / l_c) k2 theta_e``:
-both terms carry ``1 / l_c``. SPEC §5 writes the heading term as ``k2 |v| theta_e``;
-the ``1 / l_c`` is the seed's own form, which its equations need: its (6.16) bound on
+both terms carry ``1 / l_c``. An earlier specification wrote the heading term as
+``k2 |v| theta_e``; the ``1 / l_c`` is the seed's own form, which its equations need: its (6.16) bound on
 ``k2`` (the noise term of (6.15) carries ``k1 / l_c``, so ``k2`` must too), its curvature
 (6.17) ``(1 / l_c)(-k1 atan(y_e / l_c) - sign(v) k2 theta_e)``, and its reported
-convergence (with SPEC's form and the seed's gains the slow mode decays at
+convergence (with that form and the seed's gains the slow mode decays at
 ``k1 / (k2 l_c^2)`` per unit of path: 10 units of lateral error take hundreds of seconds,
-against the 50 s of the seed's Fig. 6.2). SPEC's form is this one with ``k2 / l_c`` for
-``k2``; the Lyapunov argument (6.7)-(6.11) holds for both, with
+against the 50 s of the seed's Fig. 6.2; docs/following.md §Control law). That form is
+this one with ``k2 / l_c`` for ``k2``; the Lyapunov argument (6.7)-(6.11) holds for both, with
 ``V' = -(k2 |v| / l_c) theta_e sin(theta_e) <= 0`` for either sign of ``v``.
 """
 
@@ -20,8 +20,11 @@ from __future__ import annotations
 
 import math
 
+from cuf_gym.safe_speed import required_lcu, safe_speed
+
 __all__ = [
     "commanded_curvature",
+    "reference_curvature",
     "k2_from_sensing",
     "lyapunov",
     "omega_error",
@@ -36,6 +39,15 @@ def omega_error(v: float, y_e: float, theta_e: float, k1: float, k2: float, l_c:
     return -(k1 * v / l_c) * math.atan(y_e / l_c) - (k2 * abs(v) / l_c) * theta_e
 
 
+def reference_curvature(kappa_r: float, y_e: float, theta_e: float) -> float:
+    """Curvature ``w_R / v`` [1/unit] of the reference turn rate (6.4): ``w_R = kappa_R
+    v_R`` with ``v_R = v cos(theta_e) / (1 - kappa_R y_e)``. Valid while ``|y_e| <
+    1 / |kappa_R|``; beyond (the robot past the path's centre of curvature, where the
+    projection degenerates) it is 0."""
+    denom = 1.0 - kappa_r * y_e
+    return kappa_r * math.cos(theta_e) / denom if denom > 1e-6 else 0.0
+
+
 def commanded_curvature(
     y_e: float, theta_e: float, kappa_r: float, direction: int, k1: float, k2: float, l_c: float
 ) -> float:
@@ -45,9 +57,10 @@ def commanded_curvature(
     the gains and the sign of ``v`` (6.17): ``kappa_R cos(theta_e) / (1 - kappa_R y_e)
     - (k1 atan(y_e / l_c) + direction k2 theta_e) / l_c``.
     """
-    denom = 1.0 - kappa_r * y_e
-    ref = kappa_r * math.cos(theta_e) / denom if denom > 1e-6 else 0.0
-    return ref - (k1 * math.atan(y_e / l_c) + direction * k2 * theta_e) / l_c
+    return (
+        reference_curvature(kappa_r, y_e, theta_e)
+        - (k1 * math.atan(y_e / l_c) + direction * k2 * theta_e) / l_c
+    )
 
 
 def lyapunov(y_e: float, theta_e: float, k1: float, l_c: float) -> float:
@@ -68,25 +81,3 @@ def k2_from_sensing(k1: float, l_c: float, dy: float, dtheta: float, margin: flo
     if min(k1, l_c, dy, dtheta) <= 0:
         raise ValueError("k1, l_c, dy and dtheta must be positive")
     return margin * k1 * 2.0 * math.atan(dy / (2.0 * l_c)) / dtheta
-
-
-def required_lcu(kappa: float, wheelbase: float, cu_robot: float) -> float:
-    """LCU needed to follow curvature ``kappa`` [1/unit] with control uncertainty
-    ``cu_robot`` (6.21)-(6.23): ``(|kappa| B + 2 CU) / (2 + |kappa| B CU)``; equals ``CU``
-    for a straight line and tends to ``1 / CU`` as ``|kappa|`` grows."""
-    if math.isinf(kappa):  # turning in place
-        return 1.0 / cu_robot if cu_robot > 0 else math.inf
-    kb = abs(kappa) * wheelbase
-    return (kb + 2.0 * cu_robot) / (2.0 + kb * cu_robot)
-
-
-def safe_speed(lcu: float, lcu_required: float, V: float, safety_factor: float) -> float:
-    """Speed magnitude (6.24) [unit/s]: ``V LCU_V / (SF LCU_req)``, at most ``V``.
-
-    LCU roughly doubles when the speed halves (SPEC §2: ``LCU(q; cV, T) = LCU(q; V, cT)``),
-    so running at this speed gives the robot about ``SF`` times the required LCU."""
-    if lcu <= 0.0:
-        return 0.0
-    if lcu_required <= 0.0:  # a robot without control uncertainty
-        return V
-    return min(V, V * lcu / (safety_factor * lcu_required))

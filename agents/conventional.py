@@ -12,10 +12,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from cuf_gym.envs.task import Task
 from cuf_gym.geometry import limit_command
 
 from .base import ClassicalAgent
 from .control_law import commanded_curvature
+from .params import check_positive, fill_from_task
 
 __all__ = ["ConventionalFollower", "ConventionalFollowerParams"]
 
@@ -23,14 +25,20 @@ __all__ = ["ConventionalFollower", "ConventionalFollowerParams"]
 @dataclass(frozen=True)
 class ConventionalFollowerParams:
     """:param k1: lateral gain. :param k2: heading gain. :param l_c: characteristic length
-    [unit]. :param V: constant speed magnitude [unit/s]. :param direction: ``+1`` forward,
-    ``-1`` backward, ``None`` the env's."""
+    [unit] (``None``: the robot's). :param V: constant speed magnitude [unit/s].
+    :param direction: ``+1`` forward, ``-1`` backward, ``None`` the env's."""
 
     k1: float = 10.0
     k2: float = 5.0
-    l_c: float = 14.32
+    l_c: float | None = None
     V: float = 1.0
     direction: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("k1", "k2", "l_c", "V"):
+            check_positive(self, name)
+        if self.direction not in (None, 1, -1):
+            raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
 
 
 class ConventionalFollower(ClassicalAgent):
@@ -39,6 +47,9 @@ class ConventionalFollower(ClassicalAgent):
     name = "ConventionalFollower"
 
     Params = ConventionalFollowerParams
+
+    def _prepare(self, params: ConventionalFollowerParams, task: Task) -> ConventionalFollowerParams:
+        return fill_from_task(params, task)
 
     def act(self, observation: Any) -> NDArray[np.float32]:
         p = self.params

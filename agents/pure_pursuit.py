@@ -19,7 +19,7 @@ half a metre; the defaults here are scaled to the project's robot (``l_c = 14.32
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from cuf_gym.geometry import clearance, limit_command
 
 from .base import ClassicalAgent
+from .params import check_positive
 
 __all__ = ["RegulatedPurePursuit", "RegulatedPurePursuitParams"]
 
@@ -50,6 +51,17 @@ class RegulatedPurePursuitParams:
     min_speed: float = 0.1
     rotate_to_heading: float = 0.785
     direction: int | None = None
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if f.name != "direction":
+                check_positive(self, f.name)
+        if self.min_lookahead > self.max_lookahead:
+            raise ValueError(
+                f"need min_lookahead <= max_lookahead, got {self.min_lookahead} > {self.max_lookahead}"
+            )
+        if self.direction not in (None, 1, -1):
+            raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
 
 
 class RegulatedPurePursuit(ClassicalAgent):

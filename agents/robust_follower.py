@@ -1,4 +1,4 @@
-"""LCUF-based robust path following (seed chapter 6, Algorithm 6.2; SPEC §5).
+"""LCUF-based robust path following (seed chapter 6, Algorithm 6.2; docs/following.md).
 
 Every period:
 
@@ -18,7 +18,7 @@ curvature is kept within the limits (by the speed, not by clipping ``v`` and ``w
 ``verify_commands`` (on by default): before
 a command is sent, it and the hardest braking after it are checked with the exact swept
 collision of the whole perturbation box (``cu_robot``) and a robot grown by the sensing
-error (:class:`agents.command_check.CommandCheck`); an unsafe command is replaced by the
+error (:class:`cuf_gym.command_check.CommandCheck`); an unsafe command is replaced by the
 nearest verified slower one within the acceleration limits, or by the hardest braking.
 The seed's controller relies on the safety factor alone. A robot that the check keeps at
 rest for ``stall_periods`` starts recovery even above ``lcu_min``.
@@ -34,11 +34,13 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from cuf_gym.command_check import CommandCheck
+from cuf_gym.envs.task import Task
 from cuf_gym.geometry import command_bounds, limit_command, wrap
 
 from .base import ClassicalAgent
-from .command_check import CommandCheck
-from .control_law import commanded_curvature, k2_from_sensing, required_lcu, safe_speed
+from .control_law import commanded_curvature, k2_from_sensing, reference_curvature, required_lcu, safe_speed
+from .params import check_fraction, check_positive, fill_from_task
 
 __all__ = ["Mode", "RobustFollower", "RobustFollowerParams"]
 
@@ -57,11 +59,13 @@ class RobustFollowerParams:
 
     :param k1: lateral gain of (6.6).
     :param k2: heading gain of (6.6); replaced by (6.16) when ``sensing`` is given.
-    :param l_c: characteristic length of (6.6) [unit].
+    :param l_c: characteristic length of (6.6) [unit]; ``None``: the robot's (the distance
+        from the axle centre to the farthest vertex; 14.32 for the seed's robot).
     :param k1_recov: lateral gain while recovering.
     :param k2_recov: heading gain while recovering.
     :param k3: temporary-target distance factor of (6.25)/(6.26).
-    :param cu_robot: the robot's control uncertainty (fraction of the wheel speeds).
+    :param cu_robot: the robot's control uncertainty (fraction of the wheel speeds) that
+        the safe speed and the command check assume; ``None``: the env's ``cu_robot``.
     :param lcu_min: LCU below which recovery starts.
     :param lcu_max: LCU above which recovery ends.
     :param safety_factor: ``SF > 1`` of (6.24).
@@ -79,7 +83,7 @@ class RobustFollowerParams:
     :param recovery_cycles: forward-backward cycles before re-checking ``lcu_min``.
     :param verify_commands: check commands with the exact swept collision.
     :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
-        from the env's sensor-noise bounds (``e_p + l_c e_theta``).
+        from the env's sensor-noise bounds (``hypot(dx, dy) + l_c dtheta``).
     :param stall_periods: periods at rest with every moving command refused by the check
         after which recovery starts although the LCU is above ``lcu_min`` (a tight corner:
         the way on is blocked, the way out is the recovery's manoeuvre).
@@ -87,11 +91,11 @@ class RobustFollowerParams:
 
     k1: float = 10.0
     k2: float = 5.0
-    l_c: float = 14.32
+    l_c: float | None = None
     k1_recov: float = 2.0
     k2_recov: float = 1.0
     k3: float = 0.33
-    cu_robot: float = 0.2
+    cu_robot: float | None = None
     lcu_min: float = 0.2
     lcu_max: float = 1.0
     safety_factor: float = 1.5
@@ -108,17 +112,29 @@ class RobustFollowerParams:
     stall_periods: int = 4
 
     def __post_init__(self) -> None:
-        for name in ("k1", "k2", "l_c", "k1_recov", "k2_recov", "V"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive")
-        if not 0 < self.lcu_min < self.lcu_max:
-            raise ValueError("need 0 < lcu_min < lcu_max")
-        if self.safety_factor <= 1:
-            raise ValueError("safety_factor must exceed 1")
+        for name in ("k1", "k2", "k1_recov", "k2_recov", "V", "l_c"):
+            check_positive(self, name)
+        check_fraction(self, "cu_robot")
+        if not (math.isfinite(self.k3) and self.k3 >= 0):
+            raise ValueError(f"k3 must be a finite number >= 0, got {self.k3!r}")
+        if not 0 < self.lcu_min < self.lcu_max < math.inf:
+            raise ValueError(
+                f"need 0 < lcu_min < lcu_max (finite), got {self.lcu_min!r} and {self.lcu_max!r}"
+            )
+        if not (self.safety_factor > 1 and math.isfinite(self.safety_factor)):
+            raise ValueError(f"safety_factor must be a finite number > 1, got {self.safety_factor!r}")
+        if self.sensing_margin is not None and not (
+            math.isfinite(self.sensing_margin) and self.sensing_margin >= 0
+        ):
+            raise ValueError(
+                f"sensing_margin must be a finite distance >= 0 [unit], got {self.sensing_margin!r}"
+            )
         if self.direction not in (None, 1, -1):
-            raise ValueError("direction must be +1, -1 or None")
+            raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
         if self.recovery_target not in ("gradient", "geometric"):
-            raise ValueError("recovery_target must be 'gradient' or 'geometric'")
+            raise ValueError(
+                f"recovery_target must be 'gradient' or 'geometric', got {self.recovery_target!r}"
+            )
 
 
 class RobustFollower(ClassicalAgent):
@@ -135,7 +151,8 @@ class RobustFollower(ClassicalAgent):
 
     Params = RobustFollowerParams
 
-    def _prepare(self, params: RobustFollowerParams) -> RobustFollowerParams:
+    def _prepare(self, params: RobustFollowerParams, task: Task) -> RobustFollowerParams:
+        params = fill_from_task(params, task)
         if params.sensing is not None:
             params = replace(params, k2=k2_from_sensing(params.k1, params.l_c, *params.sensing))
         return params
@@ -151,18 +168,11 @@ class RobustFollower(ClassicalAgent):
         self._theta_m = 0.0
         self._periods = self._moving = self._legs = self._stalled = 0
         self._check: CommandCheck | None = None
-        self._workspace = None
 
     def _checker(self) -> CommandCheck:
-        ws = self.scenario.workspace
-        if self._check is None or self._workspace is not ws:
-            margin = self.params.sensing_margin
-            if margin is None:
-                dx, dy, dth = getattr(self.env, "sensor_noise", (0.0, 0.0, 0.0))
-                margin = math.hypot(dx, dy) + self.robot.characteristic_length * dth
-            wall = float(getattr(self.env, "margin", 0.0))
-            self._check = CommandCheck(self.robot, ws, self.params.cu_robot, margin, self.T, wall_margin=wall)
-            self._workspace = ws
+        if self._check is None:
+            p = self.params
+            self._check = CommandCheck.for_task(self.task, p.cu_robot, p.sensing_margin)
         return self._check
 
     # -- control -----------------------------------------------------------------------
@@ -206,7 +216,7 @@ class RobustFollower(ClassicalAgent):
         kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
         v = self.direction * safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
-        w_ref = kappa_r * v * math.cos(theta_e) / max(1.0 - kappa_r * y_e, 1e-6)
+        w_ref = reference_curvature(kappa_r, y_e, theta_e) * v
         # heading error at which (6.6) asks for w_e = 0: what the turn must stop at
         settle = -self.direction * (p.k1 / p.k2) * math.atan(y_e / p.l_c)
         w_e = self._stoppable(kappa * v - w_ref, theta_e - settle)

@@ -26,13 +26,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cuf_gym import Robot, Workspace
-from cuf_gym.geometry import _kernels, clearance
-from cuf_gym.lcu.exact import box_params
+from .geometry import Robot, Workspace, _kernels, clearance
+from .lcu.exact import box_params
+
+if TYPE_CHECKING:
+    from .envs.task import Task
 
 __all__ = ["CommandCheck"]
 
@@ -42,7 +45,7 @@ class CommandCheck:
 
     :param robot: the robot.
     :param workspace: the walls.
-    :param cu_robot: bound of the multiplicative wheel-speed error (SPEC §5).
+    :param cu_robot: bound of the multiplicative wheel-speed error (docs/following.md).
     :param sensing_margin: bound of the sensed-pose error seen as a displacement of body
         points [unit].
     :param T: control period [s].
@@ -84,6 +87,21 @@ class CommandCheck:
         self._dirs = robot.offset_directions
         self._params = box_params(int(n_side))
         self._limits = np.array([robot.a_max, robot.alpha_max, robot.v_max, robot.w_max])
+
+    @classmethod
+    def for_task(
+        cls, task: Task, cu_robot: float | None = None, sensing_margin: float | None = None
+    ) -> CommandCheck:
+        """The check for an env's episode: its robot, walls, period, collision margin, and
+        its ``cu_robot`` and sensing margin (:attr:`Task.sensing_margin`) unless given."""
+        return cls(
+            task.robot,
+            task.workspace,
+            task.cu_robot if cu_robot is None else cu_robot,
+            task.sensing_margin if sensing_margin is None else sensing_margin,
+            task.T,
+            wall_margin=task.margin,
+        )
 
     def is_safe(self, pose: ArrayLike, v: float, w: float, margin: float | None = None) -> bool:
         """``(v, w)`` then the hardest braking to a stop are safe from the sensed ``pose``;

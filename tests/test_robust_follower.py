@@ -15,7 +15,7 @@ from agents import (
     SB3Agent,
     run_episode,
 )
-from agents.command_check import CommandCheck
+from cuf_gym.command_check import CommandCheck
 from cuf_gym.geometry import arc_pose, collides, limit_command, swept_collides
 from cuf_gym.geometry._kernels import box_offset
 from cuf_gym.lcu.exact import box_params
@@ -72,6 +72,7 @@ def test_recovery_starts_below_lcu_min_and_ends_above_lcu_max():
     lcu = [0.5, 0.5, 0.15] + [0.5] * 12 + [0.9, 1.05, 0.5]
     agent.script = ScriptedField(lcu)
     obs, _ = env.reset(seed=0, options={"start": "sim1"})
+    agent.reset(seed=0)
     modes = []
     for k in range(len(lcu)):
         agent.script.k = k
@@ -98,8 +99,9 @@ def test_recovery_starts_when_the_check_keeps_the_robot_at_rest():
     env = make("general", cu_robot=0.0, sensor_noise=0.0)
     agent = Scripted(env, stall_periods=3)
     agent.script = ScriptedField([0.8] * 6)
-    agent._check, agent._workspace = RefuseMotion(), agent.scenario.workspace
     obs, _ = env.reset(seed=0, options={"start": "sim1"})
+    agent.reset(seed=0)
+    agent._check = RefuseMotion()
     modes = []
     for k in range(6):
         agent.script.k = k
@@ -120,7 +122,10 @@ def test_recovery_starts_when_the_check_keeps_the_robot_at_rest():
 )
 def test_keep_curvature_within_the_limits(last, asked, expected):
     """Table 6.1 limits, T = 0.5: |dv| <= 0.1 and |dw| <= 0.1 per period."""
-    agent = RobustFollower(make("general"))
+    env = make("general")
+    env.reset(seed=0)
+    agent = RobustFollower(env)
+    agent.reset(seed=0)
     agent._v, agent._w = last
     np.testing.assert_allclose(agent._keep_curvature(*asked), expected, atol=1e-12)
 
@@ -130,6 +135,7 @@ def test_stabilizing_legs_alternate_direction():
     agent = Scripted(env, verify_commands=False, leg_periods=3, recovery_cycles=50)
     agent.script = ScriptedField([0.1] + [0.5] * 20)
     obs, _ = env.reset(seed=0, options={"start": "sim1"})
+    agent.reset(seed=0)
     signs = []
     for k in range(21):
         agent.script.k = k

@@ -1,4 +1,4 @@
-"""Plan once, then follow the plan robustly (SPEC §4 then §5): an agent for
+"""Plan once, then follow the plan robustly (docs/planners.md, then docs/following.md): an agent for
 ``cuf_gym/Navigation-v0``.
 
 At the first :meth:`~PlanThenFollow.act` of an episode the agent plans from the sensed
@@ -21,7 +21,9 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from cuf_gym.envs.task import Task
 from cuf_gym.path import ReferencePath
+from cuf_gym.scenarios import Scenario
 
 from ..robust_follower import RobustFollower, RobustFollowerParams
 from .ccuf import CCUFParams, CCUFPlanner
@@ -50,7 +52,7 @@ class PlanThenFollow(RobustFollower):
 
     def __init__(
         self,
-        env: gym.Env,
+        env: gym.Env | None = None,
         params: RobustFollowerParams | None = None,
         *,
         planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "lcuf",
@@ -72,16 +74,16 @@ class PlanThenFollow(RobustFollower):
         self._scenario = None
         super().__init__(env, params, **overrides)
 
-    def reset(self, seed: int | None = None) -> None:
-        super().reset(seed)
+    def reset(self, seed: int | None = None, task: Task | None = None) -> None:
+        super().reset(seed, task)
         self.plan = None
         self.path = None
         self._scenario = None
 
     @property
-    def scenario(self):
-        """The env's scenario with the planned path as its reference path (after planning)."""
-        return self._scenario if self._scenario is not None else self.env.scenario
+    def scenario(self) -> Scenario:
+        """The task's scenario with the planned path as its reference path (after planning)."""
+        return self._scenario if self._scenario is not None else self.task.scenario
 
     def act(self, observation: Any) -> NDArray[np.float32]:
         if self.plan is None:
@@ -90,8 +92,8 @@ class PlanThenFollow(RobustFollower):
 
     # ------------------------------------------------------------------ planning
     def _make_plan(self, start: NDArray[np.float64]) -> None:
-        env_scenario = self.env.scenario
-        goal = np.asarray(getattr(self.env, "goal", env_scenario.goal), dtype=np.float64)
+        env_scenario = self.task.scenario
+        goal = np.asarray(self.task.goal, dtype=np.float64)
         robot, ws, field = self.robot, env_scenario.workspace, self.field
         plan: Plan
         if self.planner == "lcuf":

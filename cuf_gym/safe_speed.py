@@ -1,0 +1,39 @@
+"""The seed's safe linear velocity (6.18)-(6.24): how fast a robot with control
+uncertainty ``CU`` may go where the estimated LCU is known.
+
+A straight nominal motion with uncertainty ``LCU`` spans curvatures ``|kappa| <= 2 LCU /
+B`` (6.19); a commanded curvature ``kappa`` perturbed by ``CU`` needs
+``LCU_req(kappa)`` (6.21)-(6.23); LCU roughly doubles when the speed halves, so the
+speed ``V LCU_V(q) / (SF LCU_req)`` (6.24) keeps about ``SF`` times the required LCU.
+Used by the robust follower (``agents``) and the safety shield
+(:mod:`cuf_gym.wrappers.safety_shield`).
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["required_lcu", "safe_speed"]
+
+
+def required_lcu(kappa: float, wheelbase: float, cu_robot: float) -> float:
+    """LCU needed to follow curvature ``kappa`` [1/unit] with control uncertainty
+    ``cu_robot`` (6.21)-(6.23): ``(|kappa| B + 2 CU) / (2 + |kappa| B CU)``; equals ``CU``
+    for a straight line and tends to ``1 / CU`` as ``|kappa|`` grows."""
+    if math.isinf(kappa):  # turning in place
+        return 1.0 / cu_robot if cu_robot > 0 else math.inf
+    kb = abs(kappa) * wheelbase
+    return (kb + 2.0 * cu_robot) / (2.0 + kb * cu_robot)
+
+
+def safe_speed(lcu: float, lcu_required: float, V: float, safety_factor: float) -> float:
+    """Speed magnitude (6.24) [unit/s]: ``V LCU_V / (SF LCU_req)``, at most ``V``.
+
+    LCU roughly doubles when the speed halves (docs/definitions.md §LCU and CCU:
+    ``LCU(q; cV, T) = LCU(q; V, cT)``), so running at this speed gives the robot about
+    ``SF`` times the required LCU."""
+    if lcu <= 0.0:
+        return 0.0
+    if lcu_required <= 0.0:  # a robot without control uncertainty
+        return V
+    return min(V, V * lcu / (safety_factor * lcu_required))
