@@ -1,4 +1,4 @@
-"""Static (SAT) and continuous swept-arc collision (SPEC §1-2).
+"""Static (SAT) and continuous swept-arc collision (docs/definitions.md §Collision).
 
 The continuous test is checked against a dense time-stepped brute force. Brute force can
 miss a short contact between two samples, the exact sweep cannot, so the comparison is:
@@ -190,7 +190,7 @@ def test_bad_configurations_raise(rect, bad):
     [
         (
             [0.0, 2.0 * MAX_COORDINATE, 0.0],
-            r"configuration 0 = \[0.0, 2000000.0, 0.0\] is beyond MAX_COORDINATE",
+            r"configuration = \[0.0, 2000000.0, 0.0\] is beyond MAX_COORDINATE",
         ),
         ([0.0, 0.0, -1e7], r"beyond MAX_COORDINATE = 1e\+06"),
         ([[0.0, 0.0, 0.0], [np.nan, 0.0, 0.0]], r"configuration 1 = \[nan, 0.0, 0.0\] is not finite"),

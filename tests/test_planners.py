@@ -1,4 +1,4 @@
-"""CCUF and LCUF planners (SPEC §4): optimality on a small exact lattice, pruning,
+"""CCUF and LCUF planners (docs/planners.md): optimality on a small exact lattice, pruning,
 budgets, JSON, continuous-collision verification, LCUF improvement and its gradient."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from conftest import corridor
 from agents import CCUFPlanner, LCUFPlanner, Plan
 from agents.planning import ControlSet, rollout_controls
 from agents.planning.lcuf import _Optimizer
-from cuf_gym.geometry import Robot, Workspace, integrate_arc, swept_collides, vw_to_wheels
+from cuf_gym.geometry import Robot, Workspace, collides, integrate_arc, swept_collides, vw_to_wheels
 from cuf_gym.lcu import exact_ccu, exact_lcu
 from cuf_gym.path import ReferencePath
 
@@ -179,15 +179,31 @@ def test_bottleneck_mode_maximizes_min_ccu(small_robot):
     assert plan.min_ccu > 2.0 and _path_rows(plan) == pytest.approx(8.0, abs=0.1)
 
 
+def _box_collisions(robot, ws, poses, vr, vl, u, T, n=48, seed=0) -> int:
+    """Brute force of the CCU definition (docs/definitions.md): how many of ``n`` random wheel-speed
+    pairs in the perturbation box of size ``u`` around each ``(vr[k], vl[k])`` (corners
+    included) collide from ``poses[k]`` within ``T``, by the exact sweep of each pair."""
+    rng = np.random.default_rng(seed)
+    corners = np.array([[-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0], [1.0, 1.0]])
+    ab = np.concatenate([corners, rng.uniform(-1.0, 1.0, (n - 4, 2))])
+    k = np.repeat(np.arange(len(poses)), n)
+    r = np.repeat(vr, n) * (1.0 + u * np.tile(ab[:, 0], len(poses)))
+    lft = np.repeat(vl, n) * (1.0 + u * np.tile(ab[:, 1], len(poses)))
+    v, w = 0.5 * (r + lft), (r - lft) / robot.wheelbase
+    return int(np.sum(swept_collides(robot, ws, poses[k], v, w, T)))
+
+
 @pytest.mark.parametrize("margin", [0.3, 0.8])
 def test_pruning_respects_the_margin(small_robot, margin):
-    plan = _planner(small_robot, _room(), margin=margin, w_risk=0.0).plan(START, GOAL)
+    """Every step keeps the margin by the brute-force definition of the CCU: no wheel
+    speeds in the box of size ``margin`` collide; in a box three times larger some do
+    (so the check can fail)."""
+    ws = _room()
+    plan = _planner(small_robot, ws, margin=margin, w_risk=0.0).plan(START, GOAL)
     assert plan.success, plan.reason
-    assert np.all(plan.ccu_exact >= margin - 2e-3)
-    # an independent recomputation of the steps' exact CCU agrees
     vr, vl = vw_to_wheels(plan.controls[:, 0], plan.controls[:, 1], small_robot.wheelbase)
-    again = exact_ccu(small_robot, _room(), plan.poses[:-1], vr, vl, T)
-    np.testing.assert_allclose(again, plan.ccu_exact)
+    assert _box_collisions(small_robot, ws, plan.poses[:-1], vr, vl, margin, T) == 0
+    assert _box_collisions(small_robot, ws, plan.poses[:-1], vr, vl, 3.0 * plan.min_ccu + 0.5, T) > 0
 
 
 def test_margin_above_every_route_reports_no_path(small_robot):
@@ -226,9 +242,39 @@ def test_time_budget_is_respected(small_robot):
     assert elapsed < 0.5 + 0.5
 
 
-def test_start_in_collision_and_bad_control_sets(small_robot):
-    plan = _planner(small_robot, _room()).plan([0.2, 4.0, 0.0], GOAL)
-    assert not plan.success and "start pose collides" in plan.reason
+BAD_POSES = [
+    # (pose, error type, message pattern); the room spans [0, 16] x [0, 10]
+    ([0.2, 4.0, 0.0], ValueError, r"puts the robot on or into a wall; pick a collision-free"),
+    ([8.0, 4.0, 0.0], ValueError, r"inside an obstacle \(on the closed side of the walls\); pick"),
+    ([30.0, 4.0, 0.0], ValueError, r"outside the map \(the walls span x in \[0, 16\], y in \[0, 10\]\)"),
+    ([np.nan, 4.0, 0.0], ValueError, r"= \[nan, 4.0, 0.0\] is not finite"),
+    ([2e7, 4.0, 0.0], ValueError, "beyond MAX_COORDINATE"),
+    ([14.0, 4.0], ValueError, r"pose \(x, y, theta\) of shape \(3,\), got shape \(2,\)"),
+    ([[14.0, 4.0, 0.0]], ValueError, r"got shape \(1, 3\)"),
+    ("14, 4, 0", TypeError, "of 3 numbers"),
+]
+
+
+@pytest.mark.parametrize("pose, kind, match", BAD_POSES)
+@pytest.mark.parametrize("which", ["start", "goal"])
+def test_ccuf_rejects_bad_start_and_goal(small_robot, pose, kind, match, which):
+    """One-line errors that name the pose, raised before any search."""
+    args = (pose, GOAL) if which == "start" else (START, pose)
+    with pytest.raises(kind, match=match) as err:
+        _planner(small_robot, _room()).plan(*args)
+    assert str(err.value).startswith(which) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("goal", [START, START + [0.3, -0.2, 0.05]])
+def test_ccuf_start_within_the_goal_tolerance_is_a_plan_of_zero_steps(small_robot, goal):
+    ws = _room()
+    plan = _planner(small_robot, ws).plan(START, goal)
+    assert plan.success and plan.reason == "" and plan.steps == 0 and plan.collision_free
+    np.testing.assert_array_equal(plan.poses, [START])
+    assert plan.lcu_exact.shape == (1,) and plan.min_lcu_exact > 0
+
+
+def test_bad_control_sets(small_robot):
     with pytest.raises(ValueError, match="v_max"):
         CCUFPlanner(small_robot, _room(), controls=ControlSet(((2.0, 0.0),)), estimate_lcu=False)
     with pytest.raises(ValueError, match="margin"):
@@ -260,11 +306,14 @@ def test_plan_round_trips_through_json(small_robot, tmp_path):
         Plan.load(tmp_path / "bad.json")
 
 
-def _assert_collision_free(robot, ws, plan: Plan):
+def _assert_collision_free(robot, ws, plan: Plan, n_sub: int = 40):
+    """The plan's poses are the exact arcs of its controls, and the robot is clear of the
+    walls at ``n_sub`` poses along every period (static overlap, not the planner's sweep)."""
     poses = rollout_controls(plan.start, plan.controls, plan.T)
     np.testing.assert_allclose(poses, plan.poses, atol=1e-9)
-    hits = swept_collides(robot, ws, poses[:-1], plan.controls[:, 0], plan.controls[:, 1], plan.T)
-    assert not np.any(hits)
+    t = np.linspace(0.0, plan.T, n_sub + 1)
+    along = integrate_arc(poses[:-1, None, :], plan.controls[:, None, 0], plan.controls[:, None, 1], t)
+    assert not np.any(collides(robot, ws, along.reshape(-1, 3)))
     assert plan.collision_free
 
 
@@ -343,6 +392,91 @@ def test_lcuf_improves_its_initial_guess(lcuf_world):
     assert np.all(np.abs(w) <= robot.w_max + 1e-12)
     assert np.all(np.abs(np.diff(v)) <= robot.a_max * T + 1e-9)
     assert np.all(np.abs(np.diff(w)) <= robot.alpha_max * T + 1e-9)
+
+
+def test_lcuf_margin_by_brute_force(lcuf_world):
+    """Proposition 4.2 read off the plan: at poses along the optimized path, no straight
+    nominal's box of size 0.95 min LCU collides (brute force of the definition); a box
+    far larger does collide somewhere, so the check can fail."""
+    robot, ws, planner = lcuf_world
+    guess = ReferencePath.from_waypoints([[-35.0, 0.0], [-15.0, -5.0], [5.0, -5.0], [25.0, 0.0]])
+    plan = planner.plan(guess.pose(0.0), guess.pose(guess.length), init=guess)
+    assert plan.success, plan.reason
+    poses = plan.poses[::4]
+    ones = np.ones(len(poses))
+    assert _box_collisions(robot, ws, poses, ones, ones, 0.95 * plan.min_lcu_exact, T) == 0
+    assert _box_collisions(robot, ws, poses, ones, ones, 4.0 * plan.min_lcu_exact + 1.0, T) > 0
+
+
+def test_lcuf_infeasible_problem_fails_cleanly(default_robot):
+    """A wall across the corridor: the optimizer cannot reach the goal behind it. The plan
+    says so (no exception), its poses and margins are still filled in."""
+    ws = corridor(half_width=12.0) + Workspace.thin_wall([0.0, -12.0], [0.0, 12.0])
+    planner = LCUFPlanner(default_robot, ws, time_budget=0.5)
+    plan = planner.plan([-30.0, 0.0, 0.0], [30.0, 0.0, 0.0])
+    assert not plan.success
+    assert "collides" in plan.reason or "misses the goal" in plan.reason, plan.reason
+    assert plan.steps > 0 and plan.poses.shape == (plan.steps + 1, 3)
+    crossed = plan.poses[-1, 0] > 0.0
+    assert not plan.collision_free if crossed else plan.goal_error[0] > planner.params.goal_distance
+
+
+@pytest.mark.parametrize("pose, kind, match", BAD_POSES)
+@pytest.mark.parametrize("which", ["start", "goal"])
+def test_lcuf_rejects_bad_start_and_goal_before_optimizing(small_robot, pose, kind, match, which):
+    planner = LCUFPlanner(small_robot, _room(), field=_NoField())
+    planner._optimize = _no_call  # type: ignore[method-assign]
+    args = (pose, GOAL) if which == "start" else (START, pose)
+    with pytest.raises(kind, match=match) as err:
+        planner.plan(*args)
+    assert str(err.value).startswith(which) and "\n" not in str(err.value)
+
+
+def test_lcuf_start_in_a_wall_and_start_at_the_goal(lcuf_world, monkeypatch):
+    robot, ws, planner = lcuf_world
+    monkeypatch.setattr(planner, "_optimize", _no_call)
+    with pytest.raises(ValueError, match=r"^start \[-30.0, 10.0, 0.0\] puts the robot on or into a wall"):
+        planner.plan([-30.0, 10.0, 0.0], [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"^goal \[0.0, -11.0, 0.0\] puts the robot on or into a wall"):
+        planner.plan([-30.0, 0.0, 0.0], [0.0, -11.0, 0.0])
+    plan = planner.plan([-30.0, 0.0, 0.0], [-30.0, 0.0, 0.0])
+    assert plan.success and plan.steps == 0 and plan.collision_free
+    assert plan.lcu_exact.shape == (1,) and plan.min_lcu_exact > 1.0  # mid-corridor
+
+
+class _NoField:
+    """Stands in for the estimated field where no optimization may run."""
+
+    def __call__(self, q):
+        raise AssertionError("the field was queried")
+
+
+def _no_call(*args, **kwargs):
+    raise AssertionError("the optimizer ran although the input is bad")
+
+
+def test_lcuf_bad_init(lcuf_world, small_robot):
+    robot, ws, planner = lcuf_world
+    start, goal = np.array([-35.0, 0.0, 0.0]), np.array([-5.0, 0.0, 0.0])
+    cases = [
+        (np.zeros((10, 3)), ValueError, r"init controls must have shape \(K, 2\) with K >= 2.*\(10, 3\)"),
+        (np.zeros((1, 2)), ValueError, r"K >= 2 .*got shape \(1, 2\)"),
+        (np.array([[1.0, 0.0], [np.nan, 0.0]]), ValueError, r"init control 1 = \[nan, 0.0\] is not finite"),
+        ("straight", TypeError, "init must be a Plan, a ReferencePath, controls of shape"),
+        ({"controls": []}, TypeError, "got dict"),
+    ]
+    ccuf = _planner(small_robot, _room()).plan(START, GOAL)  # a plan from elsewhere, T = 0.5
+    empty = _planner(small_robot, _room(), max_expansions=1).plan(START, GOAL)
+    cases += [
+        (empty, ValueError, r"init plan has 0 steps, LCUF needs at least 2 \(init.success=False: expansion"),
+        (ccuf, ValueError, r"init plan starts at \[2.0, 4.0, 0.0\], 37.2 unit from the start"),
+    ]
+    for init, kind, match in cases:
+        with pytest.raises(kind, match=match):
+            planner.plan(start, goal, init=init)
+    other_t = LCUFPlanner(robot, ws, field=planner.field, T=0.25)
+    with pytest.raises(ValueError, match=r"init plan has T = 0.5 s, the planner T = 0.25 s"):
+        other_t.plan([2.0, 4.0, 0.0], goal, init=ccuf)
 
 
 def test_lcuf_initialized_from_a_ccuf_plan(lcuf_world):

@@ -1,4 +1,4 @@
-"""Workspace: validation, builders, transform and JSON files (SPEC §1)."""
+"""Workspace: validation, builders, transform and JSON files (docs/definitions.md §Workspace)."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def _inside_square(p: np.ndarray) -> bool:
     "segs, match",
     [
         (np.array([[[0.0, 0.0], [1.0, 0.0]], [[2.0, 2.0], [2.0, 2.0]]]), "segment 1 has zero length"),
-        (np.array([[[0.0, 0.0], [np.nan, 0.0]]]), r"segment 0 = \[0.0, 0.0, nan, 0.0\] is not finite"),
+        (np.array([[[0.0, 0.0], [np.nan, 0.0]]]), r"segment = \[0.0, 0.0, nan, 0.0\] is not finite"),
         (np.array([[[0.0, 0.0], [np.inf, 0.0]]]), "not finite"),
         (np.zeros((3, 4)), "shape"),
         (np.zeros((2, 3, 2)), "shape"),
@@ -212,3 +212,21 @@ def test_non_utf8_file_raises_naming_file(tmp_path):
     path.write_bytes(b"\xff\xfe\x00garbage")
     with pytest.raises(ValueError, match="binary_ws.json"):
         Workspace.load(path)
+
+
+def test_closed_side_is_inside_obstacles_and_outside_the_boundary():
+    """Compared with the rectangles' own inequalities on random points (a convex and a
+    reflex corner each), and for an open wall and a thin wall."""
+    room = Workspace.boundary([[0, 0], [16, 0], [16, 10], [0, 10]])
+    ell = Workspace.obstacle([[6, 2], [10, 2], [10, 6], [8, 6], [8, 4], [6, 4]])  # an L: one reflex corner
+    ws = room + ell
+    pts = np.random.default_rng(4).uniform([-4, -4], [20, 14], (4000, 2))
+    x, y = pts.T
+    in_ell = ((6 < x) & (x < 10) & (2 < y) & (y < 4)) | ((8 < x) & (x < 10) & (4 <= y) & (y < 6))
+    outside = (x < 0) | (x > 16) | (y < 0) | (y > 10)
+    np.testing.assert_array_equal(ws.closed_side(pts), in_ell | outside)
+    wall = Workspace.polyline([[0.0, 0.0], [5.0, 0.0]])  # free side up (left of P -> Q)
+    np.testing.assert_array_equal(wall.closed_side([[2, 1], [2, -1], [6, -1], [-1, -0.5]]), [0, 1, 0, 0])
+    thin = Workspace.thin_wall([0.0, 0.0], [5.0, 0.0])
+    assert not thin.closed_side([[2, 1], [2, -1], [6, 0]]).any()
+    assert not Workspace([]).closed_side([[1.0, 2.0]]).any()

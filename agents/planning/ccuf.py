@@ -1,5 +1,5 @@
 """CCUF-based motion planner: A* over a configuration lattice whose edges carry their
-exact circular control uncertainty (seed chapter 4; SPEC §4).
+exact circular control uncertainty (seed chapter 4; docs/planners.md).
 
 **Lattice.** Nodes are cells of configuration space: ``(round(x / cell), round(y / cell),
 round(theta / (2 pi / heading_bins)))``. An edge applies one control ``(v, w)`` of the
@@ -50,11 +50,11 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cuf_gym.geometry import Robot, Workspace, collides, integrate_arc, swept_collides, vw_to_wheels, wrap
+from cuf_gym.geometry import Robot, Workspace, integrate_arc, swept_collides, vw_to_wheels, wrap
 from cuf_gym.lcu import LCUField, exact_ccu
 
 from .heuristic import GeodesicDistance
-from .plan import Plan, certify, failed_plan, numba_threads
+from .plan import Plan, certify, check_pose, failed_plan, within_goal
 
 __all__ = ["CCUFParams", "CCUFPlanner", "ControlSet"]
 
@@ -232,12 +232,18 @@ class CCUFPlanner:
 
     # ------------------------------------------------------------------ public
     def plan(self, start: ArrayLike, goal: ArrayLike) -> Plan:
-        """Plan from ``start`` to ``goal`` (poses ``(x, y, theta)``). Never raises for an
-        unreachable goal: the plan's ``success`` and ``reason`` say what happened."""
+        """Plan from ``start`` to ``goal`` (poses ``(x, y, theta)`` [unit, unit, rad], world
+        frame).
+
+        Never raises for an unreachable goal: the plan's ``success`` and ``reason`` say what
+        happened. Bad input raises at once (:func:`~agents.planning.plan.check_pose`): a
+        start or goal that is not a finite pose of shape ``(3,)``, lies outside the map
+        or puts the robot on a wall. A start already within the goal tolerance (e.g.
+        ``start == goal``) gives a successful plan of zero steps."""
         t0 = time.perf_counter()
         p = self.params
-        start = np.asarray(start, dtype=np.float64).reshape(3)
-        goal = np.asarray(goal, dtype=np.float64).reshape(3)
+        start = check_pose(self.robot, self.workspace, start, "start")
+        goal = check_pose(self.robot, self.workspace, goal, "goal")
         search = _Search(deadline=t0 + p.time_budget)
         search.stats = {
             "expansions": 0,
@@ -248,19 +254,11 @@ class CCUFPlanner:
             "pruned_collision": 0,
             "pruned_margin": 0,
         }
-        if collides(self.robot, self.workspace, start):
-            return failed_plan(
-                self.name,
-                start,
-                goal,
-                p.T,
-                "the start pose collides with a wall",
-                time.perf_counter() - t0,
-                search.stats,
-            )
-        dist = self._distance_fn(goal)
-        with numba_threads(None if p.parallel else 1):
-            found, why = self._run(start, goal, dist, search)
+        if within_goal(start, goal, p):
+            plan = certify(self, start, goal, np.zeros((0, 2)), search.stats)
+            plan.wall_time = time.perf_counter() - t0
+            return plan
+        found, why = self._run(start, goal, self._distance_fn(goal), search)
         t1 = time.perf_counter()
         search.stats["search_time_s"] = t1 - t0
         if found is None:
@@ -277,16 +275,16 @@ class CCUFPlanner:
     def _run(self, start, goal, dist, search: _Search):
         p = self.params
         if p.mode == "bottleneck":
-            found, why = self._search(start, goal, dist, search, p.margin, bottleneck=True)
+            found, why = _AStar(self, goal, dist, search, p.margin, bottleneck=True).run(start)
             if found is not None:
                 best = found[1]
                 search.stats["bottleneck_search"] = best
                 margin = max(p.margin, best)
-                refined, _ = self._search(start, goal, dist, search, margin, bottleneck=False)
+                refined, _ = _AStar(self, goal, dist, search, margin, bottleneck=False).run(start)
                 search.stats["bottleneck_refined"] = refined is not None
                 found = refined if refined is not None else found
         else:
-            found, why = self._search(start, goal, dist, search, p.margin, bottleneck=False)
+            found, why = _AStar(self, goal, dist, search, p.margin, bottleneck=False).run(start)
         return found, why
 
     @property
@@ -378,128 +376,155 @@ class CCUFPlanner:
             poses[:, k + 1] = integrate_arc(poses[:, k], u[:, 0], u[:, 1], p.T)
         starts = poses[:, :-1].reshape(-1, 3)
         hits = swept_collides(
-            self.robot, self.workspace, starts, np.repeat(u[:, 0], m), np.repeat(u[:, 1], m), p.T
+            self.robot,
+            self.workspace,
+            starts,
+            np.repeat(u[:, 0], m),
+            np.repeat(u[:, 1], m),
+            p.T,
+            parallel=p.parallel,
         )
         return poses, np.asarray(hits).reshape(len(idx), m).any(axis=1)
 
-    def _is_goal(self, q: NDArray[np.float64], goal: NDArray[np.float64]) -> bool:
-        p = self.params
-        return (
-            math.hypot(q[0] - goal[0], q[1] - goal[1]) <= p.goal_distance
-            and abs(wrap(float(q[2] - goal[2]))) <= p.goal_heading
-        )
 
-    def _search(self, start, goal, dist, search: _Search, margin: float, bottleneck: bool):
-        """One A* (or widest-path) search. Returns ``((controls, bottleneck), "")`` or
-        ``(None, reason)``."""
-        p = self.params
-        stats = search.stats
-        m = p.steps_per_edge
-        scale = (1.0 + p.w_risk / p.ccu_cap) / self.robot.v_max
-        optimistic = m * p.T * (1.0 + p.w_risk / p.ccu_cap)
-        needs_ccu = bottleneck or p.w_risk > 0 or margin > 0
-        all_idx = np.arange(len(self._u))
-        quantum = p.bottleneck_quantum
+_Entry = tuple  # (key1, f, tie, g, bottleneck, evaluated, cell, pose, parent, control)
 
-        nodes: list[_Node] = []
-        closed: dict[tuple[int, int, int], int] = {}
-        best_g: dict[tuple[int, int, int], float] = {}
-        counter = 0
-        h0 = float(dist(start[None, :2])[0] * scale)
+
+class _AStar:
+    """One A* (or widest-path) search on the planner's lattice: the open queue, the closed
+    cells and the lazy evaluation of edges (see the module docstring).
+
+    Queue entries are ``(key1, f, tie, g, bottleneck, evaluated, cell, pose, parent,
+    control)``: ``key1`` is ``f`` (cost mode) or ``-bottleneck`` (widest path), ``tie`` the
+    insertion count; an entry with ``evaluated=False`` carries the optimistic cost of its
+    edge until it reaches the top."""
+
+    def __init__(
+        self, planner: CCUFPlanner, goal: NDArray[np.float64], dist, search: _Search, margin: float,
+        bottleneck: bool,
+    ) -> None:  # fmt: skip
+        p = planner.params
+        self.planner, self.goal, self.dist, self.search = planner, goal, dist, search
+        self.margin, self.bottleneck = margin, bottleneck
+        self.m = p.steps_per_edge
+        self.scale = (1.0 + p.w_risk / p.ccu_cap) / planner.robot.v_max  # h per unit of distance
+        self.optimistic = self.m * p.T * (1.0 + p.w_risk / p.ccu_cap)  # cheapest edge cost
+        self.needs_ccu = bottleneck or p.w_risk > 0 or margin > 0
+        self.nodes: list[_Node] = []
+        self.closed: dict[tuple[int, int, int], int] = {}
+        self.best_g: dict[tuple[int, int, int], float] = {}
+        self.heap: list[_Entry] = []
+        self.ties = 0
+
+    def push(
+        self, f: float, g: float, bneck: float, evaluated: bool, cell, pose, parent: int, ci: int
+    ) -> None:
+        key1 = -bneck if self.bottleneck else f
+        heapq.heappush(self.heap, (key1, f, self.ties, g, bneck, evaluated, cell, pose, parent, ci))
+        self.ties += 1
+
+    def run(self, start: NDArray[np.float64]):
+        """Returns ``((controls (K, 2), bottleneck), "")`` or ``(None, reason)``."""
+        p, stats = self.planner.params, self.search.stats
+        h0 = float(self.dist(start[None, :2])[0] * self.scale)
         if not math.isfinite(h0):
             return (
                 None,
                 "no path: the goal is walled off from the start (point geodesic distance is infinite)",
             )
-        # entry: (key1, key2, tie, g, bottleneck, evaluated, cell, pose, parent, control)
-        cap = p.ccu_cap
-        heap: list = [(-cap if bottleneck else h0, h0, 0, 0.0, cap, True, self.cell_of(start), start, -1, -1)]
-        while heap:
-            if time.perf_counter() > search.deadline:
-                return None, (
-                    f"time budget of {p.time_budget} s exhausted after {stats['expansions']} expansions"
+        self.push(h0, 0.0, p.ccu_cap, True, self.planner.cell_of(start), start, -1, -1)
+        while self.heap:
+            if time.perf_counter() > self.search.deadline:
+                return (
+                    None,
+                    f"time budget of {p.time_budget} s exhausted after {stats['expansions']} expansions",
                 )
             if stats["expansions"] >= p.max_expansions:
                 return None, f"expansion budget of {p.max_expansions} exhausted"
-            _, f, _, g, bneck, evaluated, cell, pose, parent, ci = heapq.heappop(heap)
-            if cell in closed:
+            entry = heapq.heappop(self.heap)
+            if entry[6] in self.closed:
                 continue
-            if not evaluated:
-                ccus = self.edge_ccu(nodes[parent].pose, ci, stats)
-                low = float(ccus.min())
-                if low < margin or (p.w_risk > 0 and low <= 0):
-                    stats["pruned_margin"] += 1
-                    continue
-                g = nodes[parent].g + self.edge_cost(ccus)
-                bneck = min(nodes[parent].bottleneck, math.floor(min(low, cap) / quantum + 1e-9) * quantum)
-                if not bottleneck and g >= best_g.get(cell, math.inf):
-                    continue
-                best_g[cell] = min(g, best_g.get(cell, math.inf))
-                f = g + (f - (nodes[parent].g + optimistic))  # h is unchanged
-                counter += 1
-                heapq.heappush(
-                    heap, (-bneck if bottleneck else f, f, counter, g, bneck, True, cell, pose, parent, ci)
-                )
+            if not entry[5]:
+                self.evaluate(entry)
                 continue
-            node_id = len(nodes)
-            nodes.append(_Node(pose, parent, ci, g, bneck))
-            closed[cell] = node_id
-            if self._is_goal(pose, goal):
-                controls = []
-                k = node_id
-                while nodes[k].parent >= 0:
-                    controls.extend([self._u[nodes[k].control]] * m)
-                    k = nodes[k].parent
-                stats["nodes_closed"] = len(closed)
-                stats["cost"] = g
-                return (np.array(controls[::-1]).reshape(-1, 2), bneck), ""
-            stats["expansions"] += 1
-            poses, hits = self._successors(pose, all_idx)
-            stats["generated"] += len(all_idx)
-            stats["pruned_collision"] += int(hits.sum())
-            ok = np.flatnonzero(~hits)
-            if not len(ok):
-                continue
-            ends = poses[ok, -1]
-            hs = dist(ends[:, :2]) * scale
-            for j, e, h in zip(ok, ends, hs, strict=True):
-                c = self.cell_of(e)
-                if c == cell or c in closed or not math.isfinite(h):
-                    continue
-                if needs_ccu:
-                    g_opt = g + optimistic
-                    if not bottleneck and g_opt >= best_g.get(c, math.inf):
-                        continue
-                    counter += 1
-                    heapq.heappush(
-                        heap,
-                        (
-                            -bneck if bottleneck else g_opt + h,
-                            g_opt + h,
-                            counter,
-                            g_opt,
-                            bneck,
-                            False,
-                            c,
-                            e,
-                            node_id,
-                            int(j),
-                        ),
-                    )
-                else:
-                    g_new = g + m * p.T
-                    if g_new >= best_g.get(c, math.inf):
-                        continue
-                    best_g[c] = g_new
-                    counter += 1
-                    heapq.heappush(
-                        heap, (g_new + h, g_new + h, counter, g_new, cap, True, c, e, node_id, int(j))
-                    )
-        stats["nodes_closed"] = len(closed)
+            node_id = self.close(entry)
+            if within_goal(entry[7], self.goal, p):
+                stats["nodes_closed"] = len(self.closed)
+                stats["cost"] = entry[3]
+                return (self.controls(node_id), entry[4]), ""
+            self.expand(node_id)
+        stats["nodes_closed"] = len(self.closed)
         return None, (
-            f"no path: the lattice reachable from the start with CCU >= {margin:g} is exhausted "
-            f"({len(closed)} cells closed)"
+            f"no path: the lattice reachable from the start with CCU >= {self.margin:g} is exhausted "
+            f"({len(self.closed)} cells closed)"
         )
+
+    def evaluate(self, entry: _Entry) -> None:
+        """Compute the exact CCU of an entry's edge and queue it again with its true cost
+        (or prune it below the margin)."""
+        p, stats = self.planner.params, self.search.stats
+        _, f, _, _, _, _, cell, pose, parent, ci = entry
+        up = self.nodes[parent]
+        ccus = self.planner.edge_ccu(up.pose, ci, stats)
+        low = float(ccus.min())
+        if low < self.margin or (p.w_risk > 0 and low <= 0):
+            stats["pruned_margin"] += 1
+            return
+        g = up.g + self.planner.edge_cost(ccus)
+        q = p.bottleneck_quantum
+        bneck = min(up.bottleneck, math.floor(min(low, p.ccu_cap) / q + 1e-9) * q)
+        if not self.bottleneck and g >= self.best_g.get(cell, math.inf):
+            return
+        self.best_g[cell] = min(g, self.best_g.get(cell, math.inf))
+        f = g + (f - (up.g + self.optimistic))  # h is unchanged
+        self.push(f, g, bneck, True, cell, pose, parent, ci)
+
+    def close(self, entry: _Entry) -> int:
+        """Close the entry's cell with a new node; returns its id."""
+        _, _, _, g, bneck, _, cell, pose, parent, ci = entry
+        node_id = len(self.nodes)
+        self.nodes.append(_Node(pose, parent, ci, g, bneck))
+        self.closed[cell] = node_id
+        return node_id
+
+    def expand(self, node_id: int) -> None:
+        """Queue the collision-free successors of a node in cells not yet closed."""
+        p, stats, node = self.planner.params, self.search.stats, self.nodes[node_id]
+        cell = self.planner.cell_of(node.pose)
+        all_idx = np.arange(len(self.planner._u))
+        stats["expansions"] += 1
+        poses, hits = self.planner._successors(node.pose, all_idx)
+        stats["generated"] += len(all_idx)
+        stats["pruned_collision"] += int(hits.sum())
+        ok = np.flatnonzero(~hits)
+        if not len(ok):
+            return
+        ends = poses[ok, -1]
+        hs = self.dist(ends[:, :2]) * self.scale
+        for j, e, h in zip(ok, ends, hs, strict=True):
+            c = self.planner.cell_of(e)
+            if c == cell or c in self.closed or not math.isfinite(h):
+                continue
+            if self.needs_ccu:  # lazy: the optimistic cost until the entry reaches the top
+                g_opt = node.g + self.optimistic
+                if not self.bottleneck and g_opt >= self.best_g.get(c, math.inf):
+                    continue
+                self.push(g_opt + h, g_opt, node.bottleneck, False, c, e, node_id, int(j))
+            else:
+                g_new = node.g + self.m * p.T
+                if g_new >= self.best_g.get(c, math.inf):
+                    continue
+                self.best_g[c] = g_new
+                self.push(g_new + h, g_new, p.ccu_cap, True, c, e, node_id, int(j))
+
+    def controls(self, node_id: int) -> NDArray[np.float64]:
+        """Controls ``(K, 2)`` from the start to a node, each edge's control ``m`` times."""
+        controls = []
+        k = node_id
+        while self.nodes[k].parent >= 0:
+            controls.extend([self.planner._u[self.nodes[k].control]] * self.m)
+            k = self.nodes[k].parent
+        return np.array(controls[::-1]).reshape(-1, 2)
 
 
 def _edge_cross(vertices: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -1,5 +1,5 @@
 """LCUF-based motion planner: optimize the control history to maximize the minimum
-estimated LCU along the path (seed chapters 3 and 5; SPEC §4).
+estimated LCU along the path (seed chapters 3 and 5; docs/planners.md).
 
 **Variables.** ``K`` controls ``(v_k, w_k)``, one per period ``T`` (``K`` fixed by the
 initial guess). Each channel is a piecewise-linear function of the step index through
@@ -46,7 +46,7 @@ from cuf_gym.geometry import Robot, Workspace, arc_delta, wrap_angle
 from cuf_gym.lcu import LCUField
 from cuf_gym.path import ReferencePath
 
-from .plan import Plan, certify, numba_threads, rollout_controls
+from .plan import Plan, certify, check_pose, rollout_controls, within_goal
 
 __all__ = ["LCUFParams", "LCUFPlanner"]
 
@@ -143,54 +143,29 @@ class LCUFPlanner:
     def plan(
         self, start: ArrayLike, goal: ArrayLike, init: Plan | ReferencePath | ArrayLike | None = None
     ) -> Plan:
-        """Optimize from ``start`` to ``goal``. ``init``: a :class:`Plan`, a
-        :class:`ReferencePath`, controls ``(K, 2)``, or None (straight line)."""
+        """Optimize from ``start`` to ``goal`` (poses ``(x, y, theta)`` [unit, unit, rad],
+        world frame). ``init``: a :class:`Plan` from the same start, a
+        :class:`ReferencePath`, controls ``(K, 2)`` [unit/s, rad/s] with ``K >= 2``, or
+        None (the straight line).
+
+        A plan that misses the goal or collides comes back with ``success=False`` and the
+        reason. Bad input raises before any optimization: a start or goal that is not a
+        finite pose of shape ``(3,)``, lies outside the map or puts the robot on a wall
+        (:func:`~agents.planning.plan.check_pose`), or a bad ``init``. A start already
+        within the goal tolerance (e.g. ``start == goal``) gives a successful plan of zero
+        steps."""
         t0 = time.perf_counter()
         p = self.params
-        start = np.asarray(start, dtype=np.float64).reshape(3)
-        goal = np.asarray(goal, dtype=np.float64).reshape(3)
+        start = check_pose(self.robot, self.workspace, start, "start")
+        goal = check_pose(self.robot, self.workspace, goal, "goal")
+        if within_goal(start, goal, p):
+            plan = certify(self, start, goal, np.zeros((0, 2)), {"steps": 0, "knots": p.knots})
+            plan.wall_time = time.perf_counter() - t0
+            return plan
         ref_poses, raw = self._initial_guess(start, goal, init)
         stats: dict[str, Any] = {"steps": len(raw), "knots": p.knots}
-        with numba_threads(1):
-            opt = _Optimizer(self, start, len(raw))
-            z = opt.fit(raw)
-            deadline = t0 + p.time_budget
-            stats["initial_min_lcu_estimated"] = float(
-                np.min(self.field(rollout_controls(start, opt.controls(z), p.T)))
-            )
-            ref_xy = ref_poses[:, :2]
-
-            def track(q):
-                d = q[:, :2] - ref_xy
-                grad = np.zeros_like(q)
-                grad[:, :2] = 2.0 * d / len(q)
-                return float(np.sum(d * d) / len(q)), grad
-
-            z, it1 = opt.minimize(z, track, p.track_iterations, deadline)
-            stats["tracked_min_lcu_estimated"] = float(
-                np.min(self.field(rollout_controls(start, opt.controls(z), p.T)))
-            )
-            scale, it2, rounds = 1.0, 0, 0
-            while True:
-                z, its = opt.minimize(z, self._objective(goal, scale), p.max_iterations, deadline)
-                it2 += its
-                end = rollout_controls(start, opt.controls(z), p.T)[-1]
-                d = math.hypot(end[0] - goal[0], end[1] - goal[1])
-                dth = abs(float(wrap_angle(end[2] - goal[2])))
-                if (d <= p.goal_distance and dth <= p.goal_heading) or rounds >= p.penalty_rounds:
-                    break
-                if time.perf_counter() > deadline:
-                    break
-                scale *= 4.0
-                rounds += 1
-            stats.update(
-                track_iterations=it1,
-                iterations=it2,
-                penalty_rounds=rounds,
-                objective_evaluations=opt.evaluations,
-                optimize_time_s=time.perf_counter() - t0,
-            )
-        controls = opt.controls(z)
+        controls = self._optimize(start, goal, ref_poses, raw, t0 + p.time_budget, stats)
+        stats["optimize_time_s"] = time.perf_counter() - t0
         plan = certify(self, start, goal, controls, stats)
         plan.wall_time = time.perf_counter() - t0
         plan.stats["evaluation_time_s"] = plan.wall_time - stats["optimize_time_s"]
@@ -202,6 +177,50 @@ class LCUFPlanner:
         return self._objective(np.asarray(goal, dtype=np.float64))(q)[0]
 
     # ------------------------------------------------------------------ internals
+    def _optimize(
+        self,
+        start: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        ref_poses: NDArray[np.float64],
+        raw: NDArray[np.float64],
+        deadline: float,
+        stats: dict[str, Any],
+    ) -> NDArray[np.float64]:
+        """The two phases (tracking the guess's positions, then the objective with penalty
+        continuation) until ``deadline`` (``time.perf_counter`` [s]); returns the controls
+        ``(K, 2)`` and records the iteration counts in ``stats``."""
+        p = self.params
+        opt = _Optimizer(self, start, len(raw))
+        z = opt.fit(raw)
+        stats["initial_min_lcu_estimated"] = self._min_lcu(start, opt.controls(z))
+        ref_xy = ref_poses[:, :2]
+
+        def track(q):
+            d = q[:, :2] - ref_xy
+            grad = np.zeros_like(q)
+            grad[:, :2] = 2.0 * d / len(q)
+            return float(np.sum(d * d) / len(q)), grad
+
+        z, it1 = opt.minimize(z, track, p.track_iterations, deadline)
+        stats["tracked_min_lcu_estimated"] = self._min_lcu(start, opt.controls(z))
+        scale, it2, rounds = 1.0, 0, 0
+        while True:
+            z, its = opt.minimize(z, self._objective(goal, scale), p.max_iterations, deadline)
+            it2 += its
+            end = rollout_controls(start, opt.controls(z), p.T)[-1]
+            if within_goal(end, goal, p) or rounds >= p.penalty_rounds or time.perf_counter() > deadline:
+                break
+            scale *= 4.0
+            rounds += 1
+        stats.update(
+            track_iterations=it1, iterations=it2, penalty_rounds=rounds, objective_evaluations=opt.evaluations
+        )
+        return opt.controls(z)
+
+    def _min_lcu(self, start: NDArray[np.float64], controls: NDArray[np.float64]) -> float:
+        """Minimum estimated LCU along the rollout of ``controls`` from ``start``."""
+        return float(np.min(self.field(rollout_controls(start, controls, self.params.T))))
+
     def _objective(self, goal: NDArray[np.float64], scale: float = 1.0) -> PoseLoss:
         p = self.params
         field = self.field
@@ -236,9 +255,20 @@ class LCUFPlanner:
         p = self.params
         if isinstance(init, Plan):
             if init.steps < 2:
-                raise ValueError("the initial plan needs at least 2 steps")
+                raise ValueError(
+                    f"init plan has {init.steps} steps, LCUF needs at least 2 "
+                    f"(init.success={init.success}: {init.reason or 'no reason'}); pass another init or None"
+                )
             if abs(init.T - p.T) > 1e-12:
-                raise ValueError(f"the initial plan has T = {init.T}, the planner T = {p.T}")
+                raise ValueError(
+                    f"init plan has T = {init.T} s, the planner T = {p.T} s; plan both with one T"
+                )
+            gap = math.hypot(*(init.start[:2] - start[:2]))
+            if gap > p.goal_distance:
+                raise ValueError(
+                    f"init plan starts at {init.start.tolist()}, {gap:.3g} unit from the start "
+                    f"{start.tolist()}; plan the guess from the same start"
+                )
             return init.poses, init.controls
         if isinstance(init, ReferencePath):
             poses = init.sample_every(p.v_init * p.T)
@@ -250,11 +280,31 @@ class LCUFPlanner:
             heading = math.atan2(goal[1] - start[1], goal[0] - start[0])
             poses = np.column_stack([xy, np.full(k + 1, heading)])
         else:
-            u = np.asarray(init, dtype=np.float64).reshape(-1, 2)
+            u = _guess_controls(init)
             return rollout_controls(start, u, p.T), u
         step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
         turn = wrap_angle(np.diff(poses[:, 2]))
         return poses, np.column_stack([step / p.T, turn / p.T])
+
+
+def _guess_controls(init: object) -> NDArray[np.float64]:
+    """``init`` as initial controls ``(K, 2)`` [unit/s, rad/s], ``K >= 2``, finite, or a
+    one-line ``TypeError``/``ValueError`` that names it."""
+    try:
+        u = np.asarray(init, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            "init must be a Plan, a ReferencePath, controls of shape (K, 2) or None, "
+            f"got {type(init).__name__}"
+        ) from exc
+    if u.ndim != 2 or u.shape[1] != 2 or len(u) < 2:
+        raise ValueError(
+            f"init controls must have shape (K, 2) with K >= 2 as (v, w) rows, got shape {u.shape}"
+        )
+    if not np.all(np.isfinite(u)):
+        k = int(np.argmax(~np.isfinite(u).all(axis=1)))
+        raise ValueError(f"init control {k} = {u[k].tolist()} is not finite; pass finite (v, w) rows")
+    return u
 
 
 class _Optimizer:

@@ -1,4 +1,4 @@
-"""The result of a motion planner (SPEC §4): a control sequence, its poses and its
+"""The result of a motion planner (docs/planners.md): a control sequence, its poses and its
 certified uncertainty margins.
 
 A :class:`Plan` holds ``K`` controls ``(v, w)`` [unit/s, rad/s], one per control period
@@ -28,10 +28,8 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,15 +41,27 @@ from cuf_gym.geometry import (
     integrate_arc,
     swept_collides,
     vw_to_wheels,
+    wrap,
     wrap_angle,
 )
+from cuf_gym.geometry.limits import check_coordinates
 from cuf_gym.jsonio import read_json, write_json_atomic
 from cuf_gym.lcu import LCUField, exact_ccu, exact_lcu
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
 
-__all__ = ["Plan", "certify", "evaluate_controls", "failed_plan", "numba_threads", "rollout_controls"]
+__all__ = [
+    "Plan",
+    "Planner",
+    "PlannerParams",
+    "certify",
+    "check_pose",
+    "evaluate_controls",
+    "failed_plan",
+    "rollout_controls",
+    "within_goal",
+]
 
 _KIND = "cuf_gym.plan"
 _VERSION = 1
@@ -329,7 +339,8 @@ def evaluate_controls(
     """Build a :class:`Plan` from ``controls`` ``(K, 2)``: integrate the exact arcs, check
     every step with the continuous sweep, compute exact LCU at the poses and exact CCU of
     every step (default options of :func:`cuf_gym.lcu.exact_ccu`), and the estimated LCU
-    from ``field`` (NaN when None).
+    from ``field`` (NaN when None). ``parallel``: spread the exact computations over all
+    cores (else one core).
 
     ``success`` is True only if ``reason`` is empty, the path is collision-free and (when
     ``goal_tolerance = (distance [unit], heading [rad])`` is given) the end pose is within it.
@@ -337,31 +348,33 @@ def evaluate_controls(
     u = np.asarray(controls, dtype=np.float64).reshape(-1, 2)
     poses = rollout_controls(start, u, T)
     if len(u):
-        hits = np.asarray(swept_collides(robot, workspace, poses[:-1], u[:, 0], u[:, 1], T))
+        hits = np.asarray(
+            swept_collides(robot, workspace, poses[:-1], u[:, 0], u[:, 1], T, parallel=parallel)
+        )
         collision_free = not bool(hits.any())
         v_r, v_l = vw_to_wheels(u[:, 0], u[:, 1], robot.wheelbase)
         ccu = np.asarray(exact_ccu(robot, workspace, poses[:-1], v_r, v_l, T, parallel=parallel))
     else:
         hits = np.zeros(0, dtype=bool)
-        collision_free = not bool(collides(robot, workspace, poses[0]))
+        collision_free = not bool(collides(robot, workspace, poses[0], parallel=parallel))
         ccu = np.zeros(0)
     lcu = np.asarray(exact_lcu(robot, workspace, poses, 1.0, T, parallel=parallel))
     lcu_est = np.asarray(field(poses)) if field is not None else np.full(len(poses), np.nan)
     plan = Plan(
-        planner,
-        start,
-        goal,
-        T,
-        poses,
-        u,
-        lcu,
-        lcu_est,
-        ccu,
-        collision_free,
-        False,
-        reason,
-        wall_time,
-        dict(stats or {}),
+        planner=planner,
+        start=start,
+        goal=goal,
+        T=T,
+        poses=poses,
+        controls=u,
+        lcu_exact=lcu,
+        lcu_estimated=lcu_est,
+        ccu_exact=ccu,
+        collision_free=collision_free,
+        success=False,
+        reason=reason,
+        wall_time=wall_time,
+        stats=dict(stats or {}),
     )
     if not reason:
         if not collision_free:
@@ -375,37 +388,110 @@ def evaluate_controls(
     return plan
 
 
-@contextmanager
-def numba_threads(n: int | None) -> Iterator[None]:
-    """Run the block with ``n`` Numba threads (``None``: leave the setting alone), restoring
-    the previous count. Single-threaded runs avoid the parallel kernels' thread wake-ups,
-    which cost milliseconds per call for the small batches of a search on a busy machine."""
-    if n is None:
-        yield
-        return
-    import numba
+class PlannerParams(Protocol):
+    """The parameters that :func:`certify` reads from a planner."""
 
-    old = numba.get_num_threads()
-    numba.set_num_threads(min(n, old))
-    try:
-        yield
-    finally:
-        numba.set_num_threads(old)
+    @property
+    def T(self) -> float:
+        """Control period [s]."""
+        ...
+
+    @property
+    def goal_distance(self) -> float:
+        """Goal tolerance on position [unit]."""
+        ...
+
+    @property
+    def goal_heading(self) -> float:
+        """Goal tolerance on heading [rad]."""
+        ...
+
+    @property
+    def parallel(self) -> bool:
+        """Exact evaluations on all cores."""
+        ...
+
+
+class Planner(Protocol):
+    """What :func:`certify` relies on: :class:`~agents.planning.CCUFPlanner` and
+    :class:`~agents.planning.LCUFPlanner` satisfy it."""
+
+    name: str
+    robot: Robot
+    workspace: Workspace
+
+    @property
+    def params(self) -> PlannerParams:
+        """Period, goal tolerances and the ``parallel`` flag."""
+        ...
+
+    @property
+    def field(self) -> LCUField | None:
+        """The estimated field that fills ``lcu_estimated`` (None: NaN)."""
+        ...
+
+    def plan(self, start: ArrayLike, goal: ArrayLike) -> Plan:
+        """Plan from ``start`` to ``goal`` (poses ``(x, y, theta)``)."""
+        ...
 
 
 def certify(
-    planner: Any, start: ArrayLike, goal: ArrayLike, controls: ArrayLike, stats: dict[str, Any]
+    planner: Planner, start: ArrayLike, goal: ArrayLike, controls: ArrayLike, stats: dict[str, Any]
 ) -> Plan:
     """The :class:`Plan` of a planner's controls: :func:`evaluate_controls` with the
     planner's robot, workspace, name, field and parameters (``T``, ``parallel``, goal
-    tolerances), on one Numba thread unless ``parallel``."""
+    tolerances)."""
     p = planner.params
-    with numba_threads(None if p.parallel else 1):
-        return evaluate_controls(
-            planner.robot, planner.workspace, start, goal, controls, p.T, planner=planner.name,
-            field=planner.field, parallel=p.parallel, goal_tolerance=(p.goal_distance, p.goal_heading),
-            stats=stats,
-        )  # fmt: skip
+    return evaluate_controls(
+        planner.robot, planner.workspace, start, goal, controls, p.T, planner=planner.name,
+        field=planner.field, parallel=p.parallel, goal_tolerance=(p.goal_distance, p.goal_heading),
+        stats=stats,
+    )  # fmt: skip
+
+
+def check_pose(robot: Robot, workspace: Workspace, q: ArrayLike, what: str) -> NDArray[np.float64]:
+    """``q`` as a ``(3,)`` pose ``(x, y, theta)`` [unit, unit, rad] that a planner can
+    start from or aim at, or a one-line error naming it (``what``: "start" or "goal"):
+    ``TypeError`` when it is not numbers, ``ValueError`` when it is not of shape ``(3,)``,
+    not finite or beyond :data:`~cuf_gym.geometry.MAX_COORDINATE`, outside the map (the
+    bounding box :attr:`~cuf_gym.geometry.Workspace.bounds` of the segments; any position
+    in an empty workspace), a pose where the robot touches a wall, or one where it is
+    inside an obstacle (:meth:`~cuf_gym.geometry.Workspace.closed_side`)."""
+    try:
+        arr = np.asarray(q, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{what} must be a pose (x, y, theta) of 3 numbers, got {q!r}") from exc
+    if arr.shape != (3,):
+        raise ValueError(
+            f"{what} must be a pose (x, y, theta) of shape (3,), got shape {arr.shape}: {arr.tolist()}"
+        )
+    check_coordinates(arr, what)
+    if len(workspace):
+        x0, y0, x1, y1 = workspace.bounds
+        if not (x0 <= arr[0] <= x1 and y0 <= arr[1] <= y1):
+            raise ValueError(
+                f"{what} {arr.tolist()} is outside the map (the walls span x in [{x0:g}, {x1:g}], "
+                f"y in [{y0:g}, {y1:g}]); pick a {what} inside it"
+            )
+    if collides(robot, workspace, arr):
+        raise ValueError(
+            f"{what} {arr.tolist()} puts the robot on or into a wall; pick a collision-free {what}"
+        )
+    if workspace.closed_side(robot.footprint(arr)[:1])[0]:  # clear of the walls: one vertex tells
+        raise ValueError(
+            f"{what} {arr.tolist()} puts the robot inside an obstacle (on the closed side of the walls); "
+            f"pick a {what} in free space"
+        )
+    return arr
+
+
+def within_goal(q: NDArray[np.float64], goal: NDArray[np.float64], params: PlannerParams) -> bool:
+    """Pose ``q`` ``(3,)`` is within the goal tolerances of ``params`` (distance [unit] and
+    heading [rad]) of ``goal`` ``(3,)``."""
+    return (
+        math.hypot(q[0] - goal[0], q[1] - goal[1]) <= params.goal_distance
+        and abs(wrap(float(q[2] - goal[2]))) <= params.goal_heading
+    )
 
 
 def failed_plan(
@@ -417,21 +503,20 @@ def failed_plan(
     wall_time: float,
     stats: dict[str, Any],
 ) -> Plan:
-    """A plan with no steps that says why none was found."""
-    q = np.asarray(start, dtype=np.float64).reshape(1, 3)
+    """A plan with no steps that says why none was found (its margins are 0)."""
     return Plan(
-        planner,
-        start,
-        goal,
-        T,
-        q,
-        np.zeros((0, 2)),
-        np.zeros(1),
-        np.zeros(1),
-        np.zeros(0),
-        False,
-        False,
-        reason,
-        wall_time,
-        dict(stats),
+        planner=planner,
+        start=start,
+        goal=goal,
+        T=T,
+        poses=np.asarray(start, dtype=np.float64).reshape(1, 3),
+        controls=np.zeros((0, 2)),
+        lcu_exact=np.zeros(1),
+        lcu_estimated=np.zeros(1),
+        ccu_exact=np.zeros(0),
+        collision_free=False,
+        success=False,
+        reason=reason,
+        wall_time=wall_time,
+        stats=dict(stats),
     )

@@ -1,4 +1,4 @@
-"""Static and continuous (swept-arc) collision of a robot with a workspace (SPEC §1-2).
+"""Static and continuous (swept-arc) collision of a robot with a workspace (docs/definitions.md §Collision).
 
 Closed sets: touching counts as collision. Poses ``q = (x, y, theta)`` are world-frame
 [unit, unit, rad]; controls ``(v, w)`` [unit/s, rad/s] held for ``T`` seconds.
@@ -37,21 +37,36 @@ def as_configs(q: ArrayLike) -> tuple[NDArray[np.float64], bool]:
     return arr, single
 
 
-def collides(robot: Robot, workspace: Workspace, q: ArrayLike) -> bool | NDArray[np.bool_]:
-    """Robot at ``q`` ``(3,)`` or ``(K, 3)`` overlaps or touches a segment."""
+def collides(
+    robot: Robot, workspace: Workspace, q: ArrayLike, *, parallel: bool = True
+) -> bool | NDArray[np.bool_]:
+    """Robot at ``q`` ``(3,)`` or ``(K, 3)`` overlaps or touches a segment.
+
+    ``parallel``: batches of at least :data:`PARALLEL_MIN` configurations run on all
+    cores (Numba threads); ``False`` keeps every batch on one core."""
     qs, single = as_configs(q)
-    kernel = _kernels.static_collides_batch if len(qs) >= PARALLEL_MIN else _kernels.static_collides_serial
+    wide = parallel and len(qs) >= PARALLEL_MIN
+    kernel = _kernels.static_collides_batch if wide else _kernels.static_collides_serial
     out = kernel(robot.vertices, workspace.segments, qs)
     return bool(out[0]) if single else out
 
 
 def swept_collides(
-    robot: Robot, workspace: Workspace, q: ArrayLike, v: ArrayLike, w: ArrayLike, T: float
+    robot: Robot,
+    workspace: Workspace,
+    q: ArrayLike,
+    v: ArrayLike,
+    w: ArrayLike,
+    T: float,
+    *,
+    parallel: bool = True,
 ) -> bool | NDArray[np.bool_]:
-    """Continuous collision over ``[0, T]`` of the exact arc of ``(v, w)`` from ``q``.
+    """Continuous collision over ``[0, T]`` [s] of the exact arc of ``(v, w)`` [unit/s,
+    rad/s] from ``q`` (world frame).
 
     ``q`` ``(3,)`` or ``(K, 3)``; ``v`` and ``w`` broadcast to ``(K,)``. Includes the
-    overlap at ``t = 0``. Exact up to floating point: no time stepping (SPEC §2).
+    overlap at ``t = 0``. Exact up to floating point: no time stepping (docs/definitions.md §Collision).
+    ``parallel`` as for :func:`collides`.
     """
     qs, single = as_configs(q)
     v_arr = np.broadcast_to(np.asarray(v, dtype=np.float64), (len(qs),)).copy()
@@ -60,7 +75,8 @@ def swept_collides(
         raise ValueError("controls must be finite")
     if not (np.isfinite(T) and T >= 0):
         raise ValueError(f"T must be a finite non-negative duration [s], got {T}")
-    kernel = _kernels.swept_collides_batch if len(qs) >= PARALLEL_MIN else _kernels.swept_collides_serial
+    wide = parallel and len(qs) >= PARALLEL_MIN
+    kernel = _kernels.swept_collides_batch if wide else _kernels.swept_collides_serial
     out = kernel(robot.vertices, workspace.segments, qs, v_arr, w_arr, float(T))
     return bool(out[0]) if single else out
 

@@ -20,19 +20,20 @@ MAX_COORDINATE = 1.0e6
 def check_coordinates(values: NDArray[np.float64], what: str) -> None:
     """Raise ``ValueError`` naming the first row of ``values`` (``(..., d)``, float) that
     is not finite or exceeds :data:`MAX_COORDINATE`; ``what`` names the rows
-    ("configuration", "segment", ...)."""
+    ("configuration", "segment", ...), numbered when there are several."""
     arr = np.asarray(values, dtype=np.float64)
     finite = np.isfinite(arr)
     if finite.all() and not np.any(np.abs(arr) > MAX_COORDINATE):
         return
     rows = arr.reshape(-1, arr.shape[-1]) if arr.ndim else arr.reshape(1, 1)
     bad_finite = ~np.isfinite(rows).all(axis=1)
+    bad = bad_finite if bad_finite.any() else np.any(np.abs(rows) > MAX_COORDINATE, axis=1)
+    i = int(np.argmax(bad))
+    label = f"{what} {i}" if len(rows) > 1 else what
     if bad_finite.any():
-        i = int(np.argmax(bad_finite))
-        raise ValueError(f"{what} {i} = {rows[i].tolist()} is not finite (NaN or inf); pass finite values")
-    i = int(np.argmax(np.any(np.abs(rows) > MAX_COORDINATE, axis=1)))
+        raise ValueError(f"{label} = {rows[i].tolist()} is not finite (NaN or inf); pass finite values")
     raise ValueError(
-        f"{what} {i} = {rows[i].tolist()} is beyond MAX_COORDINATE = {MAX_COORDINATE:g} "
+        f"{label} = {rows[i].tolist()} is beyond MAX_COORDINATE = {MAX_COORDINATE:g} "
         "(unit or rad); shift the origin or rescale the map"
     )
 

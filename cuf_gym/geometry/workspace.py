@@ -1,4 +1,4 @@
-"""Workspaces of directed line segments (SPEC §1).
+"""Workspaces of directed line segments (docs/definitions.md §Workspace).
 
 A segment ``P -> Q`` has its free side on its **left**, like the edges of a
 counter-clockwise polygon that bounds free space. A thin wall that can be touched from
@@ -68,6 +68,28 @@ class Workspace:
         pts = self.segments.reshape(-1, 2)
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    def closed_side(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """Points ``(P, 2)`` [unit] that lie on the closed (right) side of their nearest
+        segment: inside a solid obstacle or outside a boundary, where no robot can be
+        although it touches no segment there. A nearest point shared by several segments
+        (a corner) is judged by the sum of their left normals; a point nearest to the free
+        end of an open wall counts as free (it can be walked around)."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        if len(self) == 0:
+            return np.zeros(len(pts), dtype=bool)
+        a, e = self.segments[:, 0], self.segments[:, 1] - self.segments[:, 0]
+        length = np.hypot(e[:, 0], e[:, 1])
+        rel = pts[:, None, :] - a[None]
+        t = np.clip(np.einsum("pnk,nk->pn", rel, e) / length**2, 0.0, 1.0)
+        off = rel - t[..., None] * e[None]  # from the nearest point of each segment
+        d = np.hypot(off[..., 0], off[..., 1])
+        near = d <= d.min(axis=1, keepdims=True) * (1.0 + 1e-9) + 1e-12
+        left = (e[None, :, 0] * off[..., 1] - e[None, :, 1] * off[..., 0]) / length[None]  # signed, + free
+        at_end = (t <= 0.0) | (t >= 1.0)
+        lone_end = at_end & (near.sum(axis=1, keepdims=True) == 1)
+        score = np.where(near & ~lone_end, left, 0.0).sum(axis=1)
+        return score < 0.0
 
     @classmethod
     def boundary(cls, polygon: ArrayLike) -> Workspace:
