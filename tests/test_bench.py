@@ -15,7 +15,7 @@ import pytest
 
 import agents
 from agents.base import Agent
-from agents.bench import episode, registry, runner
+from agents.bench import registry, runner
 from agents.bench.config import HELD_OUT_CORRIDOR_SEEDS, BenchConfig
 from agents.bench.episode import TIMING_FIELDS, EpisodeKey, barn_score, run_record
 from agents.bench.report import bootstrap_ci, wilson_ci, write_report
@@ -161,6 +161,7 @@ class _Straight(Agent):
     name = "Fake"
     env_id = registry.PATH_FOLLOWING
     env_kwargs = {"obs_mode": "no_lcu"}
+    meta = {"seed": 1, "steps": 1000}
 
     def act(self, observation):
         return np.array([1.0, 0.0], dtype=np.float32)
@@ -186,14 +187,14 @@ def fake_rl(monkeypatch):
         sys.modules, "agents.rl", types.SimpleNamespace(shipped_policy_names=lambda: ["Fake"])
     )
     monkeypatch.setitem(sys.modules, "cuf_gym.wrappers", types.SimpleNamespace(SafetyShield=_Shield))
-    for cached in (registry.agent_specs, registry._policy, episode.load_scenario):
-        cached.cache_clear()
+    registry.agent_specs.cache_clear()
+    registry._policy.cache_clear()
     yield
     registry.agent_specs.cache_clear()
     registry._policy.cache_clear()
 
 
-def test_registry_adds_policies_and_shielded_copies(fake_rl):
+def test_registry_adds_policies_and_shielded_copies(fake_rl, monkeypatch):
     specs = registry.agent_specs()
     assert list(specs)[:4] == [
         "RobustFollower",
@@ -209,9 +210,16 @@ def test_registry_adds_policies_and_shielded_copies(fake_rl):
     assert rec["shield_us"] == pytest.approx(2.0)
     plain = run_record(key._replace(agent="Fake"), TINY.env_kwargs)
     assert plain["shield_interventions"] is None and plain["effort"] > rec["effort"]
+    # A retrained policy (other meta) is another configuration.
+    cfg = TINY.select(agents=("Fake",))
+    before = cfg.fingerprint()
+    monkeypatch.setattr(_Straight, "meta", {"seed": 2, "steps": 1000})
+    registry.agent_specs.cache_clear()
+    registry._policy.cache_clear()
+    assert cfg.fingerprint() != before
 
 
-def test_registry_without_rl_lists_classical_agents():
+def test_registry_lists_classical_agents_first():
     assert list(registry.agent_specs())[:4] == [
         "RobustFollower",
         "ConventionalFollower",

@@ -155,9 +155,16 @@ class BenchConfig:
         return json.loads(json.dumps(asdict(self)))
 
     def fingerprint(self) -> str:
-        """A stable 16-hex-digit hash of :meth:`to_dict` and the ``cuf_gym`` version: a
+        """A stable 16-hex-digit hash of :meth:`to_dict`, the ``cuf_gym`` version and the
+        agents' :attr:`~.registry.AgentSpec.identity` (a policy's training metadata): a
         results file is only resumed by a run with the same fingerprint."""
-        blob = json.dumps({"config": self.to_dict(), "cuf_gym": __version__}, sort_keys=True)
+        specs = agent_specs()
+        identities = {a: specs[a].identity for a in self.agents if a in specs}
+        blob = json.dumps(
+            {"config": self.to_dict(), "cuf_gym": __version__, "agents": identities},
+            sort_keys=True,
+            default=str,
+        )
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

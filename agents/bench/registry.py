@@ -42,6 +42,9 @@ class AgentSpec:
         ``obs_mode``); they override the config's.
     :param make: builds the agent for an env (already shield-wrapped when ``shield``).
     :param shield: wrap the env in ``cuf_gym.wrappers.SafetyShield`` before ``make``.
+    :param identity: JSON values that change when the agent does (a policy's ``meta``:
+        training command, steps, seed, versions); part of the config fingerprint, so a
+        retrained policy does not resume an older policy's results.
     """
 
     name: str
@@ -49,6 +52,7 @@ class AgentSpec:
     env_kwargs: dict[str, Any]
     make: Callable[[gym.Env], Agent] = field(compare=False)
     shield: bool = False
+    identity: dict[str, Any] = field(default_factory=dict)
 
 
 def shield_wrapper() -> Callable[[gym.Env], gym.Env] | None:
@@ -104,7 +108,8 @@ def agent_specs() -> dict[str, AgentSpec]:
         policy = _policy(name)
         make = functools.partial(_make_policy, name)
         env_id, env_kwargs = str(policy.env_id), dict(policy.env_kwargs)
-        specs.append(AgentSpec(name, env_id, env_kwargs, make))
+        identity = dict(getattr(policy, "meta", {}))
+        specs.append(AgentSpec(name, env_id, env_kwargs, make, identity=identity))
         if shielded:
-            specs.append(AgentSpec(name + SHIELD_SUFFIX, env_id, env_kwargs, make, shield=True))
+            specs.append(AgentSpec(name + SHIELD_SUFFIX, env_id, env_kwargs, make, True, identity))
     return {s.name: s for s in specs}

@@ -97,7 +97,7 @@ def _shield(rows: list[Record]) -> str:
     if not counts:
         return "-"
     changes = [r["shield_mean_change"] for r in rows if r["shield_mean_change"] is not None]
-    change = f", change {np.mean(changes):.2f}" if changes else ""
+    change = f", change {np.mean(changes):.3g}" if changes else ""
     us = np.mean([r["shield_us"] for r in rows if r["shield_us"] is not None])
     return f"{np.mean(counts):.1f}/ep{change}, {us:.0f} us/step"
 
