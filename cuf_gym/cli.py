@@ -91,8 +91,10 @@ def _run_demo(args: argparse.Namespace) -> int:
     res = plotting.lcu_along_path(
         sc.robot, sc.workspace, sc.path, DEMO_V * DEMO_T, field=field, V=DEMO_V, T=DEMO_T
     )
+    estimated = res.estimated
+    assert estimated is not None  # a field was given
     t = res.s / DEMO_V
-    err = plotting.relative_error(res.exact, res.estimated)
+    err = plotting.relative_error(res.exact, estimated)
 
     fig, (ax_map, ax_lcu) = plotting.new_figure(1, 2, figsize=(13.0, 4.8), width_ratios=[1.25, 1.0])
     plotting.draw_workspace(ax_map, sc.workspace)
@@ -106,7 +108,7 @@ def _run_demo(args: argparse.Namespace) -> int:
     ax_map.set_ylabel("y [unit]")
     ax_map.set_title(f"scenario {sc.name!r}")
     ax_map.legend(loc="upper left", fontsize="small")
-    plotting.plot_lcu_along_path(ax_lcu, t, res.exact, res.estimated)
+    plotting.plot_lcu_along_path(ax_lcu, t, res.exact, estimated)
     ax_lcu.axvline(t[i_min], color="magenta", lw=0.8, ls=":")
     ax_lcu.set_title(
         f"LCU along the path (V = {DEMO_V} unit/s, T = {DEMO_T} s)\n"
@@ -128,7 +130,7 @@ def _run_demo(args: argparse.Namespace) -> int:
         f"(x = {x:.2f}, y = {y:.2f}, theta = {th:.3f} rad), median {np.median(res.exact):.3f}"
     )
     print(
-        f"estimated LCU: min {res.estimated.min():.3f}, median {np.median(res.estimated):.3f}; "
+        f"estimated LCU: min {estimated.min():.3f}, median {np.median(estimated):.3f}; "
         f"relative error mean {np.nanmean(err):.1%}, 95th percentile {np.nanpercentile(err, 95):.1%}"
     )
     print(f"figure: {out} ({time.perf_counter() - t0:.1f} s)")
