@@ -11,7 +11,7 @@ import pytest
 from cuf_gym import Robot, Workspace
 from cuf_gym.lcu import LCUField, exact_lcu
 from cuf_gym.lcu import templates as tpl
-from cuf_gym.lcu.templates import TemplateGrid, load_templates
+from cuf_gym.lcu.templates import TemplateGrid, TemplateSpec, load_templates
 
 U_MAX = 3.0  # a small cap keeps the reach, and so the template grids, small
 GRID = TemplateGrid(dx=0.5, dy=0.5, n_theta=16, line_dy=0.25, line_n_theta=32, piece_lengths=(1.0, 3.0))
@@ -29,7 +29,7 @@ def cache(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def templates(robot, cache):
-    return load_templates(robot, grid=GRID, u_max=U_MAX, cache=cache, progress=False)
+    return load_templates(TemplateSpec(robot, u_max=U_MAX, grid=GRID), cache=cache, progress=False)
 
 
 def field_for(robot, templates, segments, **kw) -> LCUField:
@@ -168,7 +168,7 @@ def test_cache_round_trip(robot, templates, cache, monkeypatch):
         raise AssertionError("templates were rebuilt although the cache is valid")
 
     monkeypatch.setattr(tpl, "build_templates", no_build)
-    again = load_templates(robot, grid=GRID, u_max=U_MAX, cache=cache, reuse=False)
+    again = load_templates(TemplateSpec(robot, u_max=U_MAX, grid=GRID), cache=cache, reuse=False)
     assert again.key == templates.key
     for a, b in zip(
         [again.line, again.left, again.right, *again.pieces],
@@ -195,22 +195,26 @@ def test_corrupt_cache_file_is_rebuilt(robot, templates, tmp_path, monkeypatch):
     path.write_bytes(b"this is not a zip archive")
     calls = _rebuild_counter(monkeypatch)
     with pytest.warns(UserWarning, match="unusable"):
-        fresh = load_templates(robot, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False, progress=False)
+        fresh = load_templates(
+            TemplateSpec(robot, u_max=U_MAX, grid=GRID), cache=tmp_path, reuse=False, progress=False
+        )
     assert calls == [1]
     np.testing.assert_array_equal(fresh.left, templates.left)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the rewritten file is valid now
-        load_templates(robot, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False)
+        load_templates(TemplateSpec(robot, u_max=U_MAX, grid=GRID), cache=tmp_path, reuse=False)
 
 
 def test_cache_of_another_robot_is_rejected(robot, templates, cache, tmp_path, monkeypatch):
     other = Robot(np.array([[-1.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-1.0, 1.0]]), wheelbase=2.0)
-    other_key = tpl.template_key(other, 1.0, 0.5, U_MAX, 1e-3, tpl.DEFAULT_N_SIDE, GRID)
+    other_key = TemplateSpec(other, u_max=U_MAX, grid=GRID).key
     # a file of `robot` placed under `other`'s name must not be used for `other`
     (tmp_path / f"{other_key}.npz").write_bytes((cache / f"{templates.key}.npz").read_bytes())
     calls = _rebuild_counter(monkeypatch)
     with pytest.warns(UserWarning, match="another robot"):
-        load_templates(other, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False, progress=False)
+        load_templates(
+            TemplateSpec(other, u_max=U_MAX, grid=GRID), cache=tmp_path, reuse=False, progress=False
+        )
     assert calls == [1]
 
 
@@ -225,7 +229,9 @@ def test_tampered_values_are_rejected(robot, templates, tmp_path, monkeypatch):
     np.savez(tmp_path / f"{templates.key}.npz", **arrays)
     calls = _rebuild_counter(monkeypatch)
     with pytest.warns(UserWarning, match="outside"):
-        load_templates(robot, grid=GRID, u_max=U_MAX, cache=tmp_path, reuse=False, progress=False)
+        load_templates(
+            TemplateSpec(robot, u_max=U_MAX, grid=GRID), cache=tmp_path, reuse=False, progress=False
+        )
     assert calls == [1]
 
 
@@ -257,3 +263,82 @@ def test_lower_bound_pruning_changes_nothing(robot, templates):
     np.testing.assert_array_equal(pruned, full)
     np.testing.assert_array_equal(grad, full_grad)
     assert np.all(np.diff(templates.lower_bound, axis=1) >= 0)  # non-decreasing with distance
+
+
+def test_shipped_templates_load_without_a_build(tmp_path, monkeypatch):
+    """The shipped file is found under the default spec's key: a drift of the key (or of
+    the file) would make every user rebuild for half an hour."""
+    spec = TemplateSpec.default()
+    assert spec.key == "37071cccab374e9c2a624ff5"
+    assert (tpl._SHIPPED_DIR / f"{spec.key}.npz").is_file()
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("the shipped templates were rebuilt")
+
+    monkeypatch.setattr(tpl, "build_templates", no_build)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "unusable" warning either
+        shipped = load_templates(spec, cache=tmp_path / "empty", reuse=False)
+    assert shipped.key == spec.key and shipped.u_max == 10.0
+    assert not (tmp_path / "empty").exists()  # nothing written
+    field = LCUField(Robot.default(), Workspace.thin_wall([-20.0, 0.0], [20.0, 0.0]), cache=tmp_path)
+    assert field.templates.key == spec.key
+
+
+def test_unwritable_cache_fails_before_the_build(robot, tmp_path, monkeypatch):
+    """A cache folder that cannot be created is reported before any build starts."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("a build started although its result could not be saved")
+
+    monkeypatch.setattr(tpl, "build_templates", no_build)
+    spec = TemplateSpec(robot, u_max=U_MAX, grid=replace(GRID, dx=0.75))  # not in any cache
+    with pytest.raises(
+        ValueError, match=r"cache folder .*a_file/sub cannot be created or written .*CUF_GYM_CACHE"
+    ):
+        load_templates(spec, cache=blocker / "sub", reuse=False)
+
+
+def test_concurrent_builds_build_once(robot, templates, tmp_path, monkeypatch):
+    """Two loaders of the same missing templates: one builds (under the file lock), the
+    other waits and reads its file."""
+    import threading
+    import time
+
+    calls = []
+    arrays = {"line": np.asarray(templates.line), "left": np.asarray(templates.left),
+              "right": np.asarray(templates.right)}  # fmt: skip
+    arrays.update({f"piece{j}": np.asarray(p) for j, p in enumerate(templates.pieces)})
+
+    def slow_build(spec, **kwargs):
+        calls.append(spec.key)
+        time.sleep(0.5)  # long enough for the other thread to reach the lock
+        return dict(arrays)
+
+    monkeypatch.setattr(tpl, "build_templates", slow_build)
+    spec = TemplateSpec(robot, u_max=U_MAX, grid=GRID)
+    results, errors = [], []
+
+    def load():
+        try:
+            results.append(load_templates(spec, cache=tmp_path, reuse=False, progress=False))
+        except Exception as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=load) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors and len(results) == 2
+    assert calls == [spec.key]
+    np.testing.assert_array_equal(results[0].left, results[1].left)
+
+
+def test_template_spec_validates():
+    robot = Robot.default()
+    for bad in (dict(V=0.0), dict(V=-1.0), dict(T=np.nan), dict(u_max=0.0), dict(n_side=0)):
+        with pytest.raises(ValueError, match="need"):
+            TemplateSpec(robot, **bad)

@@ -1,4 +1,4 @@
-"""Estimated LCU field over a workspace (seed chapter 5, SPEC §3).
+"""Estimated LCU field over a workspace (seed chapter 5, docs/definitions.md §Estimated field).
 
 For each segment the robot's configuration is expressed in the segment frame (origin at
 the midpoint, +X along ``P -> Q``, +Y toward the free side) and looked up in the
@@ -32,7 +32,7 @@ from ..geometry.limits import check_coordinates, check_pose
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from . import _field_kernels as fk
-from .templates import LOWER_BOUND_STEP, TemplateGrid, TemplateSet, axes, load_templates
+from .templates import LOWER_BOUND_STEP, TemplateGrid, TemplateSet, TemplateSpec, axes, load_templates
 
 __all__ = ["LCUField"]
 
@@ -98,7 +98,8 @@ class LCUField:
         u_max: float = 10.0,
     ) -> None:
         if templates is None:
-            templates = load_templates(robot, V, T, grid=grid, cache=cache, u_max=u_max)
+            spec = TemplateSpec(robot, V, T, u_max=u_max, grid=grid or TemplateGrid())
+            templates = load_templates(spec, cache=cache)
         elif not (math.isclose(templates.V, V) and math.isclose(templates.T, T)):
             raise ValueError(f"templates were built for V={templates.V}, T={templates.T}")
         self.robot = robot
@@ -153,7 +154,7 @@ class LCUField:
         self, xy: ArrayLike, direction: int = 1, n_scan: int | None = None, n_refine: int = 12
     ) -> tuple[float | NDArray[np.float64], float | NDArray[np.float64]]:
         """Maximum of the field over heading at positions ``xy`` ``(2,)`` or ``(K, 2)`` and
-        the heading ``theta_m`` [rad] that attains it (SPEC §5, recovery).
+        the heading ``theta_m`` [rad] that attains it (recovery, Algorithm 6.1).
 
         Scans ``n_scan`` headings (default twice the template resolution) and refines the
         best by ``n_refine`` golden-section steps."""

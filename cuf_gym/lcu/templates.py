@@ -1,4 +1,5 @@
-"""LCUF templates of a single segment (seed chapter 5, SPEC §3): build, cache, ship.
+"""LCUF templates of a single segment (seed chapter 5, docs/definitions.md §Estimated
+field): build, cache, ship.
 
 Segment frame: origin at the segment's midpoint, +X along ``P -> Q``, +Y toward the free
 side. A template is a grid of exact LCU values of the robot at ``(x, y, theta)`` in that
@@ -12,19 +13,24 @@ frame, for one robot, one nominal speed ``V`` and one period ``T``:
   max-of-end-templates rule (5.1) is exact only when the robot cannot reach both ends
   within one period (segments longer than ``2 R``, ``R`` the reach below); a shorter
   segment is the union of ``ceil(l / L_j)`` overlapping pieces, so its LCU is exactly
-  the minimum over them (SPEC §2: LCU of a union is the minimum). This is how the field
-  stays accurate on maps drawn with many short segments.
+  the minimum over them (docs/definitions.md §LCU and CCU: LCU of a union is the
+  minimum). This is how the field stays accurate on maps drawn with many short segments.
 
 Every grid spans ``|y| <= R`` and ``R`` beyond each end, where ``R = l_c + (1 + u_max)
 |V| T`` is the farthest any body point can move in one period under the largest
 perturbation box: outside it the LCU is ``u_max``. Templates are built for forward
 (``V``) and backward (``-V``) motion in one file.
 
+Everything a template set depends on is one :class:`TemplateSpec` (robot, ``V``, ``T``,
+``u_max``, exact-LCU options, grid); its :attr:`~TemplateSpec.key` names the file.
+
 Cache: ``$CUF_GYM_CACHE`` or ``~/.cache/cuf_gym/templates``, one ``.npz`` per key (a hash of
-robot geometry, ``V``, ``T``, ``u_max``, exact-LCU options, grid and format version),
-written atomically. A file that fails validation (unreadable, other key, wrong shape,
-values out of range) is rebuilt with a warning. Templates for ``Robot.default()`` at the
-default options ship in ``cuf_gym/lcu/data``.
+the spec and the format version), written atomically. A file that fails validation
+(unreadable, other key, wrong shape, values out of range) is rebuilt with a warning. The
+cache folder is created and checked for writing before a build starts, and a build holds
+a file lock (``<key>.npz.lock``), so that two processes that need the same templates
+build them once. Templates for ``TemplateSpec.default()`` (``Robot.default()`` at the
+default options) ship in ``cuf_gym/lcu/data``.
 """
 
 from __future__ import annotations
@@ -35,10 +41,12 @@ import math
 import os
 import tempfile
 import warnings
-from dataclasses import asdict, dataclass
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from filelock import FileLock
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
@@ -46,7 +54,15 @@ from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from .exact import DEFAULT_N_SIDE, exact_lcu
 
-__all__ = ["TemplateGrid", "TemplateSet", "build_templates", "cache_dir", "load_templates"]
+__all__ = [
+    "TemplateGrid",
+    "TemplateSet",
+    "TemplateSpec",
+    "build_templates",
+    "cache_dir",
+    "load_templates",
+    "template_key",
+]
 
 FORMAT_VERSION = 1
 #: Bumped whenever the exact-LCU kernel changes its results, so old caches are rebuilt.
@@ -86,6 +102,51 @@ class TemplateGrid:
         ):
             raise ValueError("piece_lengths must be a non-empty increasing tuple")
         object.__setattr__(self, "piece_lengths", tuple(float(v) for v in self.piece_lengths))
+
+
+@dataclass(frozen=True)
+class TemplateSpec:
+    """Everything a template set depends on (and its cache key).
+
+    :param robot: the robot.
+    :param V: nominal speed magnitude [unit/s], ``> 0``; templates cover ``V`` and ``-V``.
+    :param T: control period [s], ``> 0``.
+    :param u_max: cap of the LCU values (docs/definitions.md §LCU and CCU).
+    :param tol: bisection tolerance of the exact LCU.
+    :param n_side: box-boundary controls per side of the exact LCU.
+    :param grid: grid spacing.
+    """
+
+    robot: Robot
+    V: float = 1.0
+    T: float = 0.5
+    u_max: float = 10.0
+    tol: float = 1e-3
+    n_side: int = DEFAULT_N_SIDE
+    grid: TemplateGrid = field(default_factory=TemplateGrid)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.V) and self.V > 0 and np.isfinite(self.T) and self.T > 0):
+            raise ValueError(f"need V > 0 [unit/s] and T > 0 [s], got V={self.V}, T={self.T}")
+        if not (np.isfinite(self.u_max) and self.u_max > 0 and self.tol > 0 and self.n_side >= 1):
+            raise ValueError(
+                f"need u_max > 0, tol > 0 and n_side >= 1, got {self.u_max}, {self.tol}, {self.n_side}"
+            )
+
+    @classmethod
+    def default(cls) -> TemplateSpec:
+        """The spec of the shipped templates: ``Robot.default()`` at the default options."""
+        return cls(Robot.default())
+
+    @property
+    def reach(self) -> float:
+        """:func:`reach_radius` of the spec [unit]."""
+        return reach_radius(self.robot, self.V, self.T, self.u_max)
+
+    @property
+    def key(self) -> str:
+        """:func:`template_key` of the spec: the name of its cache file."""
+        return template_key(self)
 
 
 @dataclass(frozen=True)
@@ -132,20 +193,19 @@ def _axis(half: float, step: float) -> NDArray[np.float64]:
     return step * np.arange(-n, n + 1)
 
 
-def template_key(
-    robot: Robot, V: float, T: float, u_max: float, tol: float, n_side: int, grid: TemplateGrid
-) -> str:
-    """Hash of everything the templates depend on (and the format version)."""
+def template_key(spec: TemplateSpec) -> str:
+    """Hash of everything the templates depend on (the spec, the format and kernel
+    versions): 24 hex digits."""
     desc = {
         "format": FORMAT_VERSION,
         "kernel": KERNEL_VERSION,
-        "robot": robot.geometry_key,
-        "V": float(V),
-        "T": float(T),
-        "u_max": float(u_max),
-        "tol": float(tol),
-        "n_side": int(n_side),
-        "grid": asdict(grid),
+        "robot": spec.robot.geometry_key,
+        "V": float(spec.V),
+        "T": float(spec.T),
+        "u_max": float(spec.u_max),
+        "tol": float(spec.tol),
+        "n_side": int(spec.n_side),
+        "grid": asdict(spec.grid),
     }
     return hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()[:24]
 
@@ -183,7 +243,7 @@ def _shapes(grid: TemplateGrid, reach: float) -> dict[str, tuple[int, ...]]:
     return shapes
 
 
-def _jobs(grid: TemplateGrid, reach: float):
+def _jobs(grid: TemplateGrid, reach: float) -> Iterator[tuple[str, Workspace, NDArray[np.float64]]]:
     """(name, workspace in the segment frame, grid configurations) for each template."""
     ax = axes(grid, reach)
     th_line, th, ys_line, ys, xs_end = (ax[k] for k in ("line_theta", "theta", "line_y", "y", "end_x"))
@@ -204,20 +264,11 @@ def _jobs(grid: TemplateGrid, reach: float):
 
 
 def build_templates(
-    robot: Robot,
-    V: float = 1.0,
-    T: float = 0.5,
-    *,
-    u_max: float = 10.0,
-    tol: float = 1e-3,
-    n_side: int = DEFAULT_N_SIDE,
-    grid: TemplateGrid | None = None,
-    chunk: int = 20_000,
-    progress: bool = True,
+    spec: TemplateSpec, *, chunk: int = 20_000, progress: bool = True
 ) -> dict[str, NDArray[np.float32]]:
-    """Compute every template array with :func:`exact_lcu` on all cores (progress bar)."""
-    grid = grid or TemplateGrid()
-    reach = reach_radius(robot, V, T, u_max)
+    """Compute every template array of ``spec`` with :func:`exact_lcu` on all cores
+    (progress bar); arrays indexed ``[direction, ...]`` as in :class:`TemplateSet`."""
+    robot, V, T, grid, reach = spec.robot, spec.V, spec.T, spec.grid, spec.reach
     jobs = list(_jobs(grid, reach))
     total = 2 * sum(len(q) for _, _, q in jobs)
     out: dict[str, NDArray[np.float32]] = {}
@@ -232,9 +283,9 @@ def build_templates(
                         qs[a : a + chunk],
                         speed,
                         T,
-                        u_max=u_max,
-                        tol=tol,
-                        n_side=n_side,
+                        u_max=spec.u_max,
+                        tol=spec.tol,
+                        n_side=spec.n_side,
                         parallel=True,
                     )
                     bar.update(len(qs[a : a + chunk]))
@@ -312,53 +363,81 @@ def _write_atomic(path: Path, arrays: dict) -> None:
 
 
 def load_templates(
-    robot: Robot,
-    V: float = 1.0,
-    T: float = 0.5,
-    *,
-    u_max: float = 10.0,
-    tol: float = 1e-3,
-    n_side: int = DEFAULT_N_SIDE,
-    grid: TemplateGrid | None = None,
-    cache: Path | str | None = None,
-    progress: bool = True,
-    reuse: bool = True,
+    spec: TemplateSpec, *, cache: Path | str | None = None, progress: bool = True, reuse: bool = True
 ) -> TemplateSet:
-    """Templates from the shipped data, the cache, or a fresh build (then cached).
+    """Templates of ``spec`` from the shipped data, the cache, or a fresh build (then cached).
 
-    :param cache: cache directory (default :func:`cache_dir`); ``V > 0`` [unit/s],
-        ``T > 0`` [s]. A corrupt or mismatched cache file is rebuilt with a warning.
+    :param cache: cache directory (default :func:`cache_dir`). A corrupt or mismatched
+        cache file is rebuilt with a warning. Before a build the folder is created and
+        checked for writing (``ValueError`` if it cannot be), and the build holds a file
+        lock, so that a second process waits for the first one's file instead of building.
+    :param progress: show a progress bar while building.
     :param reuse: return the set already loaded in this process for the same key and
         cache directory instead of reading the file again.
     """
-    if not (np.isfinite(V) and V > 0 and np.isfinite(T) and T > 0):
-        raise ValueError(f"need V > 0 [unit/s] and T > 0 [s], got V={V}, T={T}")
-    grid = grid or TemplateGrid()
-    reach = reach_radius(robot, V, T, u_max)
-    key = template_key(robot, V, T, u_max, tol, n_side, grid)
     directory = Path(cache) if cache is not None else cache_dir()
-    memo_key = (key, str(directory))
+    memo_key = (spec.key, str(directory))
     if reuse and memo_key in _MEMO:
         return _MEMO[memo_key]
-    arrays = None
-    for path in (_SHIPPED_DIR / f"{key}.npz", directory / f"{key}.npz"):
+    arrays = _first_valid(spec, [_SHIPPED_DIR / f"{spec.key}.npz", directory / f"{spec.key}.npz"])
+    if arrays is None:
+        arrays = _build_once(spec, directory, progress)
+    _MEMO[memo_key] = _assemble(spec, arrays)
+    return _MEMO[memo_key]
+
+
+def _first_valid(spec: TemplateSpec, paths: list[Path], warn: bool = True) -> dict | None:
+    """The arrays of the first of ``paths`` that exists and passes validation; a file that
+    does not is reported with a warning (``warn``)."""
+    for path in paths:
         if not path.exists():
             continue
         try:
             candidate = _read(path)
-            problem = _validate(candidate, key, grid, reach, u_max)
+            problem = _validate(candidate, spec.key, spec.grid, spec.reach, spec.u_max)
         except Exception as exc:  # unreadable: truncated zip, bad header, ...
             problem = f"it cannot be read ({type(exc).__name__}: {exc})"
         if problem is None:
-            arrays = candidate
-            break
-        warnings.warn(f"LCU template file {path} is unusable ({problem}); rebuilding", stacklevel=2)
-    if arrays is None:
-        arrays = build_templates(
-            robot, V, T, u_max=u_max, tol=tol, n_side=n_side, grid=grid, progress=progress
-        )
-        arrays["key"] = np.array(key)
-        _write_atomic(directory / f"{key}.npz", arrays)
+            return candidate
+        if warn:
+            warnings.warn(f"LCU template file {path} is unusable ({problem}); rebuilding", stacklevel=3)
+    return None
+
+
+def _writable(directory: Path) -> None:
+    """Create ``directory`` and check that a file can be written there, else a one-line
+    ``ValueError`` (before a build that would otherwise be lost)."""
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=directory, prefix=".probe.", suffix=".tmp")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ValueError(
+            f"LCU template cache folder {directory} cannot be created or written "
+            f"({type(exc).__name__}: {exc.strerror or exc}); "
+            "set CUF_GYM_CACHE or pass cache= a writable folder"
+        ) from exc
+
+
+def _build_once(spec: TemplateSpec, directory: Path, progress: bool) -> dict:
+    """Build and cache the arrays of ``spec`` under a file lock; a process that waited for
+    the lock uses the file that the holder wrote."""
+    _writable(directory)
+    path = directory / f"{spec.key}.npz"
+    with FileLock(f"{path}.lock"):
+        arrays = _first_valid(spec, [path], warn=False)  # built while this process waited
+        if arrays is None:
+            arrays = build_templates(spec, progress=progress)
+            arrays["key"] = np.array(spec.key)
+            _write_atomic(path, arrays)
+    return arrays
+
+
+def _assemble(spec: TemplateSpec, arrays: dict) -> TemplateSet:
+    """The read-only :class:`TemplateSet` of validated ``arrays``: the 3-D templates packed
+    back to back per direction, and the lower bounds."""
+    grid, reach = spec.grid, spec.reach
     n_pieces = len(grid.piece_lengths)
     names3 = ["left", "right", *(f"piece{j}" for j in range(n_pieces))]
     sizes = [arrays[n][0].size for n in names3]
@@ -376,12 +455,11 @@ def load_templates(
     packed.setflags(write=False)
     line = np.ascontiguousarray(arrays["line"], dtype=np.float32)
     line.setflags(write=False)
-
-    _MEMO[memo_key] = TemplateSet(
-        key=key,
-        V=float(V),
-        T=float(T),
-        u_max=float(u_max),
+    return TemplateSet(
+        key=spec.key,
+        V=float(spec.V),
+        T=float(spec.T),
+        u_max=float(spec.u_max),
         reach=reach,
         grid=grid,
         line=line,
@@ -392,4 +470,3 @@ def load_templates(
         packed=packed,
         packed_meta=meta,
     )
-    return _MEMO[memo_key]
