@@ -11,9 +11,9 @@ Layout of the arrays (built by :class:`cuf_gym.lcu.field.LCUField`):
   rows ``offset, nx, x0`` (and unused) per 3-D template: row 0 Left End, row 1 Right End,
   rows 2.. Pieces; all 3-D templates share ``ny, y0 = -R, dy, n_theta``.
 * ``line`` ``(ny_line, n_theta_line)`` float32.
-* ``grid`` float64 ``[y0, dx, dy, n_theta, line_dy, line_n_theta, u_max, conservative,
-  line_y0, reach, lb_step, l_c]``: ``y0`` and ``line_y0`` are the first grid ``y`` of the
-  3-D and Line templates, ``reach`` the distance beyond which a segment cannot matter.
+* ``grid`` float64 ``(GRID_SIZE,)`` built by :func:`grid_vector`, read through the named
+  indices ``G_*`` below: ``y0`` and ``line_y0`` are the first grid ``y`` of the 3-D and
+  Line templates, ``reach`` the distance beyond which a segment cannot matter.
 * ``verts`` ``(M, 2)`` the robot polygon (body frame): a pose that overlaps a segment gets
   exactly 0, as the exact LCU does, instead of an interpolated value.
 * ``lb`` ``(n_bins,)``: a lower bound of every template value at distance ``>= b lb_step``
@@ -30,6 +30,45 @@ from numba import njit
 from ..geometry._kernels import poly_seg_overlap
 
 TWO_PI = 2.0 * math.pi
+
+# Indices of the ``grid`` vector (compile-time constants in the kernels).
+G_Y0 = 0  #: first grid y of the 3-D templates [unit]
+G_DX = 1  #: x spacing of the 3-D templates [unit]
+G_DY = 2  #: y spacing of the 3-D templates [unit]
+G_N_THETA = 3  #: headings per turn of the 3-D templates
+G_LINE_DY = 4  #: y spacing of the Line template [unit]
+G_LINE_N_THETA = 5  #: headings per turn of the Line template
+G_U_MAX = 6  #: cap of the values
+G_CONSERVATIVE = 7  #: > 0: the minimum of the cell's corners instead of interpolation
+G_LINE_Y0 = 8  #: first grid y of the Line template [unit]
+G_REACH = 9  #: distance beyond which a segment cannot matter [unit]
+G_LB_STEP = 10  #: distance bin of the lower bounds [unit]
+G_LC = 11  #: the robot's characteristic length [unit]
+GRID_SIZE = 12
+
+
+def grid_vector(
+    *,
+    y0: float,
+    dx: float,
+    dy: float,
+    n_theta: int,
+    line_dy: float,
+    line_n_theta: int,
+    u_max: float,
+    conservative: bool,
+    line_y0: float,
+    reach: float,
+    lb_step: float,
+    lc: float,
+) -> np.ndarray:
+    """The ``grid`` vector of the kernels, each entry at its ``G_*`` index."""
+    out = np.empty(GRID_SIZE)
+    out[G_Y0], out[G_DX], out[G_DY], out[G_N_THETA] = y0, dx, dy, n_theta
+    out[G_LINE_DY], out[G_LINE_N_THETA], out[G_U_MAX] = line_dy, line_n_theta, u_max
+    out[G_CONSERVATIVE], out[G_LINE_Y0], out[G_REACH] = float(conservative), line_y0, reach
+    out[G_LB_STEP], out[G_LC] = lb_step, lc
+    return out
 
 
 @njit(cache=True, inline="always")
@@ -48,11 +87,11 @@ def _theta_index(th, n):
 @njit(cache=True)
 def _interp_line(line, grid, y, th):
     """Line template at ``(y, th)``: value, d/dy."""
-    dy = grid[4]
-    nt = int(grid[5])
-    u_max = grid[6]
+    dy = grid[G_LINE_DY]
+    nt = int(grid[G_LINE_N_THETA])
+    u_max = grid[G_U_MAX]
     ny = line.shape[0]
-    fy = (y - grid[8]) / dy
+    fy = (y - grid[G_LINE_Y0]) / dy
     if fy < 0.0 or fy > ny - 1:
         return u_max, 0.0
     j0 = min(int(fy), ny - 2)
@@ -60,7 +99,7 @@ def _interp_line(line, grid, y, th):
     i0, i1, wt = _theta_index(th, nt)
     a = line[j0, i0] * (1 - wt) + line[j0, i1] * wt
     b = line[j0 + 1, i0] * (1 - wt) + line[j0 + 1, i1] * wt
-    if grid[7] > 0.0:
+    if grid[G_CONSERVATIVE] > 0.0:
         v = min(min(line[j0, i0], line[j0, i1]), min(line[j0 + 1, i0], line[j0 + 1, i1]))
     else:
         v = a * (1 - wy) + b * wy
@@ -70,15 +109,15 @@ def _interp_line(line, grid, y, th):
 @njit(cache=True)
 def _interp3(tpl3, meta3, t, grid, ny, x, y, th):
     """3-D template ``t`` at ``(x, y, th)`` in its own frame: value, d/dx, d/dy."""
-    dx = grid[1]
-    dy = grid[2]
-    nt = int(grid[3])
-    u_max = grid[6]
+    dx = grid[G_DX]
+    dy = grid[G_DY]
+    nt = int(grid[G_N_THETA])
+    u_max = grid[G_U_MAX]
     off = int(meta3[t, 0])
     nx = int(meta3[t, 1])
     x0 = meta3[t, 2]
     fx = (x - x0) / dx
-    fy = (y - grid[0]) / dy
+    fy = (y - grid[G_Y0]) / dy
     if fx < 0.0 or fx > nx - 1 or fy < 0.0 or fy > ny - 1:
         return u_max, 0.0, 0.0
     i = min(int(fx), nx - 2)
@@ -103,7 +142,7 @@ def _interp3(tpl3, meta3, t, grid, ny, x, y, th):
     a11 = c110 + (c111 - c110) * wt
     ddx = ((a10 - a00) * (1 - wy) + (a11 - a01) * wy) / dx
     ddy = ((a01 - a00) * (1 - wx) + (a11 - a10) * wx) / dy
-    if grid[7] > 0.0:
+    if grid[G_CONSERVATIVE] > 0.0:
         v = min(min(min(c000, c001), min(c010, c011)), min(min(c100, c101), min(c110, c111)))
     else:
         v = (a00 * (1 - wy) + a01 * wy) * (1 - wx) + (a10 * (1 - wy) + a11 * wy) * wx
@@ -115,7 +154,7 @@ def near_segments(seg, grid, x, y, idx, xs, ys, ds):
     """Segments within reach of ``(x, y)``: their indices, the position in each segment's
     frame and the distance to it, sorted by distance (insertion sort: a few tens at most)
     into the scratch arrays; returns their number."""
-    reach = grid[9]
+    reach = grid[G_REACH]
     n = 0
     for k in range(seg.shape[0]):
         ex = x - seg[k, 0]
@@ -155,7 +194,7 @@ def _scratch(seg, verts):
 def _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths):
     """Estimated LCU from segment ``k`` at ``(xs, ys, ths)`` in its frame, and its gradient
     in that frame."""
-    u_max = grid[6]
+    u_max = grid[G_U_MAX]
     half = 0.5 * seg[k, 4]
     kind = int(seg[k, 6])
     if kind < 0:  # long segment: max of the Left and Right End sub-templates (5.1)
@@ -219,12 +258,12 @@ def min_over_near(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, 
     of the minimizing one. Segments are visited by increasing distance and the loop stops
     once the lower bound ``lb`` of the template values at that distance cannot beat the
     best value so far."""
-    best = grid[6]
+    best = grid[G_U_MAX]
     gx = 0.0
     gy = 0.0
-    if _overlaps(seg, verts, grid[11], n, idx, xs, ys, ds, poly, th):
+    if _overlaps(seg, verts, grid[G_LC], n, idx, xs, ys, ds, poly, th):
         return 0.0, 0.0, 0.0
-    step = grid[10]
+    step = grid[G_LB_STEP]
     nb = lb.shape[0]
     for i in range(n):
         b = int(ds[i] / step)

@@ -111,10 +111,11 @@ class LCUField:
         self.u_max = templates.u_max
         g = templates.grid
         ax = axes(g, templates.reach)
-        self._grid = np.array(
-            [ax["y"][0], g.dx, g.dy, g.n_theta, g.line_dy, g.line_n_theta, templates.u_max,
-             float(conservative), ax["line_y"][0], templates.reach, LOWER_BOUND_STEP,
-             robot.characteristic_length]
+        self._grid = fk.grid_vector(
+            y0=ax["y"][0], dx=g.dx, dy=g.dy, n_theta=g.n_theta, line_dy=g.line_dy,
+            line_n_theta=g.line_n_theta, u_max=templates.u_max, conservative=conservative,
+            line_y0=ax["line_y"][0], reach=templates.reach, lb_step=LOWER_BOUND_STEP,
+            lc=robot.characteristic_length,
         )  # fmt: skip
         self._ny = len(ax["y"])
         self._seg, self._starts, self._centres = _segment_table(workspace.segments, templates)
