@@ -115,14 +115,23 @@ def test_reversed_consistency(wavy: ReferencePath) -> None:
     # The reversed path rebuilt from its stored waypoints is the same geometry.
     again = ReferencePath.from_dict(rev.to_dict())
     assert np.allclose(again.point(s), rev.point(s), atol=1e-6)
-    assert rev.reversed() == wavy
+    _assert_same_geometry(rev.reversed(), wavy)
+
+
+def _assert_same_geometry(a: ReferencePath, b: ReferencePath) -> None:
+    """The samples themselves agree (``==`` compares the stored source dicts only)."""
+    assert a.length == pytest.approx(b.length, abs=1e-9)
+    for name in ("s", "x", "y", "kappa"):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9, err_msg=name)
+    np.testing.assert_allclose(wrap_angle(a.theta - b.theta), 0.0, atol=1e-9)
 
 
 def test_dict_round_trip_and_samples(wavy: ReferencePath) -> None:
     back = ReferencePath.from_dict(wavy.to_dict())
-    assert back == wavy and np.array_equal(back.theta, wavy.theta)
+    _assert_same_geometry(back, wavy)
     poly = ReferencePath.from_samples(wavy.point(np.linspace(0, wavy.length, 2000)))
-    assert ReferencePath.from_dict(poly.to_dict()) == poly
+    _assert_same_geometry(ReferencePath.from_dict(poly.to_dict()), poly)
+    assert ReferencePath.from_dict(poly.to_dict()) == poly  # and the stored sources match
     s = np.linspace(1, 39, 20)
     assert np.allclose(poly.curvature(s), wavy.curvature(s), atol=5e-3)
     func = ReferencePath.from_function(lambda t: np.stack([t, 0.01 * t**2], axis=1), 0.0, 20.0)
