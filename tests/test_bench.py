@@ -92,6 +92,9 @@ def test_records_deterministic_and_seed_dependent():
     assert _strip(a) == _strip(b)
     c = run_record(key._replace(seed=1), TINY.env_kwargs)
     assert c["trajectory"] != a["trajectory"]
+    sparse = run_record(key, TINY.env_kwargs, lcu_stride=3)
+    assert sparse["min_exact_lcu"] >= a["min_exact_lcu"]
+    assert _strip({**sparse, "min_exact_lcu": 0}) == _strip({**a, "min_exact_lcu": 0})
     assert json.loads(json.dumps(a)) == a  # flat JSON values
     assert a["steps"] == 20 or a["success"] or a["collision"]  # 10 s limit at T = 0.5 s
 
@@ -106,10 +109,10 @@ def test_pool_records_equal_in_process(fresh_run, tmp_path):
 def test_episode_error_keeps_the_others(tmp_path, monkeypatch):
     real = runner.run_record
 
-    def flaky(key, env_kwargs, cache=None):
+    def flaky(key, *args):
         if key.seed == 1:
             raise RuntimeError("boom")
-        return real(key, env_kwargs, cache)
+        return real(key, *args)
 
     monkeypatch.setattr(runner, "run_record", flaky)
     res = run(TINY, tmp_path, workers=1, progress=False)

@@ -51,6 +51,11 @@ class BenchConfig:
         env/agent seed and the start drawn for it, the same for every agent).
     :param env_kwargs: keyword arguments for every env (JSON values, e.g.
         ``{"time_limit": 20.0}``); an agent's own (a policy's ``obs_mode``) win.
+    :param lcu_stride: the minimum exact LCU of a record is taken over every
+        ``lcu_stride``-th true pose and the last (1: every pose). The exact LCU is about
+        three quarters of an episode's cost (1.4 ms a pose against 0.45 ms for the rest
+        of a step), so 2 nearly halves a run, at the price of missing minima between
+        the sampled poses (0.5 unit apart at full speed and T = 0.5 s).
     """
 
     agents: tuple[str, ...]
@@ -59,6 +64,7 @@ class BenchConfig:
     cu_robots: tuple[float, ...] = (0.1, 0.2, 0.4)
     seeds: int = 2
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    lcu_stride: int = 1
 
     def __post_init__(self) -> None:
         for name in ("agents", "maps", "corridor_seeds", "cu_robots"):
@@ -81,8 +87,10 @@ class BenchConfig:
         if not cus or any(not (c >= 0.0) for c in cus):
             raise ValueError(f"cu_robots must be fractions >= 0, got {self.cu_robots}")
         object.__setattr__(self, "cu_robots", cus)
-        if not (isinstance(self.seeds, int) and self.seeds >= 1):
-            raise ValueError(f"seeds must be an integer >= 1, got {self.seeds!r}")
+        for name in ("seeds", "lcu_stride"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         try:
             json.dumps(self.env_kwargs)
         except TypeError as exc:

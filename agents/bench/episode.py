@@ -12,8 +12,9 @@ holds the outcome and the metrics below, all from the **true** poses (world fram
 - ``min_clearance`` [unit]: smallest :func:`cuf_gym.geometry.clearance` over the poses;
 - ``min_exact_lcu`` [-]: smallest :func:`cuf_gym.lcu.exact_lcu` (``V = +-lcu_V``, the
   env's ``T``) over the poses, in the episode's direction of motion (Navigation: the sign
-  of the command applied from that pose, forward at ``v = 0``); every pose, the start
-  included, no subsampling (about 2 ms a pose on a corridor);
+  of the command applied from that pose, forward at ``v = 0``); over every
+  ``lcu_stride``-th pose from the start and the last pose (``BenchConfig.lcu_stride``,
+  default 1: every pose; about 1.4 ms a pose);
 - ``effort`` [-]: mean over the steps of ``(v / v_max)^2 + (w / w_max)^2`` of the command;
 - ``act_us`` [us]: median agent compute time per step (``Episode.act_seconds``; the
   median, because a process's first episode also pays Numba's one-off kernel loading);
@@ -180,17 +181,19 @@ def _shield_fields(ep: Episode) -> dict[str, Any]:
     }
 
 
-def _trajectory(poses: NDArray[np.float64]) -> list[list[float]]:
-    keep = poses[::TRAJECTORY_STRIDE]
-    if (len(poses) - 1) % TRAJECTORY_STRIDE:
-        keep = np.vstack([keep, poses[-1]])
-    return np.round(keep, 3).tolist()
+def _every(n: int, stride: int) -> NDArray[np.int_]:
+    """Indices ``0, stride, 2 stride, ...`` of ``n`` items, and the last."""
+    idx = np.arange(0, n, stride)
+    return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
 
 
-def run_record(key: EpisodeKey, env_kwargs: Mapping[str, Any], cache: Cache | None = None) -> dict[str, Any]:
+def run_record(
+    key: EpisodeKey, env_kwargs: Mapping[str, Any], cache: Cache | None = None, lcu_stride: int = 1
+) -> dict[str, Any]:
     """Run the episode ``key`` and return its record (see the module docstring).
 
     :param env_kwargs: the config's env keyword arguments (the agent's own override them).
+    :param lcu_stride: exact LCU at every ``lcu_stride``-th pose and the last.
     :param cache: ``(env, agent)`` per agent, scenario, ``cu_robot`` and ``env_kwargs``,
         reused across calls (episodes reset both); ``None`` builds them for this call.
     """
@@ -219,6 +222,7 @@ def run_record(key: EpisodeKey, env_kwargs: Mapping[str, Any], cache: Cache | No
         signs = np.where(np.append(commands[:, 0], commands[-1, 0]) >= 0.0, 1, -1)
     else:
         signs = np.full(len(poses), direction)
+    sampled = _every(len(poses), lcu_stride)
     record: dict[str, Any] = {
         **key._asdict(),
         "group": scenario_group(key.scenario),
@@ -234,7 +238,7 @@ def run_record(key: EpisodeKey, env_kwargs: Mapping[str, Any], cache: Cache | No
         "mean_abs_y_e": float(abs_y_e.mean()),
         "max_abs_y_e": float(abs_y_e.max()),
         "min_clearance": min(clearance(robot, sc.workspace, q) for q in poses),
-        "min_exact_lcu": _min_exact_lcu(env, poses, signs),
+        "min_exact_lcu": _min_exact_lcu(env, poses[sampled], signs[sampled]),
         "effort": float(np.mean((commands[:, 0] / robot.v_max) ** 2 + (commands[:, 1] / robot.w_max) ** 2)),
         "act_us": 1e6 * float(np.median(ep.act_seconds)),
         "shield_us": None,
@@ -242,7 +246,7 @@ def run_record(key: EpisodeKey, env_kwargs: Mapping[str, Any], cache: Cache | No
         "shield_mean_change": None,
         "t_opt_s": t_opt,
         "barn": barn_score(ep.reached, t, t_opt),
-        "trajectory": _trajectory(poses),
+        "trajectory": np.round(poses[_every(len(poses), TRAJECTORY_STRIDE)], 3).tolist(),
     }
     if spec.shield:
         record.update(_shield_fields(ep))

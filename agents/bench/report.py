@@ -61,9 +61,10 @@ def wilson_ci(k: int, n: int) -> tuple[float, float]:
 
 
 def bootstrap_ci(values: Sequence[float]) -> tuple[float, float]:
-    """Percentile-bootstrap 95 % interval of the mean (2000 resamples, a fixed generator so
-    a report is reproducible); the value itself for fewer than 2 values or a constant."""
-    x = np.asarray(values, dtype=np.float64)
+    """Percentile-bootstrap 95 % interval of the mean (2000 resamples, a fixed generator on
+    the sorted values, so the interval does not depend on the order episodes finished in);
+    the value itself for fewer than 2 values or a constant."""
+    x = np.sort(np.asarray(values, dtype=np.float64))
     if len(x) < 2 or np.ptp(x) == 0.0:
         m = float(x.mean()) if len(x) else math.nan
         return m, m

@@ -184,25 +184,25 @@ def _init_worker() -> None:
     torch.set_num_threads(1)
 
 
-def _work(key: EpisodeKey, env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    return run_record(key, env_kwargs, _WORKER_CACHE)
+def _work(key: EpisodeKey, config: BenchConfig) -> dict[str, Any]:
+    return run_record(key, config.env_kwargs, _WORKER_CACHE, config.lcu_stride)
 
 
 def _results(
-    keys: list[EpisodeKey], env_kwargs: dict[str, Any], workers: int
+    keys: list[EpisodeKey], config: BenchConfig, workers: int
 ) -> Iterator[tuple[EpisodeKey, dict[str, Any] | None, str | None]]:
     """``(key, record, None)`` or ``(key, None, error)`` per key, as episodes finish."""
     if workers == 1:
         cache: Cache = {}
         for key in keys:
             try:
-                yield key, run_record(key, env_kwargs, cache), None
+                yield key, run_record(key, config.env_kwargs, cache, config.lcu_stride), None
             except Exception:
                 yield key, None, traceback.format_exc()
         return
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_init_worker)
     try:
-        futures: dict[Future, EpisodeKey] = {pool.submit(_work, key, env_kwargs): key for key in keys}
+        futures: dict[Future, EpisodeKey] = {pool.submit(_work, key, config): key for key in keys}
         for future in as_completed(futures):
             key = futures[future]
             exc = future.exception()
@@ -246,7 +246,7 @@ def run(
         return result
     bar = tqdm(total=len(todo), desc="cuf-gym bench", unit="episode", disable=not progress)
     with bar, path.open("a") as f:
-        for key, record, error in _results(todo, config.env_kwargs, min(workers, len(todo))):
+        for key, record, error in _results(todo, config, min(workers, len(todo))):
             if record is None:
                 result.errors.append(EpisodeError(key, str(error)))
             else:
