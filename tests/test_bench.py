@@ -245,3 +245,16 @@ def test_cli_bad_values_are_one_line_errors(argv, words, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("cuf-gym: error: ") and words in err and err.count("\n") == 1
     assert not (tmp_path / runner.RESULTS_NAME).exists()
+
+
+def test_cli_runs_resumes_and_refuses(tmp_path, capsys):
+    argv = ["bench", "--out", str(tmp_path), "--agents", "ConventionalFollower", "--scenarios", "straight"]
+    assert main([*argv, "--seeds", "1", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "| ConventionalFollower |" in out and "3 episodes run, 0 already" in out
+    assert "summary.md" in out and (tmp_path / "rates_vs_cu.png").is_file()
+    assert main([*argv, "--seeds", "1", "--workers", "1"]) == 0
+    assert "0 episodes run, 3 already" in capsys.readouterr().out
+    assert main([*argv, "--seeds", "2", "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("cuf-gym: error: ") and "--fresh" in err and err.count("\n") == 1
