@@ -5,6 +5,7 @@ from .base import Agent, ClassicalAgent
 from .conventional import ConventionalFollower, ConventionalFollowerParams
 from .planning import CCUFPlanner, LCUFPlanner, Plan
 from .pure_pursuit import RegulatedPurePursuit, RegulatedPurePursuitParams
+from .rl.policies import load_policy
 from .robust_follower import Mode, RobustFollower, RobustFollowerParams
 from .rollout import Episode, run_episode
 from .sb3_policy import SB3Agent
@@ -24,5 +25,6 @@ __all__ = [
     "RobustFollower",
     "RobustFollowerParams",
     "SB3Agent",
+    "load_policy",
     "run_episode",
 ]

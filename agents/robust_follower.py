@@ -158,8 +158,8 @@ class RobustFollower(ClassicalAgent):
         return params
 
     # -- episode state ---------------------------------------------------------------
-    def reset(self, seed: int | None = None) -> None:
-        super().reset(seed)
+    def reset(self, seed: int | None = None, task: Task | None = None) -> None:
+        super().reset(seed, task)
         self.mode = Mode.FOLLOWING
         self.recovery_count = 0
         self.unverified_steps = 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -10,7 +11,52 @@ from numpy.typing import NDArray
 
 from .base import Agent
 
-__all__ = ["SB3Agent"]
+__all__ = ["ObsNormalization", "SB3Agent"]
+
+
+@dataclass(frozen=True)
+class ObsNormalization:
+    """The observation normalization of SB3's ``VecNormalize``: ``clip((obs - mean) /
+    sqrt(var + epsilon), -clip_obs, clip_obs)``; a policy trained behind it needs it at
+    run time.
+
+    :param mean: per-entry mean. :param var: per-entry variance.
+    :param clip_obs: clipping bound. :param epsilon: added to the variance.
+    """
+
+    mean: NDArray[np.float64]
+    var: NDArray[np.float64]
+    clip_obs: float = 10.0
+    epsilon: float = 1e-8
+
+    @classmethod
+    def from_vec_normalize(cls, vec_normalize: Any) -> ObsNormalization:
+        """The statistics of a ``VecNormalize`` (flat observations)."""
+        rms = vec_normalize.obs_rms
+        clip, eps = float(vec_normalize.clip_obs), float(vec_normalize.epsilon)
+        return cls(np.asarray(rms.mean), np.asarray(rms.var), clip, eps)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready (``normalize.json`` of a policy folder)."""
+        mean, var = self.mean.tolist(), self.var.tolist()
+        return {"mean": mean, "var": var, "clip_obs": self.clip_obs, "epsilon": self.epsilon}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ObsNormalization:
+        """The inverse of :meth:`to_dict` (``KeyError`` on a missing entry)."""
+        mean, var = np.asarray(data["mean"], dtype=np.float64), np.asarray(data["var"], dtype=np.float64)
+        if mean.shape != var.shape or mean.ndim != 1:
+            raise ValueError(f"mean and var must be vectors of one length, got {mean.shape} and {var.shape}")
+        return cls(mean, var, float(data["clip_obs"]), float(data["epsilon"]))
+
+    def __call__(self, observation: Any) -> NDArray[np.float32]:
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape != np.shape(self.mean):
+            raise ValueError(
+                f"observation of shape {obs.shape}, the normalization expects {np.shape(self.mean)}"
+            )
+        scaled = (obs - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(scaled, -self.clip_obs, self.clip_obs).astype(np.float32)
 
 
 class SB3Agent(Agent):
@@ -19,13 +65,17 @@ class SB3Agent(Agent):
 
     :param model: any SB3 ``BaseAlgorithm`` (PPO, SAC, ...).
     :param deterministic: act with the policy's mode instead of sampling.
+    :param normalization: the ``VecNormalize`` statistics the model was trained with
+        (:meth:`ObsNormalization.from_vec_normalize`); ``None`` for a model trained on
+        raw observations.
     """
 
     name = "SB3"
 
-    def __init__(self, model: Any, deterministic: bool = True) -> None:
+    def __init__(self, model: Any, deterministic: bool = True, normalization: ObsNormalization | None = None):
         self.model = model
         self.deterministic = deterministic
+        self.normalization = normalization
         self.name = f"SB3-{type(model).__name__}"
 
     @classmethod
@@ -36,8 +86,9 @@ class SB3Agent(Agent):
         algo_cls = getattr(stable_baselines3, algo, None)
         if algo_cls is None:
             raise ValueError(f"unknown stable-baselines3 algorithm {algo!r}")
-        return cls(algo_cls.load(path), **kwargs)
+        return cls(algo_cls.load(path, device="cpu"), **kwargs)
 
     def act(self, observation: Any) -> NDArray[np.float32]:
-        action, _ = self.model.predict(observation, deterministic=self.deterministic)
+        obs = observation if self.normalization is None else self.normalization(observation)
+        action, _ = self.model.predict(obs, deterministic=self.deterministic)
         return np.asarray(action, dtype=np.float32)

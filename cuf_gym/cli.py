@@ -3,6 +3,7 @@
 Usage::
 
     cuf-gym demo [--scenario general] [--out cuf_gym_demo.png]
+    cuf-gym bench [--full] [--out bench_results] [--workers N] [--fresh] [--agents ...]
 
 Each subcommand is one ``_add_<name>(subparsers)`` function that declares its arguments
 and sets ``func`` (called with the parsed namespace, returns the exit status); adding a
@@ -137,8 +138,116 @@ def _run_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------- bench
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="benchmark the agents and policies (episodes, summary.md, plots)",
+        description=(
+            "Run every agent x scenario x cu_robot x seed episode (agents.bench), appending each "
+            "to DIR/results.jsonl as it finishes (an interrupted run resumes), then write "
+            "DIR/summary.md with 95 %% intervals and the plots, and print the headline table. "
+            "Default: shipped maps and 2 held-out corridors, cu_robot 0.1/0.2/0.4, 2 seeds."
+        ),
+    )
+    p.add_argument("--full", action="store_true", help="the whole sweep (10 corridors, 10 seeds)")
+    p.add_argument("--out", type=Path, default=Path("bench_results"), help="output folder (bench_results/)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument("--fresh", action="store_true", help="discard DIR/results.jsonl instead of resuming")
+    p.add_argument("--agents", nargs="+", metavar="NAME", help="only these agents")
+    p.add_argument("--scenarios", nargs="+", metavar="NAME", help="only these (map names, corridor-<seed>)")
+    p.add_argument("--seeds", type=int, default=None, help="episodes per cell")
+    p.set_defaults(func=_run_bench)
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    from agents.bench import config, report, runner
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.seeds is not None and args.seeds < 1:
+        raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
+    t0 = time.perf_counter()
+    try:
+        preset = config.BenchConfig.full() if args.full else config.BenchConfig.default()
+        cfg = preset.select(args.agents, args.scenarios, args.seeds)
+        result = runner.run(cfg, args.out, workers=args.workers, fresh=args.fresh)
+        t_run = time.perf_counter() - t0
+        rep = report.write_report(result.records, args.out, result.header)
+    except (ValueError, OSError) as exc:
+        raise UsageError(str(exc)) from exc
+    print(report.headline_table(result.records))
+    print(
+        f"{result.ran} episodes run, {result.skipped} already in {result.path} "
+        f"({t_run:.0f} s; configuration {cfg.fingerprint()})"
+    )
+    print(f"summary: {rep.summary}; figures: {', '.join(str(f) for f in rep.figures)}")
+    if result.errors:
+        log = args.out / "errors.log"
+        log.write_text("\n".join(f"{e.key}\n{e.error}" for e in result.errors))
+        print(f"{len(result.errors)} episodes raised (not recorded; a rerun tries them again): see {log}")
+        for e in result.errors:
+            print(f"  {tuple(e.key)}: {e.error.strip().splitlines()[-1]}")
+        return 1
+    return 0
+
+
+# ---------------------------------------------------------------------- train
+def _add_train(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "train",
+        help="train a stable-baselines3 policy on random corridors (extra rl)",
+        description=(
+            "Train PPO or SAC on scenario='random' corridors with random starts and cu_robot drawn in "
+            "--cu-range at every reset (the shipped maps and the benchmark's held-out corridors are never "
+            "trained on); write model.zip, normalize.json, meta.json and evaluations.npz into --out. "
+            "Hyper-parameters: agents/rl/config.py."
+        ),
+    )
+    p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
+    p.add_argument("--env", default="PathFollowing-v0", help="PathFollowing-v0 or Navigation-v0")
+    p.add_argument("--steps", type=int, default=500_000, help="environment steps (default: 500000)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--n-envs", type=int, default=8, help="parallel envs (default: 8)")
+    p.add_argument("--obs-mode", default="policy", help="policy (default) or policy_no_lcu")
+    p.add_argument("--shield", action="store_true", help="train through the SafetyShield wrapper")
+    p.add_argument("--cu-range", type=float, nargs=2, default=(0.1, 0.4), metavar=("LO", "HI"))
+    p.add_argument("--eval-every", type=int, default=25_000, help="steps between evaluations")
+    p.add_argument("--tensorboard", type=Path, default=None, help="TensorBoard log folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_train)
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    try:
+        from agents.rl.config import TrainConfig
+        from agents.rl.train import train
+    except ImportError as exc:
+        raise UsageError(f'training needs the rl extra: pip install "cuf_gym[rl]" ({exc})') from exc
+    try:
+        config = TrainConfig(
+            algo=args.algo,
+            env=args.env,
+            steps=args.steps,
+            seed=args.seed,
+            n_envs=args.n_envs,
+            obs_mode=args.obs_mode,
+            shield=args.shield,
+            cu_range=tuple(args.cu_range),
+            eval_every=args.eval_every,
+        )
+        out = train(config, args.out, progress_bar=not args.no_progress, tensorboard=args.tensorboard)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
+    except OSError as exc:
+        raise UsageError(f"cannot write {args.out}: {exc}") from exc
+    print(f"policy written to {out} (load it with agents.load_policy({str(out)!r}))")
+    return 0
+
+
 #: Functions that each add one subcommand (see the module docstring).
-_COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (_add_demo,)
+_COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (_add_demo, _add_bench, _add_train)
 
 
 # ---------------------------------------------------------------------- main

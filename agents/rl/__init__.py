@@ -1,0 +1,8 @@
+"""Reinforcement learning with stable-baselines3 (extra ``rl``): the training
+configuration (:mod:`.config`), training (:mod:`.train`, ``cuf-gym train``) and the
+shipped policies (:mod:`.policies`, :func:`load_policy`)."""
+
+from .config import TrainConfig
+from .policies import PolicyAgent, load_policy, shipped_policy_names
+
+__all__ = ["PolicyAgent", "TrainConfig", "load_policy", "shipped_policy_names"]

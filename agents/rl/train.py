@@ -1,0 +1,178 @@
+"""Training of stable-baselines3 policies on the cuf_gym envs (extra ``rl``).
+
+:func:`train` builds ``n_envs`` training envs in one process (``DummyVecEnv``: the env
+step is cheap beside the networks), each ``gym.make(env_id, scenario="random",
+starts="random", obs_mode=...)`` with ``cu_robot`` drawn at every reset
+(:class:`RandomNoise`), optionally behind the :class:`~cuf_gym.wrappers.SafetyShield`,
+normalizes observations and rewards (``VecNormalize``), evaluates every
+``eval_every`` steps on separately seeded training-range corridors (``EvalCallback``,
+curve in ``evaluations.npz``), checkpoints, shows SB3's progress bar, and writes into
+``out``: ``model.zip``, ``normalize.json`` (the observation statistics the policy needs
+at run time), ``meta.json`` (config, command, steps, seed, wall time, library
+versions, last evaluation) and optionally TensorBoard logs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shlex
+import sys
+import time
+from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import cuf_gym  # noqa: F401  (registers the envs)
+from cuf_gym.wrappers import SafetyShield
+
+from ..sb3_policy import ObsNormalization
+from .config import TrainConfig
+
+__all__ = ["RandomNoise", "SuccessInfo", "library_versions", "make_env", "train"]
+
+
+class RandomNoise(gym.Wrapper):
+    """Draws the env's ``cu_robot`` uniformly in ``cu_range`` before every reset (from a
+    generator seeded by the first seeded reset), so one policy sees every noise level."""
+
+    def __init__(self, env: gym.Env, cu_range: tuple[float, float]) -> None:
+        super().__init__(env)
+        self.cu_range = (float(cu_range[0]), float(cu_range[1]))
+        self._rng = np.random.default_rng(0)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng([seed, 1])
+        self.env.unwrapped.cu_robot = float(self._rng.uniform(*self.cu_range))
+        return self.env.reset(seed=seed, options=options)
+
+
+class SuccessInfo(gym.Wrapper):
+    """Copies ``info["success"]`` to ``info["is_success"]`` at the end of an episode, the
+    key SB3's ``EvalCallback`` reads for its success rate."""
+
+    def step(self, action: Any):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            info["is_success"] = bool(info["success"])
+        return obs, reward, terminated, truncated, info
+
+
+def make_env(config: TrainConfig) -> Callable[[], gym.Env]:
+    """A function that builds one training env of ``config`` (for a vector env)."""
+
+    def build() -> gym.Env:
+        from stable_baselines3.common.monitor import Monitor
+
+        env: gym.Env = RandomNoise(gym.make(config.env_id, **config.env_kwargs), config.cu_range)
+        if config.shield:
+            env = SafetyShield(env, penalty=config.shield_penalty)
+        return Monitor(SuccessInfo(env))
+
+    return build
+
+
+def library_versions() -> dict[str, str | None]:
+    """Versions of the libraries a trained policy depends on."""
+    out: dict[str, str | None] = {"python": sys.version.split()[0]}
+    for pkg in ("cuf_gym", "stable-baselines3", "torch", "gymnasium", "numpy"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def _command_line() -> str:
+    """The running command, as a user would type it (``cuf-gym train ...``)."""
+    return " ".join([Path(sys.argv[0]).name] + [shlex.quote(a) for a in sys.argv[1:]])
+
+
+def train(
+    config: TrainConfig,
+    out: str | Path,
+    *,
+    progress_bar: bool = True,
+    tensorboard: str | Path | None = None,
+    command: str | None = None,
+) -> Path:
+    """Train a policy with ``config`` and save it into the folder ``out`` (created).
+
+    :param progress_bar: SB3's progress bar (needs ``rich``).
+    :param tensorboard: a folder for TensorBoard logs (needs ``tensorboard``).
+    :param command: the command line recorded in ``meta.json`` (default ``sys.argv``).
+    :returns: the folder.
+    """
+    import stable_baselines3 as sb3
+    import torch
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if tensorboard is not None:
+        try:
+            import tensorboard as _  # noqa: F401
+        except ImportError:
+            raise ValueError("--tensorboard needs the tensorboard package: pip install tensorboard") from None
+    torch.set_num_threads(1)
+    kwargs = config.model_kwargs()
+    gamma = float(kwargs.get("gamma", 0.99))
+    venv = DummyVecEnv([make_env(config) for _ in range(config.n_envs)])
+    venv.seed(config.seed)
+    venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma)
+    eval_env = DummyVecEnv([make_env(config)])
+    eval_env.seed(config.seed + 1_000_003)
+    eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0, training=False)
+    algo_cls = getattr(sb3, config.algo.upper())
+    model = algo_cls(
+        "MlpPolicy",
+        venv,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=None if tensorboard is None else str(tensorboard),
+        **kwargs,
+    )
+    every = max(1, config.eval_every // config.n_envs)
+    callbacks = [
+        EvalCallback(
+            eval_env,
+            n_eval_episodes=config.eval_episodes,
+            eval_freq=every,
+            log_path=str(out),
+            best_model_save_path=None,
+            deterministic=True,
+            verbose=0,
+        ),
+        CheckpointCallback(every, str(out / "checkpoints"), name_prefix="model", save_vecnormalize=True),
+    ]
+    t0 = time.perf_counter()
+    model.learn(config.steps, callback=callbacks, progress_bar=progress_bar)
+    wall = time.perf_counter() - t0
+    model.save(out / "model.zip")
+    (out / "normalize.json").write_text(json.dumps(ObsNormalization.from_vec_normalize(venv).to_dict()))
+    evals = np.load(out / "evaluations.npz")
+    meta = {
+        "format": "cuf_gym-policy",
+        "version": 1,
+        "algo": config.algo,
+        "env_id": config.env_id,
+        "env_kwargs": {"obs_mode": config.obs_mode},
+        "config": config.to_dict(),
+        "command": command if command is not None else _command_line(),
+        "steps": int(model.num_timesteps),
+        "seed": config.seed,
+        "wall_time_s": round(wall, 1),
+        "versions": library_versions(),
+        "last_eval_mean_return": float(np.mean(evals["results"][-1])) if len(evals["results"]) else math.nan,
+    }
+    (out / "meta.json").write_text(json.dumps(meta, indent=2))
+    venv.close()
+    eval_env.close()
+    return out
