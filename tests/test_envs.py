@@ -350,3 +350,149 @@ def test_rgb_array_frame() -> None:
     assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
     assert frame.std() > 10  # not blank
     env.close()
+
+
+# ---------------------------------------------------------------- starts, episode end, rewards
+def test_random_starts_vary_are_seeded_and_free() -> None:
+    env = gym.make(PF, scenario="general", starts="random").unwrapped
+    starts, directions = [], []
+    for seed in range(30):
+        _, info = env.reset(seed=seed)
+        starts.append(tuple(info["true_pose"]))
+        directions.append(env.direction)
+        assert env.task.direction == env.direction
+    assert len(set(starts)) >= 25  # named starts may repeat
+    assert -1 in directions and 1 in directions  # backward runs among them
+    again = [tuple(env.reset(seed=seed)[1]["true_pose"]) for seed in range(5)]
+    assert again == starts[:5]
+    x0, y0, x1, y1 = env.scenario.workspace.bounds
+    from cuf_gym.geometry import clearance
+
+    for q in starts:
+        assert x0 <= q[0] <= x1 and y0 <= q[1] <= y1
+        assert clearance(env.robot, env.scenario.workspace, q) > env.margin
+    # an explicit start still wins
+    _, info = env.reset(seed=0, options={"start": "sim1"})
+    np.testing.assert_allclose(info["true_pose"], env.scenario.starts["sim1"], atol=1e-12)
+
+
+def test_step_after_the_end_is_an_error() -> None:
+    env = gym.make(PF, scenario=_box_scenario(), cu_robot=0.0, sensor_noise=0.0)
+    env.reset(seed=0)
+    while not env.step(np.array([1.0, 0.0]))[2]:
+        pass
+    with pytest.raises(RuntimeError, match=r"ended \(collision\).*reset\(\)"):
+        env.step(np.array([1.0, 0.0]))
+    env.reset(seed=0)
+    env.step(np.array([0.0, 0.0]))  # a reset makes it steppable again
+    short = gym.make(PF, time_limit=0.5)
+    short.reset(seed=0)
+    assert short.step(np.zeros(2))[3]
+    with pytest.raises(RuntimeError, match="time limit"):
+        short.step(np.zeros(2))
+
+
+def test_bad_time_limit_and_starts_outside_the_map() -> None:
+    for bad in (0.0, -3.0, math.nan):
+        with pytest.raises(ValueError, match="time_limit"):
+            gym.make(PF, time_limit=bad)
+    env = gym.make(PF)
+    with pytest.raises(ValueError, match="outside the map"):
+        env.reset(seed=0, options={"start": (1e4, 0.0, 0.0)})
+    nav = gym.make(NAV)
+    with pytest.raises(ValueError, match="outside the map"):
+        nav.reset(seed=0, options={"goal": (0.0, -1e3, 0.0)})
+    with pytest.raises(ValueError, match="starts"):
+        gym.make(PF, starts="everywhere")
+
+
+def test_reward_is_the_weighted_sum_of_its_terms_with_their_signs() -> None:
+    weights = cuf_gym.envs.RewardWeights(progress=1.0, time=0.3, lateral=0.2, heading=0.4, effort=0.05)
+    env = gym.make(PF, scenario="general", reward_weights=weights)
+    env.reset(seed=2, options={"start": "sim1"})
+    rng = np.random.default_rng(0)
+    forward = []
+    for k in range(40):
+        action = np.array([1.0, 0.0]) if k < 20 else rng.uniform(-1, 1, 2)
+        _, reward, term, trunc, info = env.step(action)
+        terms = {name: info[f"reward_{name}"] for name in env.unwrapped.REWARD_TERMS}
+        assert reward == pytest.approx(sum(getattr(weights, n) * v for n, v in terms.items()), abs=1e-12)
+        for name in ("time", "lateral", "heading", "effort", "smoothness", "collision"):
+            assert terms[name] <= 0.0, name
+        assert terms["time"] == -1.0 or info["collision"]
+        assert terms["success"] == 0.0 and terms["lateral"] == pytest.approx(-abs(info["y_e"]))
+        forward.append(terms["progress"])
+        if term or trunc:
+            break
+    assert all(p > 0 for p in forward[3:20])  # driving along the path is progress
+
+
+def _straight_return(v: float, seed: int = 0) -> tuple[float, bool]:
+    env = gym.make(PF, scenario="straight", cu_robot=0.0, sensor_noise=0.0)
+    obs, info = env.reset(seed=seed, options={"start": (0.0, 0.0, 0.0)})
+    total, done = 0.0, False
+    while not done:
+        obs, reward, term, trunc, info = env.step(np.array([v, 0.0]))
+        total += reward
+        done = term or trunc
+    return total, bool(info["success"])
+
+
+def test_return_ranks_speed_and_safety() -> None:
+    """Faster to the end earns clearly more; a crash is worse than standing still."""
+    fast, ok_fast = _straight_return(1.0)
+    slow, ok_slow = _straight_return(0.5)
+    still, _ = _straight_return(0.0)
+    assert ok_fast and ok_slow and fast > slow + 0.1 * abs(fast)
+    env = gym.make(PF, scenario=_box_scenario(), cu_robot=0.0, sensor_noise=0.0)
+    env.reset(seed=0)
+    crash, done = 0.0, False
+    while not done:
+        _, reward, term, trunc, info = env.step(np.array([1.0, 0.0]))
+        crash += reward
+        done = term or trunc
+    assert info["collision"]
+    box_still = -env.unwrapped.reward_weights.time * env.unwrapped.task.time_limit / env.unwrapped.T
+    assert crash < box_still < 0.0 and still < slow
+
+
+def test_backward_run_reaches_the_path_start() -> None:
+    env = gym.make(PF, scenario="straight", cu_robot=0.0, sensor_noise=0.0)
+    length = env.unwrapped.scenario.path.length
+    env.reset(seed=0, options={"start": (12.0, 0.0, 0.0), "direction": -1})
+    assert env.unwrapped.task.direction == -1
+    for _ in range(200):
+        _, _, term, trunc, info = env.step(np.array([-1.0, 0.0]))
+        if term or trunc:
+            break
+    assert term and info["success"] and info["s"] <= env.unwrapped.tolerance.distance < length
+
+
+def test_navigation_heading_tolerance_and_goal_option() -> None:
+    env = gym.make(NAV, scenario=_box_scenario(path_end=10.0), cu_robot=0.0, sensor_noise=0.0)
+    gx, gy, gth = env.unwrapped.scenario.goal
+    env.reset(seed=0, options={"start": (gx, gy, gth + 0.5)})  # at the goal, heading off by 0.5 > 0.3
+    _, _, term, _, info = env.step(np.zeros(2))
+    assert not term and not info["success"] and info["goal_heading_error"] == pytest.approx(0.5)
+    goal = (gx - 3.0, gy, gth)
+    env.reset(seed=0, options={"start": (gx - 3.5, gy, gth), "goal": goal})
+    assert env.unwrapped.task.goal == goal
+    _, _, term, _, info = env.step(np.zeros(2))
+    assert term and info["success"]
+
+
+def test_sensor_noise_stays_inside_its_bounds() -> None:
+    bounds = np.array([0.3, 0.1, 0.05])
+    env = gym.make(PF, scenario="general", sensor_noise=tuple(bounds))
+    env.reset(seed=4, options={"start": "sim1"})
+    errors = []
+    for _ in range(150):
+        _, _, term, trunc, info = env.step(np.array([0.5, 0.0]))
+        err = info["observed_pose"] - info["true_pose"]
+        err[2] = wrap_angle(err[2])
+        errors.append(np.abs(err))
+        if term or trunc:
+            break
+    errors = np.array(errors)
+    assert np.all(errors <= bounds + 1e-12)
+    assert np.all(errors.max(axis=0) > 0.8 * bounds)  # and fills them (uniform)

@@ -7,8 +7,10 @@ initialized from the CCUF plan), turns the plan's poses into a reference path (a
 spline through them, extended by ``extension`` units along the goal heading so that the
 follower drives through the goal region instead of stopping short) and from then on acts
 as :class:`~agents.robust_follower.RobustFollower` (Algorithm 6.2) on that path. If
-planning fails, it follows the scenario's own reference path and says so in
-:attr:`~PlanThenFollow.plan` (``success=False``).
+planning fails (or the sensed start is one the planners refuse: in a wall, off the map),
+it follows the scenario's own reference path and says so in :attr:`~PlanThenFollow.plan`
+(``success=False`` and the reason); a start already within the goal tolerance (a plan of
+zero steps) follows the scenario's path too.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from cuf_gym.scenarios import Scenario
 from ..robust_follower import RobustFollower, RobustFollowerParams
 from .ccuf import CCUFParams, CCUFPlanner
 from .lcuf import LCUFParams, LCUFPlanner
-from .plan import Plan
+from .plan import Plan, failed_plan
 
 __all__ = ["PlanThenFollow"]
 
@@ -96,16 +98,19 @@ class PlanThenFollow(RobustFollower):
         goal = np.asarray(self.task.goal, dtype=np.float64)
         robot, ws, field = self.robot, env_scenario.workspace, self.field
         plan: Plan
-        if self.planner == "lcuf":
-            plan = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(
-                start, goal, init=env_scenario.path
-            )
-        else:
-            plan = CCUFPlanner(robot, ws, self.ccuf_params, field=field).plan(start, goal)
-            if self.planner == "ccuf+lcuf" and plan.success:
-                plan = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(start, goal, init=plan)
+        try:
+            if self.planner == "lcuf":
+                plan = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(
+                    start, goal, init=env_scenario.path
+                )
+            else:
+                plan = CCUFPlanner(robot, ws, self.ccuf_params, field=field).plan(start, goal)
+                if self.planner == "ccuf+lcuf" and plan.success:
+                    plan = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(start, goal, init=plan)
+        except ValueError as exc:  # the sensed start is in a wall or off the map
+            plan = failed_plan(self.planner, start, goal, self.T, f"not planned: {exc}", 0.0, {})
         self.plan = plan
-        if plan.success:
+        if plan.success and len(plan.poses) >= 2:
             self.path = self._path_of(plan, goal)
             self._scenario = replace(env_scenario, path=self.path)
         else:
