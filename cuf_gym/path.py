@@ -1,4 +1,4 @@
-"""Smooth planar reference paths and orthogonal projection onto them (SPEC §5).
+"""Smooth planar reference paths and orthogonal projection onto them (docs/following.md §Errors).
 
 A :class:`ReferencePath` is stored as dense samples taken every ``spacing`` units of
 true arc length: ``s`` [unit], world-frame position ``x, y`` [unit], tangent heading
@@ -6,7 +6,7 @@ true arc length: ``s`` [unit], world-frame position ``x, y`` [unit], tangent hea
 positive when the path turns left / counter-clockwise]. Between samples every
 quantity is interpolated linearly in ``s`` (the heading through its unwrapped value).
 
-Path frame (SPEC §5): at the reference point ``R`` (the orthogonal projection of the
+Path frame (docs/following.md §Errors): at the reference point ``R`` (the orthogonal projection of the
 robot position on the path), ``+x`` along the path direction (increasing ``s``) and
 ``+y`` to its left. ``y_e > 0`` means the robot is on the left of the path;
 ``theta_e = theta - theta_R`` wrapped to ``(-pi, pi]``.
@@ -323,7 +323,7 @@ class ReferencePath:
         self, q: ArrayLike, s_hint: float | None = None, window: float | None = None
     ) -> tuple[float, float, float, float]:
         """Path-following errors of pose ``q = (x, y, theta)``: ``(s, y_e, theta_e, kappa_R)``
-        with ``theta_e = theta - theta_R`` wrapped to ``(-pi, pi]`` (SPEC §5, (6.1))."""
+        with ``theta_e = theta - theta_R`` wrapped to ``(-pi, pi]`` (6.1)."""
         p = self.project(q, s_hint, window)  # type: ignore[arg-type]
         theta_e = wrap(float(q[2]) - p.theta_R)  # type: ignore[index]
         return p.s, p.y_e, theta_e, p.kappa_R

@@ -1,4 +1,4 @@
-"""Closed-form differential-drive kinematics vs numerical integration (SPEC §1)."""
+"""Closed-form differential-drive kinematics vs numerical integration (docs/definitions.md §Kinematics)."""
 
 from __future__ import annotations
 

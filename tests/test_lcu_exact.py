@@ -1,4 +1,4 @@
-"""Exact LCU / CCU (SPEC §2): definition, invariances, edge cases, sampling density."""
+"""Exact LCU / CCU (docs/definitions.md): definition, invariances, edge cases, sampling density."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Robot: validation, hull construction, default robot, serialization, footprint (SPEC §1)."""
+"""Robot: validation, hull construction, default robot, serialization, footprint (docs/definitions.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Motion planners with certified control-uncertainty margins (seed chapters 3-5, SPEC §4):
+"""Motion planners with certified control-uncertainty margins (seed chapters 3-5, docs/planners.md):
 :class:`CCUFPlanner` (A* on a lattice of exact-CCU edges) and :class:`LCUFPlanner`
 (control-sequence optimization on the estimated LCU field), both returning a
 :class:`Plan`."""

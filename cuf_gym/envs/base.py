@@ -2,7 +2,7 @@
 ``step``; tasks (:mod:`.path_following`, :mod:`.navigation`) fill small hooks.
 
 One step (control period ``T``): action -> target ``(v, w)`` -> acceleration limits ->
-command ``(v_c, w_c)`` -> wheel speeds times ``(1 + U[-cu_robot, cu_robot])`` (SPEC §5)
+command ``(v_c, w_c)`` -> wheel speeds times ``(1 + U[-cu_robot, cu_robot])`` (docs/following.md)
 -> exact arc in the Pymunk :class:`~.simulation.Simulation` with collision checks at
 every substep -> bounded uniform sensor noise on the pose -> observation, reward terms,
 episode end. All randomness comes from ``self.np_random``, in a fixed order per step

@@ -1,5 +1,5 @@
 """Goal reaching under control and sensing uncertainty (the planning problem of seed
-chapters 3-5, SPEC §4, as a closed-loop task)."""
+chapters 3-5, docs/planners.md, as a closed-loop task)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ class NavigationEnv(RobotEnv):
     dynamics, noise and Pymunk simulation, must reach a goal **pose** of the scenario
     (``general``: ``(26, 4, 0.016)``) without a reference path: the observation gives
     the goal relative to the robot instead of path errors. This is the closed-loop
-    version of the planning problem of the seed (SPEC §4): reach the goal while keeping
+    version of the planning problem of the seed (docs/planners.md): reach the goal while keeping
     the control uncertainty the robot can tolerate (the LCU in the observation) high.
 
     ## Action Space

@@ -1,4 +1,4 @@
-"""Path following under control and sensing uncertainty (seed chapter 6, SPEC §5)."""
+"""Path following under control and sensing uncertainty (seed chapter 6, docs/following.md)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ class PathFollowingEnv(RobotEnv):
     r"""
     ## Description
 
-    A differential-drive robot (a convex polygon, SPEC §1) follows the reference path of
+    A differential-drive robot (a convex polygon, docs/definitions.md §Robot) follows the reference path of
     a scenario (seed chapter 6) to its end, in a workspace of line-segment walls, under
     multiplicative wheel-speed noise and bounded pose-sensing noise. The observation
     carries the path-following errors ``(y_e, theta_e)`` of (6.1) and the estimated

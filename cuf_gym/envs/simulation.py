@@ -6,7 +6,7 @@ radius :data:`DEFAULT_MARGIN` (the *collision margin*). Pymunk is used for colli
 queries and ray casts only: the pose is never integrated from the body's velocity.
 
 Motion over one control period ``T`` follows the **exact arc** of the applied (noisy)
-``(v, w)`` (SPEC §1): each substep pose is set from the closed form of
+``(v, w)`` (docs/definitions.md §Kinematics): each substep pose is set from the closed form of
 :func:`cuf_gym.geometry.kinematics.integrate_arc` (its scalar twin
 :func:`~cuf_gym.geometry.kinematics.arc_pose` gives bit-identical results), the shapes are reindexed
 (``space.reindex_shapes_for_body``) and ``space.shape_query(robot_shape)`` tells

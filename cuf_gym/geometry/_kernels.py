@@ -3,11 +3,11 @@
 Everything here works on plain arrays so that it can be compiled; the typed public API is
 in :mod:`cuf_gym.geometry.collision` and :mod:`cuf_gym.lcu.exact`.
 
-Conventions (SPEC §1-2): ``verts`` ``(M, 2)`` robot polygon, body frame, counter-clockwise;
+Conventions (docs/definitions.md): ``verts`` ``(M, 2)`` robot polygon, body frame, counter-clockwise;
 ``segs`` ``(N, 2, 2)`` workspace segments ``(P, Q)``, world frame; closed sets, so touching
-counts as collision. Continuous collision follows SPEC §2: the first contact of a convex
-polygon moving on an arc with a segment is a robot vertex touching the segment or a
-segment endpoint touching a robot edge; robot vertices move on circles about the
+counts as collision. Continuous collision (docs/definitions.md §Collision): the first
+contact of a convex polygon moving on an arc with a segment is a robot vertex touching
+the segment or a segment endpoint touching a robot edge; robot vertices move on circles about the
 instantaneous centre of rotation (ICR), segment endpoints seen from the robot move on
 circles about it too, so every test is an exact circle-arc (or segment, for straight
 motion) against segment intersection. No time stepping.
@@ -390,7 +390,7 @@ def _ray_first_hit(poly, segs, gaps, x, y, th, vr, vl, p, hi, T, B, tol) -> floa
 
 @njit(cache=True)
 def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, params) -> float:
-    """Exact CCU (SPEC §2) at one configuration.
+    """Exact CCU (docs/definitions.md §LCU and CCU) at one configuration.
 
     1. Bisection on ``u`` over the boxes, testing the sampled boundary ``params``.
     2. The first-collision ``u`` along the box-boundary rays has sharp V-shaped minima in
@@ -466,8 +466,9 @@ def clearance_one(verts, segs, x, y, th) -> float:
 
 
 def arc_delta(theta, v, w, t):
-    """The closed-form arc (SPEC §1): the change ``(dx, dy, dtheta)`` of the pose after
-    ``(v, w)`` [unit/s, rad/s] held for ``t`` [s] from heading ``theta`` [rad], world frame.
+    """The closed-form arc (docs/definitions.md §Kinematics): the change ``(dx, dy,
+    dtheta)`` of the pose after ``(v, w)`` [unit/s, rad/s] held for ``t`` [s] from
+    heading ``theta`` [rad], world frame.
 
     The chord ``v t sinc(w t / 2)`` along ``theta + w t / 2`` (exact for arcs, stable as
     ``w -> 0``; NumPy's normalized ``sinc``). Plain NumPy on floats or broadcasting arrays

@@ -1,4 +1,4 @@
-"""Differential-drive kinematics in closed form (SPEC §1, seed (3.1)-(3.2)).
+"""Differential-drive kinematics in closed form (docs/definitions.md §Kinematics, seed (3.1)-(3.2)).
 
 World frame: ``q = (x, y, theta)`` [unit, unit, rad]. A control ``(v, w)`` [unit/s, rad/s]
 held for ``t`` seconds moves the robot on an exact circular arc (a straight line when

@@ -1,4 +1,4 @@
-"""Convex-polygon differential-drive robot (SPEC §1).
+"""Convex-polygon differential-drive robot (docs/definitions.md §Robot).
 
 Frames: the **body frame** has its origin at the centre of the wheel axle, +x forward,
 +y to the left. All lengths are in workspace units ("unit" in the seed), times in

@@ -1,4 +1,4 @@
-"""Exact linear and circular control uncertainty (SPEC §2).
+"""Exact linear and circular control uncertainty (docs/definitions.md §LCU and CCU).
 
 ``CCU(q; V_r, V_l, T)`` is the largest fraction ``u`` such that no constant wheel-speed
 pair in the box ``[V_r(1-u), V_r(1+u)] x [V_l(1-u), V_l(1+u)]`` makes the robot touch a
@@ -7,9 +7,10 @@ nominal ``V_r = V_l = V`` (``V > 0`` forward, ``V < 0`` backward).
 
 Method: bisection on ``u`` (safe-at-``u`` is monotone because the boxes are nested), each
 step testing ``4 * n_side`` controls on the boundary of the box (the driftless argument of
-SPEC §2 shows the boundary covers the interior) with the exact swept-arc collision of
-:mod:`cuf_gym.geometry.collision`. The result is the largest bisection value known safe:
-a lower bound of the CCU within ``tol`` (for the sampled boundary).
+docs/definitions.md §LCU and CCU shows the boundary covers the interior) with the exact
+swept-arc collision of :mod:`cuf_gym.geometry.collision`. The result is the largest
+bisection value known safe: a lower bound of the CCU within ``tol`` (for the sampled
+boundary).
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ def exact_ccu(
     :param v_r: nominal right-wheel speed [unit/s], scalar or ``(K,)``.
     :param v_l: nominal left-wheel speed [unit/s], scalar or ``(K,)``.
     :param T: control period [s].
-    :param u_max: cap of the result (SPEC §2, default 10).
+    :param u_max: cap of the result (default 10).
     :param tol: bisection tolerance on ``u`` (absolute).
     :param n_side: controls sampled per side of the perturbation box.
     :param parallel: spread a batch over all cores (Numba threads).

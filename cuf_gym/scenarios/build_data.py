@@ -9,7 +9,7 @@ the files are reproducible bit for bit.
 Design (world frame, [unit], [rad]); LCU = exact LCU with ``V = 1, T = 0.5`` (forward;
 backward ``V = -1`` where stated), measured with ``--stats``:
 
-``passage90`` (SPEC §4, the planners' 90-degree passage)
+``passage90`` (docs/planners.md, the planners' 90-degree passage)
     Centre line: straight from (-25, 11) at -45 deg, a circular bend of radius 16 about
     (0, -14 + 16 sqrt 2) replacing the corner (0, -14) of the V, straight at +45 deg to
     (25, 11). The reference path is a spline through that line sampled every 2 units.
@@ -33,14 +33,14 @@ backward ``V = -1`` where stated), measured with ``--stats``:
     aligned with the path tangent; backward LCU 0.12 (recovery triggers).
     Along the path every 0.5 unit: LCU min 0.36, median 1.29, max 1.83; sim1 1.58.
 
-``straight`` (SPEC §5 reported result)
+``straight`` (seed §6.1 reported result, docs/following.md)
     Path along the x axis from (-10, 0) to (90, 0); start (0, 10, pi/2), i.e.
     ``(y_e, theta_e) = (10, pi/2)``; goal (90, 0, 0). Walls: a rectangle
     [-70, 160] x [-60, 60] (60 units from the path; LCU is capped at 10 there). Robot:
     the default one with the §6.1 limits (``a_max`` 0.1 unit/s^2, ``alpha_max`` 10 rad/s^2:
     the seed ramps ``v`` at 0.1 unit/s^2 and states no angular acceleration limit).
 
-``polynomial`` (SPEC §5 reported result)
+``polynomial`` (seed §6.1 reported result, docs/following.md)
     Path y = 6 x (x - 30)(x - 60) / 10392.3 for x in [0, 60] (an S: +6 at x = 12.7,
     -6 at x = 47.3, |curvature| up to 0.067), spline through points every 2 units of x.
     Start (0, -2, 0.6), 2 units to the right of the path start, heading 0.2 below the
@@ -116,7 +116,7 @@ def passage90() -> Scenario:
         start=(-25.0, 11.0, float(_r(-np.pi / 4))),
         goal=(25.0, 11.0, float(_r(np.pi / 4))),
         description=(
-            "SPEC 4 / seed ch. 3 and 5: 90-degree V-shaped passage, width 21, centre-line "
+            "Seed ch. 3 and 5: 90-degree V-shaped passage, width 21, centre-line "
             "bend radius 16 at the V corner (0, -14); start (-25, 11, -pi/4), goal "
             "(25, 11, pi/4); the path is the centre line (a planner's initial guess)."
         ),
@@ -178,7 +178,7 @@ def straight() -> Scenario:
         start=(0.0, 10.0, float(_r(np.pi / 2))),
         goal=(90.0, 0.0, 0.0),
         description=(
-            "SPEC 5: straight path along the x axis from (-10, 0) to (90, 0); start "
+            "Seed sec. 6.1: straight path along the x axis from (-10, 0) to (90, 0); start "
             "(y_e, theta_e) = (10, pi/2); walls 60 units away."
         ),
     )
@@ -200,7 +200,7 @@ def polynomial() -> Scenario:
         start=(0.0, -2.0, start_heading),
         goal=goal,  # type: ignore[arg-type]
         description=(
-            "SPEC 5: cubic path y = 6 x (x - 30)(x - 60) / 10392.3, x in [0, 60]; start 2 "
+            "Seed sec. 6.1: cubic path y = 6 x (x - 30)(x - 60) / 10392.3, x in [0, 60]; start 2 "
             "units right of the path start, heading 0.2 rad below it; walls far away."
         ),
     )
