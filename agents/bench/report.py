@@ -194,9 +194,10 @@ def _rates_figure(records: list[Record], path: Path) -> Path:
 
 def _trajectory_figure(records: list[Record], scenario: str, path: Path) -> Path:
     sc = load_scenario(scenario)
-    fig, ax = plotting.new_figure(figsize=(10.0, 6.0))
+    x0, y0, x1, y1 = sc.workspace.bounds
+    fig, ax = plotting.new_figure(figsize=(9.0, min(max(7.0 * (y1 - y0) / (x1 - x0), 3.5), 10.0) + 1.0))
     plotting.draw_workspace(ax, sc.workspace)
-    plotting.draw_path(ax, sc.path)
+    plotting.draw_path(ax, sc.path, color="0.55")
     colors = {a: f"C{i % 10}" for i, a in enumerate(_agents(records))}
     for agent, color in colors.items():
         for i, r in enumerate(r for r in records if r["agent"] == agent):
@@ -207,7 +208,7 @@ def _trajectory_figure(records: list[Record], scenario: str, path: Path) -> Path
     ax.set_xlabel("x [unit]")
     ax.set_ylabel("y [unit]")
     ax.set_title(f"{scenario}: true trajectories (end: o reached, x collision, square timeout)")
-    ax.legend(fontsize="small", loc="best")
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return plotting.save_figure(fig, path)
 
 
