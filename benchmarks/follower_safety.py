@@ -58,7 +58,7 @@ def run_block(job: tuple[str, float, str, list[int]]) -> list[dict]:
     name, cu, agent_name, seeds = job
     env = gym.make("cuf_gym/PathFollowing-v0", scenario=name, cu_robot=cu)
     agent_cls = getattr(agents, agent_name)
-    agent = agent_cls(env, cu_robot=cu) if agent_name == "RobustFollower" else agent_cls(env)
+    agent = agent_cls(env)  # RobustFollower takes the env's cu_robot
     out = []
     for seed in seeds:
         start = draw_start(env.unwrapped.scenario, np.random.default_rng(seed), near_wall=seed % 2 == 1)

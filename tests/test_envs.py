@@ -496,3 +496,17 @@ def test_sensor_noise_stays_inside_its_bounds() -> None:
     errors = np.array(errors)
     assert np.all(errors <= bounds + 1e-12)
     assert np.all(errors.max(axis=0) > 0.8 * bounds)  # and fills them (uniform)
+
+
+def test_wheel_noise_stays_inside_its_bounds() -> None:
+    """A straight command: each wheel speed is off by at most cu_robot, so the heading
+    changes by at most 2 cu_robot v T / B in a period; the draws fill that range."""
+    cu = 0.3
+    env = gym.make(PF, scenario="straight", cu_robot=cu, sensor_noise=0.0).unwrapped
+    turns = []
+    for seed in range(40):
+        env.reset(seed=seed, options={"start": (0.0, 0.0, 0.0), "command": (1.0, 0.0)})
+        _, _, _, _, info = env.step(np.array([1.0, 0.0]))
+        turns.append(abs(info["true_pose"][2]))
+    bound = 2 * cu * 1.0 * env.T / env.robot.wheelbase
+    assert max(turns) <= bound + 1e-12 and max(turns) > 0.8 * bound

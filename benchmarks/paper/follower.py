@@ -80,6 +80,7 @@ import numpy as np
 
 import cuf_gym  # noqa: F401  (registers the environments)
 from agents import ConventionalFollower, Episode, Mode, RobustFollower, run_episode
+from agents.control_law import reference_curvature
 from benchmarks._common import environment, save_results
 from cuf_gym import plotting, scenarios
 
@@ -333,8 +334,7 @@ def figure(case: Case, ep: Episode, robust: RobustFollower, summary: dict[str, A
     cmd = np.array([info["command"] for info in ep.infos]).reshape(-1, 2)
     v, w = cmd[:, 0], cmd[:, 1]
     _, ye_c, te_c, ka_c = err[:-1].T
-    denom = 1.0 - ka_c * ye_c
-    w_r = np.where(denom > 1e-6, ka_c * v * np.cos(te_c) / np.where(denom > 1e-6, denom, 1.0), 0.0)
+    w_r = v * np.array([reference_curvature(*e) for e in zip(ka_c, ye_c, te_c, strict=True)])
     rec = recovering(ep)
     spans = intervals(rec, T)
     seed = case.seed_result

@@ -26,11 +26,12 @@ speed ``|w| B / 2`` the same way.
 
 ``info`` gains ``shield_intervened`` (the action was changed), ``shield_change`` (the
 Euclidean norm of the action change), ``shield_unverified`` (not even braking verified:
-the start or the noise left the model), ``shield_interventions`` (count in the episode)
-and ``shield_seconds`` (the shield's compute time this step). The wrapper works during
-training (``make_vec_env(..., wrapper_class=SafetyShield)``) as at evaluation; with
-``penalty > 0`` the reward is lowered by ``penalty * shield_change``, which teaches a
-policy not to lean on the shield.
+the robot is already closer to a wall than the sensing margin, or the noise left the
+model; the braking action is sent), ``shield_interventions`` and
+``shield_unverified_steps`` (counts in the episode) and ``shield_seconds`` (the shield's
+compute time this step). The wrapper works during training (``make_vec_env(...,
+wrapper_class=SafetyShield)``) as at evaluation; with ``penalty > 0`` the reward is
+lowered by ``penalty * shield_change``, which teaches a policy not to lean on the shield.
 """
 
 from __future__ import annotations
@@ -51,6 +52,9 @@ __all__ = ["SafetyShield"]
 
 #: Fractions of the target ``(v, w)`` tried after the action itself, fastest first.
 DEFAULT_SPEEDS = (0.75, 0.5, 0.25, 0.1)
+#: Largest action change [action units] that counts as none (float32 round-off of a
+#: replacement that asks for the same command).
+_SAME = 1e-6
 
 
 class SafetyShield(gym.ActionWrapper):
@@ -120,6 +124,7 @@ class SafetyShield(gym.ActionWrapper):
             shield_change=0.0,
             shield_unverified=False,
             shield_interventions=0,
+            shield_unverified_steps=0,
             shield_seconds=0.0,
         )
         return obs, info
@@ -129,7 +134,12 @@ class SafetyShield(gym.ActionWrapper):
         safe = self.action(action)
         seconds = time.perf_counter() - t0
         obs, reward, terminated, truncated, info = self.env.step(safe)
-        info.update(self._last, shield_interventions=self.interventions, shield_seconds=seconds)
+        info.update(
+            self._last,
+            shield_interventions=self.interventions,
+            shield_unverified_steps=self.unverified,
+            shield_seconds=seconds,
+        )
         if self.penalty > 0.0:
             reward = float(reward) - self.penalty * self._last["shield_change"]
         return obs, reward, terminated, truncated, info
@@ -144,22 +154,18 @@ class SafetyShield(gym.ActionWrapper):
             chosen, unverified = self._verified(target)
         else:
             chosen, unverified = self._safe_speed(target), False
-        if chosen is None:
-            self._record(0.0, unverified)
-            return action
-        safe = self._task.actions.from_vw(*chosen)
-        self._record(float(np.linalg.norm(np.asarray(action, dtype=np.float64) - safe)), unverified)
-        return safe
-
-    def _record(self, change: float, unverified: bool) -> None:
-        intervened = change > 0.0 or unverified
-        self.interventions += intervened
+        safe = action if chosen is None else self._task.actions.from_vw(*chosen)
+        change = float(np.linalg.norm(np.asarray(action, dtype=np.float64) - safe))
+        if change <= _SAME:  # e.g. braking asked for braking: the action stands as given
+            safe, change = action, 0.0
+        self.interventions += change > 0.0
         self.unverified += unverified
         self._last = {
-            "shield_intervened": intervened,
+            "shield_intervened": change > 0.0,
             "shield_change": change,
             "shield_unverified": unverified,
         }
+        return safe
 
     def _command(self, v: float, w: float) -> tuple[float, float]:
         """The command the env applies for the target ``(v, w)``: the acceleration limits
