@@ -97,3 +97,16 @@ def test_shipped_policies_load_and_act(name: str) -> None:
     env = gym.make(agent.env_id, scenario="general", **agent.env_kwargs)
     ep = run_episode(env, agent, seed=0, options={"start": "sim1"}, max_steps=5)
     assert ep.steps == 5 and np.all(np.abs(ep.actions) <= 1.0)
+
+
+def test_train_command_runs_sac_on_navigation_and_rejects_bad_values(tmp_path: Path, capsys) -> None:
+    from cuf_gym.cli import main
+
+    out = tmp_path / "sac_nav"
+    args = ["train", "--algo", "sac", "--env", "Navigation-v0", "--steps", "64", "--n-envs", "1"]
+    assert main([*args, "--eval-every", "64", "--seed", "2", "--out", str(out), "--no-progress"]) == 0
+    assert json.loads((out / "meta.json").read_text())["env_id"] == "cuf_gym/Navigation-v0"
+    assert load_policy(out).env_id == "cuf_gym/Navigation-v0"
+    assert main(["train", "--env", "Nowhere-v0", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown env 'Nowhere-v0'" in capsys.readouterr().err
+    assert main(["train", "--obs-mode", "everything", "--steps", "8", "--out", str(tmp_path / "y")]) == 2

@@ -40,8 +40,11 @@ class PlanThenFollow(RobustFollower):
 
     :param env: a ``cuf_gym`` environment with a goal (``Navigation-v0``).
     :param params: :class:`RobustFollowerParams` of the follower.
-    :param planner: ``"lcuf"`` (initialized from the scenario's path), ``"ccuf"``, or
-        ``"ccuf+lcuf"`` (LCUF initialized from the CCUF plan).
+    :param planner: ``"ccuf"`` (default: it finds a path from the start and goal alone,
+        in about 2 s on ``general``), ``"lcuf"`` (initialized from the scenario's path;
+        on ``general`` that guess crosses walls from most starts and the plan fails), or
+        ``"ccuf+lcuf"`` (LCUF initialized from the CCUF plan, keeping the CCUF plan when
+        LCUF fails).
     :param ccuf: :class:`CCUFParams` of the CCUF planner.
     :param lcuf: :class:`LCUFParams` of the LCUF planner.
     :param extension: length of the straight extension past the plan's end [unit].
@@ -57,7 +60,7 @@ class PlanThenFollow(RobustFollower):
         env: gym.Env | None = None,
         params: RobustFollowerParams | None = None,
         *,
-        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "lcuf",
+        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "ccuf",
         ccuf: CCUFParams | None = None,
         lcuf: LCUFParams | None = None,
         extension: float = 3.0,
@@ -106,7 +109,10 @@ class PlanThenFollow(RobustFollower):
             else:
                 plan = CCUFPlanner(robot, ws, self.ccuf_params, field=field).plan(start, goal)
                 if self.planner == "ccuf+lcuf" and plan.success:
-                    plan = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(start, goal, init=plan)
+                    refined = LCUFPlanner(robot, ws, self.lcuf_params, field=field).plan(
+                        start, goal, init=plan
+                    )
+                    plan = refined if refined.success else plan
         except ValueError as exc:  # the sensed start is in a wall or off the map
             plan = failed_plan(self.planner, start, goal, self.T, f"not planned: {exc}", 0.0, {})
         self.plan = plan

@@ -13,6 +13,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
+from cuf_gym.envs.observation import PRESETS
+
 __all__ = ["ALGOS", "ENV_IDS", "TrainConfig", "default_hyperparameters"]
 
 #: Algorithms ``cuf-gym train`` knows (stable-baselines3 class names, lower case).
@@ -87,6 +89,8 @@ class TrainConfig:
             raise ValueError(f"unknown env {self.env!r}; known: {sorted(ENV_IDS)}")
         if self.steps <= 0 or self.n_envs <= 0 or self.eval_every <= 0 or self.eval_episodes <= 0:
             raise ValueError("steps, n_envs, eval_every and eval_episodes must be positive")
+        if self.obs_mode not in PRESETS:
+            raise ValueError(f"unknown obs_mode {self.obs_mode!r}: use one of {sorted(PRESETS)}")
         lo, hi = self.cu_range
         if not 0.0 <= lo <= hi:
             raise ValueError(f"cu_range must be (lo, hi) with 0 <= lo <= hi, got {self.cu_range}")
