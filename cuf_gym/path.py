@@ -26,7 +26,7 @@ Construction:
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -126,7 +126,7 @@ def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no co
 def _finite_difference_heading_curvature(
     s: NDArray[np.float64], xy: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    order = 2 if len(s) >= 3 else 1  # second order at the ends too
+    order: Literal[1, 2] = 2 if len(s) >= 3 else 1  # second order at the ends too
     dx = np.gradient(xy[:, 0], s, edge_order=order)
     dy = np.gradient(xy[:, 1], s, edge_order=order)
     theta = np.unwrap(np.arctan2(dy, dx))
@@ -305,7 +305,7 @@ class ReferencePath:
         ``s`` as the hint when following the path. Past the path ends the reference
         point is the end point and ``|y_e|`` is the distance to it.
         """
-        px, py = float(xy[0]), float(xy[1])  # type: ignore[index]
+        px, py = float(xy[0]), float(xy[1])  # type: ignore[index, arg-type]
         if s_hint is None:
             lo, hi = -1.0, self.s[-1] + 1.0
         else:
@@ -325,7 +325,7 @@ class ReferencePath:
         """Path-following errors of pose ``q = (x, y, theta)``: ``(s, y_e, theta_e, kappa_R)``
         with ``theta_e = theta - theta_R`` wrapped to ``(-pi, pi]`` (6.1)."""
         p = self.project(q, s_hint, window)  # type: ignore[arg-type]
-        theta_e = wrap(float(q[2]) - p.theta_R)  # type: ignore[index]
+        theta_e = wrap(float(q[2]) - p.theta_R)  # type: ignore[index, arg-type]
         return p.s, p.y_e, theta_e, p.kappa_R
 
     # ------------------------------------------------------------------ transforms, io

@@ -399,7 +399,7 @@ def ccu_one(verts, segs, x, y, th, vr, vl, T, B, u_max, tol, params) -> float:
        resolves the minimum 64 times finer than the samples at a fraction of the cost.
 
     Returns a value known safe on the sampled boundary, within ``tol`` of the bound."""
-    poly, gaps = _prepare(verts, segs, x, y, th, *_box_speeds(vr, vl, u_max, B), T)
+    poly, gaps = _prepare(verts, segs, x, y, th, *_box_speeds(vr, vl, u_max, B), T)  # type: ignore[call-arg]  # Numba dispatcher: mypy miscounts *args
     if _static_hit(gaps):
         return 0.0
     if _sweep_hit(poly, segs, gaps, x, y, th, 0.5 * (vr + vl), (vr - vl) / B, T):

@@ -41,6 +41,7 @@ def _segment_table(segments: NDArray[np.float64], templates: TemplateSet):
     """Per-segment rows for the kernel (see :mod:`cuf_gym.lcu._field_kernels`)."""
     lengths = np.asarray(templates.grid.piece_lengths)
     long_min = 2.0 * templates.reach
+    centres: list[float]
     rows, starts, centres = [], [], []
     for (px, py), (qx, qy) in segments:
         length = math.hypot(qx - px, qy - py)
@@ -48,7 +49,7 @@ def _segment_table(segments: NDArray[np.float64], templates: TemplateSet):
         if length >= long_min:
             kind, cs = -1, []
         else:
-            kind = int(max(np.searchsorted(lengths, length, side="right") - 1, 0))
+            kind = int(max(np.searchsorted(lengths, length, side="right") - 1, 0))  # type: ignore[call-overload]
             piece = lengths[kind]
             n = max(1, math.ceil(length / piece - 1e-9))
             cs = [0.0] if n == 1 else list(np.linspace(-(length - piece) / 2, (length - piece) / 2, n))
@@ -135,7 +136,7 @@ class LCUField:
         qs, _ = as_configs(q)
         out = np.empty(len(qs))
         grad = np.empty((len(qs), 2))
-        fk.field_batch(*self._args(direction), qs, out, grad)
+        fk.field_batch(*self._args(direction), qs, out, grad)  # type: ignore[call-arg]  # Numba dispatcher
         return out, grad
 
     def __call__(self, q: ArrayLike, direction: int = 1) -> float | NDArray[np.float64]:
@@ -166,7 +167,7 @@ class LCUField:
         n = int(n_scan or 2 * self.templates.grid.n_theta)
         out = np.empty(len(pts))
         theta_m = np.empty(len(pts))
-        fk.max_theta_batch(*self._args(direction), pts, n, int(n_refine), out, theta_m)
+        fk.max_theta_batch(*self._args(direction), pts, n, int(n_refine), out, theta_m)  # type: ignore[call-arg]
         if single:
             return float(out[0]), float(theta_m[0])
         return out, theta_m
@@ -182,7 +183,7 @@ class LCUField:
     def pair(self, x: float, y: float, theta: float) -> tuple[float, float]:
         """Forward and backward estimated LCU at one pose, as floats, in one compiled call."""
         check_pose(x, y, theta)
-        return fk.pair_point(*self._both(), float(x), float(y), float(theta))
+        return fk.pair_point(*self._both(), float(x), float(y), float(theta))  # type: ignore[call-arg]
 
     def features(self, q: ArrayLike, n_scan: int = 16, n_refine: int = 8) -> NDArray[np.float64]:
         """All field features at one pose ``q`` ``(3,)`` in one compiled call (for
@@ -190,7 +191,7 @@ class LCUField:
         forward maximum over heading, its heading theta_m [rad]]``. The maximum uses a
         coarser search (``n_scan`` headings, ``n_refine`` golden-section steps) than
         :meth:`max_over_theta`. Returns a new array."""
-        x, y, th = (float(v) for v in q)
+        x, y, th = (float(v) for v in q)  # type: ignore[union-attr, arg-type]
         check_pose(x, y, th)
-        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), self._features_out)
+        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), self._features_out)  # type: ignore[call-arg]
         return self._features_out.copy()

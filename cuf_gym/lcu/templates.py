@@ -190,7 +190,7 @@ def _axis(half: float, step: float) -> NDArray[np.float64]:
     """Grid ``step * (-n..n)`` with ``n = ceil(half / step)``: covers ``[-half, half]`` and
     puts nodes on multiples of ``step`` from the template origin."""
     n = int(math.ceil(half / step - 1e-9))
-    return step * np.arange(-n, n + 1)
+    return step * np.arange(-n, n + 1)  # type: ignore[return-value]  # float64; the stubs say floating[Any]
 
 
 def template_key(spec: TemplateSpec) -> str:
@@ -230,7 +230,7 @@ def axes(grid: TemplateGrid, reach: float) -> dict[str, NDArray[np.float64]]:
     }
     for j, length in enumerate(grid.piece_lengths):
         out[f"piece{j}_x"] = _axis(length / 2 + reach, grid.dx)
-    return out
+    return out  # type: ignore[return-value]  # float64; the stubs say floating[Any]
 
 
 def _shapes(grid: TemplateGrid, reach: float) -> dict[str, tuple[int, ...]]:
@@ -247,20 +247,22 @@ def _jobs(grid: TemplateGrid, reach: float) -> Iterator[tuple[str, Workspace, ND
     """(name, workspace in the segment frame, grid configurations) for each template."""
     ax = axes(grid, reach)
     th_line, th, ys_line, ys, xs_end = (ax[k] for k in ("line_theta", "theta", "line_y", "y", "end_x"))
+    y: NDArray[np.float64]  # 2-D here, 3-D below
+    t: NDArray[np.float64]
     y, t = np.meshgrid(ys_line, th_line, indexing="ij")
     yield (
         "line",
-        Workspace([[[-_HALF_LINE, 0.0], [_HALF_LINE, 0.0]]]),
+        Workspace([[[-_HALF_LINE, 0.0], [_HALF_LINE, 0.0]]]),  # type: ignore[arg-type]
         np.stack([np.zeros(y.size), y.ravel(), t.ravel()], 1),
     )
     ends = {"left": [[0.0, 0.0], [_HALF_LINE, 0.0]], "right": [[-_HALF_LINE, 0.0], [0.0, 0.0]]}
     for name, seg in ends.items():
         x, y, t = np.meshgrid(xs_end, ys, th, indexing="ij")
-        yield name, Workspace([seg]), np.stack([x.ravel(), y.ravel(), t.ravel()], 1)
+        yield name, Workspace([seg]), np.stack([x.ravel(), y.ravel(), t.ravel()], 1)  # type: ignore[arg-type]
     for j, length in enumerate(grid.piece_lengths):
         x, y, t = np.meshgrid(ax[f"piece{j}_x"], ys, th, indexing="ij")
         seg = [[-length / 2, 0.0], [length / 2, 0.0]]
-        yield f"piece{j}", Workspace([seg]), np.stack([x.ravel(), y.ravel(), t.ravel()], 1)
+        yield f"piece{j}", Workspace([seg]), np.stack([x.ravel(), y.ravel(), t.ravel()], 1)  # type: ignore[arg-type]
 
 
 def build_templates(
