@@ -41,8 +41,8 @@ class ActionMap:
         :raises ValueError: ``action`` not of shape ``(2,)`` or not finite.
         """
         try:
-            a0, a1 = action  # type: ignore[misc]
-            a0, a1 = float(a0), float(a1)
+            a0, a1 = action  # type: ignore[misc, str-unpack]
+            a0, a1 = float(a0), float(a1)  # type: ignore[arg-type]
         except (TypeError, ValueError):
             raise ValueError(f"action must have shape (2,), got {np.shape(action)}") from None
         if not (math.isfinite(a0) and math.isfinite(a1)):

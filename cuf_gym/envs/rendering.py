@@ -10,10 +10,13 @@ workspace on a coarse grid and cached. Matplotlib is imported inside the functio
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from matplotlib.figure import Figure
 
 __all__ = ["Renderer", "lcu_heat_map"]
 
@@ -51,7 +54,7 @@ class Renderer:
     def __init__(self, human: bool = False, size: tuple[int, int] = (480, 480)) -> None:
         self.human = human
         self.size = size
-        self._fig = None
+        self._fig: Figure | None = None
         self._scenario_id: int | None = None
 
     def _build(self, env: Any) -> None:
@@ -98,7 +101,7 @@ class Renderer:
         d = segs[:, 1] - segs[:, 0]
         normal = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.hypot(d[:, 0], d[:, 1])[:, None]
         ticks = np.stack([mid, mid + 0.8 * normal], axis=1)
-        ax.add_collection(LineCollection(ticks, colors="0.5", linewidths=1.0))
+        ax.add_collection(LineCollection(ticks, colors="0.5", linewidths=1.0))  # type: ignore[arg-type]
         if env.TASK_PART == "path":
             ax.plot(sc.path.x, sc.path.y, "--", color="tab:blue", lw=1.0)
             goal = sc.path.end
@@ -130,9 +133,10 @@ class Renderer:
             f"{env.scenario.name}  t = {state['t']:5.1f} s  v = {v:+.2f}  w = {w:+.2f}  "
             f"LCU fwd/bwd = {f:.2f}/{b:.2f}"
         )
+        assert self._fig is not None  # built above
         canvas = self._fig.canvas
         canvas.draw()
-        frame = np.asarray(canvas.buffer_rgba())[..., :3].copy()
+        frame = np.asarray(canvas.buffer_rgba())[..., :3].copy()  # type: ignore[attr-defined]  # Agg-based
         if self.human:
             import matplotlib.pyplot as plt
 

@@ -87,7 +87,7 @@ class Simulation:
         self.body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         self.shape = pymunk.Poly(self.body, [tuple(p) for p in self.robot.vertices.tolist()], radius=0.0)
         self.shape.filter = _ROBOT_FILTER
-        self.space = None
+        self.space: pymunk.Space | None = None
         self.new_space()
 
     def new_space(self) -> None:
@@ -115,11 +115,13 @@ class Simulation:
         body = self.body
         body.position = (x, y)
         body.angle = theta
+        assert self.space is not None
         self.space.reindex_shapes_for_body(body)
         self.pose = (x, y, theta)
 
     def in_collision(self) -> bool:
         """Whether the robot at its current pose touches a wall capsule."""
+        assert self.space is not None
         return bool(self.space.shape_query(self.shape))
 
     def advance(self, v: float, w: float, T: float) -> tuple[float, float, float, bool, int]:
@@ -132,6 +134,7 @@ class Simulation:
         x0, y0, th0 = self.pose
         n = n_substeps(abs(v), abs(w), self.l_c, T, self.margin)
         body, space, shape = self.body, self.space, self.shape
+        assert space is not None
         reindex, query = space.reindex_shapes_for_body, space.shape_query
         for k in range(1, n + 1):
             t = T if k == n else T * k / n
@@ -156,6 +159,7 @@ class Simulation:
         n = len(controls)
         dt = T / n
         body, space, shape = self.body, self.space, self.shape
+        assert space is not None
         for k, (v, w) in enumerate(controls, start=1):
             x, y, th = arc_pose(x, y, th, v, w, dt)
             body.position = (x, y)
@@ -173,6 +177,7 @@ class Simulation:
         about ``margin`` shorter than the distance to the wall's centre line), capped at
         ``max_range``. The robot's own shape is excluded."""
         x, y, th = self.pose
+        assert self.space is not None
         query = self.space.segment_query_first
         out = []
         step = 2.0 * math.pi / n_rays
