@@ -24,6 +24,7 @@ from .geometry.workspace import Workspace
 from .path import ReferencePath
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    from matplotlib.artist import Artist
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
@@ -87,14 +88,14 @@ def draw_workspace(
     from matplotlib.collections import LineCollection
 
     style = {"linewidths": 2.0, "colors": color, "zorder": 5, "capstyle": "round", **style}
-    walls = LineCollection(workspace.segments, **style)
+    walls = LineCollection(workspace.segments, **style)  # type: ignore[arg-type]  # stubs: no arrays
     ax.add_collection(walls)
     if free_side and len(workspace):
         p, q = workspace.segments[:, 0], workspace.segments[:, 1]
         mid, d = (p + q) / 2, q - p
         normal = np.stack([-d[:, 1], d[:, 0]], 1) / np.hypot(d[:, 0], d[:, 1])[:, None]
         ticks = np.stack([mid, mid + 0.8 * normal], 1)
-        ax.add_collection(LineCollection(ticks, colors=color, linewidths=1.0, zorder=5))
+        ax.add_collection(LineCollection(ticks, colors=color, linewidths=1.0, zorder=5))  # type: ignore[arg-type]
     ax.set_aspect("equal")
     ax.autoscale_view()
     return walls
@@ -115,7 +116,7 @@ def draw_robot(
     qs = np.asarray(q, dtype=np.float64).reshape(-1, 3)
     color = style.pop("color", ROBOT_COLOR)
     style = {"edgecolors": color, "facecolors": "none", "linewidths": 1.2, "zorder": 6, **style}
-    polys = PolyCollection(robot.footprint(qs), label=label, **style)
+    polys = PolyCollection(robot.footprint(qs), label=label, **style)  # type: ignore[arg-type]
     ax.add_collection(polys)
     ax.plot(qs[:, 0], qs[:, 1], ".", color=color, ms=4, zorder=7)
     if heading:
@@ -192,7 +193,7 @@ def draw_field_map(
     """
     xs, ys, vals = np.asarray(xs), np.asarray(ys), np.ma.masked_invalid(np.asarray(values, dtype=float))
     cs = ax.contourf(xs, ys, vals, levels=levels, cmap=cmap, zorder=1, **contour_kw)
-    artists = [cs]
+    artists: list[Artist] = [cs]
     if blocked is not None and np.any(blocked):
         from matplotlib.colors import ListedColormap
 

@@ -119,6 +119,7 @@ class Scenario:
         poses = {"start": self.start, "goal": self.goal}
         poses.update({f"starts[{k!r}]": v for k, v in self.starts.items()})
         hits = collides(self.robot, self.workspace, np.array(list(poses.values())))
+        assert isinstance(hits, np.ndarray)  # (K, 3) poses: one result per pose
         bad = [name for name, hit in zip(poses, hits, strict=True) if hit]
         if bad:
             raise ValueError(

@@ -54,7 +54,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
@@ -64,7 +64,7 @@ from . import DATA_DIR, Scenario, save
 _ROUND = 6
 
 
-def _r(a: NDArray) -> NDArray:
+def _r(a: ArrayLike) -> NDArray:
     return np.round(np.asarray(a, dtype=np.float64), _ROUND) + 0.0  # no negative zeros
 
 
@@ -216,6 +216,7 @@ def stats(scenario: Scenario) -> dict[str, float]:
 
     ds = 1.0 if scenario.name == "passage90" else 0.5
     lcu = exact_lcu(scenario.robot, scenario.workspace, scenario.path.sample_every(ds))
+    assert isinstance(lcu, np.ndarray)  # (K, 3) poses: one value per pose
     out = {"min": float(lcu.min()), "median": float(np.median(lcu)), "max": float(lcu.max())}
     for name, pose in scenario.starts.items():
         V = float(scenario.direction(name))
