@@ -64,7 +64,7 @@ class RobotEnv(gym.Env):
     :meth:`_is_success`, :meth:`_episode_progress`, :meth:`_task_info`.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
     TASK_PART: ClassVar[str] = ""
     TASK_OPTIONS: ClassVar[frozenset[str]] = frozenset()
     #: Names of the reward terms (weights in :class:`RewardWeights`, values in ``info``).
@@ -259,7 +259,7 @@ class RobotEnv(gym.Env):
         self._n_sub = 0
         self._ended = None
         self._trail = [self._q[:2]]
-        self._s = None
+        self._s: float | None = None
         self._update_true_path()
         self._task_reset(options)
         self._task = self._make_task()

@@ -121,9 +121,9 @@ class NavigationEnv(RobotEnv):
             )
         self._goal = (float(g[0]), float(g[1]), float(g[2]))
         self._diagonal = max(math.hypot(x1 - x0, y1 - y0), 1.0)
-        self._d = None
+        self._d: float | None = None
         self._task_true()
-        self._d_start = self._d
+        self._d_start: float | None = self._d
 
     def _task_true(self) -> None:
         x, y, th = self._q
@@ -141,15 +141,18 @@ class NavigationEnv(RobotEnv):
         return (d, math.atan2(gy - yo, gx - xo) - tho, tho - gth)
 
     def _episode_progress(self) -> float:
+        assert self._d_start is not None  # set at reset
         return self._d_start / (self.robot.v_max * self.T)
 
     def _is_success(self) -> bool:
+        assert self._d is not None  # set at reset
         return self._d <= self.tolerance.distance and abs(self._he) <= self.tolerance.heading
 
     def _lcu_direction(self) -> int:
         return 1 if self._v_cmd >= 0.0 else -1
 
     def _reward_terms(self, collided: bool, success: bool) -> dict[str, float]:
+        assert self._d is not None  # set at reset
         terms = {
             "progress": (self._d_prev - self._d) / (self.robot.v_max * self.T),
             "lateral": -self._d / self._diagonal,

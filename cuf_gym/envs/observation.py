@@ -144,7 +144,7 @@ class ObservationLayout:
         self.dict_obs = bool(dict_obs)
         self.entries: dict[str, tuple[str, ...]] = {}
         self.slices: dict[str, slice] = {}
-        boxes: dict[str, spaces.Box] = {}
+        boxes: dict[str, spaces.Space] = {}
         lows: list[float] = []
         highs: list[float] = []
         for name in parts:

@@ -171,6 +171,7 @@ class PathFollowingEnv(RobotEnv):
 
     def _is_success(self) -> bool:
         tol = self.tolerance.distance
+        assert self._s is not None  # set at reset
         if self._direction > 0:
             return self._s >= self.scenario.path.length - tol
         return self._s <= tol
@@ -179,6 +180,7 @@ class PathFollowingEnv(RobotEnv):
         return self.scenario.path.length / (self.robot.v_max * self.T)
 
     def _reward_terms(self, collided: bool, success: bool) -> dict[str, float]:
+        assert self._s is not None  # set at reset
         terms = {
             "progress": self._direction * (self._s - self._s_prev) / (self.robot.v_max * self.T),
             "lateral": -abs(self._y_e),
