@@ -106,7 +106,7 @@ class CommandCheck:
     def is_safe(self, pose: ArrayLike, v: float, w: float, margin: float | None = None) -> bool:
         """``(v, w)`` then the hardest braking to a stop are safe from the sensed ``pose``;
         ``margin`` overrides the first period's growth of the robot [unit]."""
-        x, y, th = (float(c) for c in pose)
+        x, y, th = (float(c) for c in pose)  # type: ignore[union-attr, arg-type]
         if margin is None:
             margin = self.first_margin((x, y, th))
         return bool(

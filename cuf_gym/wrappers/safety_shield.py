@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, SupportsFloat, cast
 
 import gymnasium as gym
 import numpy as np
@@ -47,6 +47,9 @@ from ..command_check import CommandCheck
 from ..envs.task import Task
 from ..geometry.kinematics import limit_command
 from ..safe_speed import required_lcu, safe_speed
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from ..envs.base import RobotEnv
 
 __all__ = ["SafetyShield"]
 
@@ -112,7 +115,7 @@ class SafetyShield(gym.ActionWrapper):
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
-        self._task = self.env.unwrapped.task
+        self._task = cast("RobotEnv", self.env.unwrapped).task
         self._check = (
             None
             if self.mode == "safe_speed"
@@ -129,7 +132,7 @@ class SafetyShield(gym.ActionWrapper):
         )
         return obs, info
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         t0 = time.perf_counter()
         safe = self.action(action)
         seconds = time.perf_counter() - t0
@@ -170,7 +173,7 @@ class SafetyShield(gym.ActionWrapper):
     def _command(self, v: float, w: float) -> tuple[float, float]:
         """The command the env applies for the target ``(v, w)``: the acceleration limits
         from the last command."""
-        base = self.env.unwrapped
+        base = cast("RobotEnv", self.env.unwrapped)
         task = self._task
         assert task is not None
         v_prev, w_prev = base.command
@@ -182,7 +185,7 @@ class SafetyShield(gym.ActionWrapper):
         braking does not verify)."""
         check = self._check
         assert check is not None
-        q = self.env.unwrapped.sensed_pose
+        q = cast("RobotEnv", self.env.unwrapped).sensed_pose
         margin = check.first_margin(q)
         if check.is_safe(q, *self._command(*target), margin):
             return None, False
@@ -198,11 +201,12 @@ class SafetyShield(gym.ActionWrapper):
         assert task is not None
         v, w = target
         robot, cu = task.robot, task.cu_robot if self.cu_robot is None else self.cu_robot
-        q = self.env.unwrapped.sensed_pose
+        q = cast("RobotEnv", self.env.unwrapped).sensed_pose
         moving = abs(v) > 1e-9
         if not moving and abs(w) < 1e-9:
             return None
         lcu = task.field(q, direction=1 if v >= 0.0 else -1)
+        assert isinstance(lcu, float)  # one pose
         kappa = w / v if moving else math.inf
         allowed = safe_speed(lcu, required_lcu(kappa, robot.wheelbase, cu), self.V, self.safety_factor)
         speed = abs(v) if moving else 0.5 * robot.wheelbase * abs(w)
