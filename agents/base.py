@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import replace
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import gymnasium as gym
 import numpy as np
@@ -33,6 +33,9 @@ from numpy.typing import NDArray
 from cuf_gym.envs.task import Task
 from cuf_gym.lcu.field import LCUField
 from cuf_gym.scenarios import Scenario
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from cuf_gym.envs.base import RobotEnv
 
 __all__ = ["Agent", "ClassicalAgent"]
 
@@ -71,7 +74,7 @@ class ClassicalAgent(Agent):
     Params: ClassVar[type]
 
     def __init__(self, env: gym.Env | None = None, params: Any = None, **overrides: Any) -> None:
-        self._env = None
+        self._env: RobotEnv | None = None
         if env is not None:
             base = env.unwrapped
             if not isinstance(getattr(type(base), "task", None), property):
@@ -79,7 +82,7 @@ class ClassicalAgent(Agent):
                     f"{type(base).__name__} is not a cuf_gym environment (no task); pass a cuf_gym env "
                     "or None and give the task to reset()"
                 )
-            self._env = base
+            self._env = cast("RobotEnv", base)  # checked above: it has a task
         self.given_params = replace(params or self.Params(), **overrides)
         self.params = self.given_params
         self._task: Task | None = None

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from enum import Enum
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -154,6 +154,7 @@ class RobustFollower(ClassicalAgent):
     def _prepare(self, params: RobustFollowerParams, task: Task) -> RobustFollowerParams:
         params = fill_from_task(params, task)
         if params.sensing is not None:
+            assert params.l_c is not None  # filled from the task
             params = replace(params, k2=k2_from_sensing(params.k1, params.l_c, *params.sensing))
         return params
 
@@ -180,7 +181,7 @@ class RobustFollower(ClassicalAgent):
         q = self.sensed_pose(observation)
         s, y_e, theta_e, kappa_r = self.scenario.path.errors(q, self._s_hint)
         self._s_hint = s
-        self.lcu = self.field(q, direction=self.direction)
+        self.lcu = cast(float, self.field(q, direction=self.direction))  # one pose: a float
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
             if self.mode is Mode.FOLLOWING:
@@ -201,7 +202,7 @@ class RobustFollower(ClassicalAgent):
     def _speed(self, q: NDArray[np.float64], kappa: float, sign: int) -> float:
         """Signed safe speed (6.24) for curvature ``kappa`` moving in direction ``sign``."""
         p = self.params
-        lcu = self.lcu if sign == self.direction else self.field(q, direction=sign)
+        lcu = self.lcu if sign == self.direction else cast(float, self.field(q, direction=sign))
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
         return sign * safe_speed(lcu, lcu_req, p.V, p.safety_factor)
 
@@ -250,6 +251,7 @@ class RobustFollower(ClassicalAgent):
         """``theta_m``: the heading of maximum estimated LCU at the current position, among
         headings within ``pi/2`` of the path tangent (the seed searches all headings; the
         window keeps recovery from turning a long robot around)."""
+        assert self._s_hint is not None  # set by act()
         theta_r = float(self.scenario.path.heading(self._s_hint))
         headings = theta_r + np.linspace(-0.5 * np.pi, 0.5 * np.pi, 65)
         poses = np.column_stack([np.full(65, q[0]), np.full(65, q[1]), headings])
@@ -258,6 +260,7 @@ class RobustFollower(ClassicalAgent):
     def _temporary_target(self, q: NDArray[np.float64], y_e: float) -> NDArray[np.float64]:
         """``R_temp`` by the gradient (6.25) or geometrically (6.26)."""
         p = self.params
+        assert self._s_hint is not None  # set by act()
         theta_r = float(self.scenario.path.heading(self._s_hint))
         y_hat = np.array([-math.sin(theta_r), math.cos(theta_r)])
         g = self.field.gradient(q, direction=self.direction)
@@ -286,6 +289,7 @@ class RobustFollower(ClassicalAgent):
             self._legs += 1
             self._periods = self._moving = 0
         c, s = math.cos(self._theta_m), math.sin(self._theta_m)
+        assert self.target is not None  # set by _turn() before stabilizing
         y_l = -(q[0] - self.target[0]) * s + (q[1] - self.target[1]) * c
         th_l = wrap(q[2] - self._theta_m)
         kappa = commanded_curvature(y_l, th_l, 0.0, sign, p.k1_recov, p.k2_recov, p.l_c)

@@ -63,6 +63,7 @@ def run_episode(
     obs, info = env.reset(seed=seed, options=options)
     agent.reset(seed=seed)
     poses = [np.asarray(info["true_pose"], dtype=np.float64)]
+    actions: list[NDArray[np.float32]]
     actions, rewards, infos, act_s, states = [], [], [], [], []
     terminated = truncated = False
     while not (terminated or truncated) and (max_steps is None or len(actions) < max_steps):

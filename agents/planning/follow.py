@@ -76,7 +76,7 @@ class PlanThenFollow(RobustFollower):
         self.extension = float(extension)
         self.plan: Plan | None = None
         self.path: ReferencePath | None = None
-        self._scenario = None
+        self._scenario: Scenario | None = None
         super().__init__(env, params, **overrides)
 
     def reset(self, seed: int | None = None, task: Task | None = None) -> None:

@@ -362,8 +362,8 @@ def evaluate_controls(
     lcu_est = np.asarray(field(poses)) if field is not None else np.full(len(poses), np.nan)
     plan = Plan(
         planner=planner,
-        start=start,
-        goal=goal,
+        start=start,  # type: ignore[arg-type]  # __post_init__ converts it
+        goal=goal,  # type: ignore[arg-type]
         T=T,
         poses=poses,
         controls=u,
@@ -506,8 +506,8 @@ def failed_plan(
     """A plan with no steps that says why none was found (its margins are 0)."""
     return Plan(
         planner=planner,
-        start=start,
-        goal=goal,
+        start=start,  # type: ignore[arg-type]  # __post_init__ converts it
+        goal=goal,  # type: ignore[arg-type]
         T=T,
         poses=np.asarray(start, dtype=np.float64).reshape(1, 3),
         controls=np.zeros((0, 2)),

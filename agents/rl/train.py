@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -32,6 +32,11 @@ from cuf_gym.wrappers import SafetyShield
 
 from ..sb3_policy import ObsNormalization
 from .config import TrainConfig
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from cuf_gym.envs.base import RobotEnv
 
 __all__ = ["RandomNoise", "SuccessInfo", "library_versions", "make_env", "train"]
 
@@ -48,7 +53,7 @@ class RandomNoise(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         if seed is not None:
             self._rng = np.random.default_rng([seed, 1])
-        self.env.unwrapped.cu_robot = float(self._rng.uniform(*self.cu_range))
+        cast("RobotEnv", self.env.unwrapped).cu_robot = float(self._rng.uniform(*self.cu_range))
         return self.env.reset(seed=seed, options=options)
 
 
@@ -123,10 +128,10 @@ def train(
     torch.set_num_threads(1)
     kwargs = config.model_kwargs()
     gamma = float(kwargs.get("gamma", 0.99))
-    venv = DummyVecEnv([make_env(config) for _ in range(config.n_envs)])
+    venv: VecEnv = DummyVecEnv([make_env(config) for _ in range(config.n_envs)])
     venv.seed(config.seed)
     venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma)
-    eval_env = DummyVecEnv([make_env(config)])
+    eval_env: VecEnv = DummyVecEnv([make_env(config)])
     eval_env.seed(config.seed + 1_000_003)
     eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0, training=False)
     algo_cls = getattr(sb3, config.algo.upper())
