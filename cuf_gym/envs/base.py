@@ -417,13 +417,16 @@ class RobotEnv(gym.Env):
         self._q_obs = (xo, yo, tho)
         field = self.field
         quantities: dict[str, Sequence[float]] = {}
-        f_obs = field.features(self._q_obs) if "lcu" in self.obs_parts else None
-        if f_obs is not None:
-            quantities["lcu"] = (f_obs[0], f_obs[1], f_obs[2], f_obs[3], f_obs[4], wrap(f_obs[5] - tho))
-        if f_obs is not None and (xo, yo, tho) == self._q:
-            self._lcu_true = (f_obs[0], f_obs[1])
-        else:  # forward and backward LCU at the true pose, without the costly max over heading
+        if "lcu" not in self.obs_parts:  # forward and backward LCU at the true pose only
             self._lcu_true = field.pair(*self._q)
+        else:
+            if (xo, yo, tho) == self._q:
+                f_obs = field.features(self._q_obs).tolist()
+                self._lcu_true = (f_obs[0], f_obs[1])
+            else:  # features at the sensed pose and the pair at the true one, in one call
+                f_obs = field._observation(self._q_obs, self._q)
+                self._lcu_true = (f_obs[6], f_obs[7])
+            quantities["lcu"] = (f_obs[0], f_obs[1], f_obs[2], f_obs[3], f_obs[4], wrap(f_obs[5] - tho))
         for part in self.obs_parts:
             if part == "pose":
                 quantities["pose"] = self._q_obs

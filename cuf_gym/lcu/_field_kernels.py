@@ -281,6 +281,152 @@ def min_over_near(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, 
 
 
 @njit(cache=True)
+def _bounding_circle(verts):
+    """Centre (body frame) and radius of a circle that holds the robot polygon, 1e-3 unit
+    wider: the centre of its bounding box and the farthest vertex from it."""
+    cx = 0.5 * (verts[:, 0].max() + verts[:, 0].min())
+    cy = 0.5 * (verts[:, 1].max() + verts[:, 1].min())
+    r = 0.0
+    for j in range(verts.shape[0]):
+        r = max(r, math.hypot(verts[j, 0] - cx, verts[j, 1] - cy))
+    return cx, cy, r + 1e-3
+
+
+@njit(cache=True)
+def _overlaps_circle(seg, verts, lc, n, idx, xs, ys, ds, poly, th, ox, oy, r):
+    """:func:`_overlaps` (the same answer): a segment farther than ``r`` from the world
+    centre ``(ox, oy)`` of the robot's bounding circle (:func:`_bounding_circle`, 1e-3 unit
+    wider, far more than round-off) cannot overlap, and skips the exact test."""
+    m = verts.shape[0]
+    for i in range(n):
+        if ds[i] > lc:
+            break
+        k = idx[i]
+        ex = ox - seg[k, 0]
+        ey = oy - seg[k, 1]
+        a = abs(ex * seg[k, 2] + ey * seg[k, 3]) - 0.5 * seg[k, 4]
+        b = -ex * seg[k, 3] + ey * seg[k, 2]
+        if (abs(b) if a <= 0.0 else math.sqrt(a * a + b * b)) > r:
+            continue
+        c = math.cos(th - seg[k, 5])
+        s = math.sin(th - seg[k, 5])
+        for j in range(m):
+            poly[j, 0] = xs[i] + c * verts[j, 0] - s * verts[j, 1]
+            poly[j, 1] = ys[i] + s * verts[j, 0] + c * verts[j, 1]
+        half = 0.5 * seg[k, 4]
+        if poly_seg_overlap(poly, -half, 0.0, half, 0.0):
+            return True
+    return False
+
+
+@njit(cache=True)
+def _segment_value_or_cut(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths, cut):
+    """:func:`_segment_value`'s value (no gradient), or, for a short segment, the first
+    piece value ``<= cut`` (then the segment's value is ``<= cut`` too)."""
+    if seg[k, 6] < 0:
+        v, _, _ = _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths)
+        return v
+    best = grid[G_U_MAX]
+    kind = int(seg[k, 6])
+    s0 = starts[k]
+    for p in range(int(seg[k, 7])):
+        v, _, _ = _interp3(tpl3, meta3, 2 + kind, grid, ny, xs - centres[s0 + p], ys, ths)
+        if v < best:
+            best = v
+            if best <= cut:
+                return best
+    return best
+
+
+@njit(cache=True)
+def _min_or_cut(
+    seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, th, cut,
+    x, y, circle,
+):  # fmt: skip
+    """:func:`min_over_near`'s value at heading ``th`` (no gradient), or, as soon as the
+    running minimum is ``<= cut``, that running minimum (then the value is ``<= cut`` too):
+    a maximum over heading only needs to know that a heading does not beat ``cut``. The
+    same operations in the same order as :func:`min_over_near`, so an uncut value is
+    bit-identical to it; the overlap test (value 0) comes after the segments, with the
+    robot's :func:`_bounding_circle` ``circle`` at position ``(x, y)``."""
+    best = grid[G_U_MAX]
+    if best <= cut:
+        return best
+    step = grid[G_LB_STEP]
+    nb = lb.shape[0]
+    for i in range(n):
+        b = int(ds[i] / step)
+        if lb[b if b < nb else nb - 1] >= best:
+            break
+        k = idx[i]
+        v = _segment_value_or_cut(
+            seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs[i], ys[i], th - seg[k, 5], cut
+        )
+        if v < best:
+            best = v
+            if best <= cut:
+                return best
+    c = math.cos(th)
+    s = math.sin(th)
+    ox = x + c * circle[0] - s * circle[1]
+    oy = y + s * circle[0] + c * circle[1]
+    if _overlaps_circle(seg, verts, grid[G_LC], n, idx, xs, ys, ds, poly, th, ox, oy, circle[2]):
+        return 0.0
+    return best
+
+
+@njit(cache=True)
+def _max_theta_cut(
+    seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, n_scan, n_refine,
+    x, y,
+):  # fmt: skip
+    """:func:`_max_theta` at position ``(x, y)`` with the same result, bit for bit, at a
+    fraction of the cost: a scanned heading is evaluated only until it cannot beat the best
+    so far, and of each golden-section pair the second only until it cannot beat the first
+    (the branch taken and every value compared or returned are those of
+    :func:`_max_theta`)."""
+    circle = _bounding_circle(verts)
+    step = TWO_PI / n_scan
+    invphi = (math.sqrt(5.0) - 1.0) / 2.0
+    best = -1.0
+    best_t = 0.0
+    for s in range(n_scan):
+        t = -math.pi + s * step
+        v = _min_or_cut(
+            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, t, best,
+            x, y, circle,
+        )  # fmt: skip
+        if v > best:
+            best = v
+            best_t = t
+    a = best_t - step
+    b = best_t + step
+    for _ in range(n_refine):
+        c = b - invphi * (b - a)
+        d = a + invphi * (b - a)
+        vc = _min_or_cut(
+            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, c,
+            -math.inf, x, y, circle,
+        )  # fmt: skip
+        # cut at vc: a cut vd is <= vc, so vc >= vd holds as it would for the exact vd
+        vd = _min_or_cut(
+            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, d, vc,
+            x, y, circle,
+        )  # fmt: skip
+        if vc >= vd:
+            b = d
+            if vc > best:
+                best = vc
+                best_t = c
+        else:
+            a = c
+            if vd > best:
+                best = vd
+                best_t = d
+    return best, math.atan2(math.sin(best_t), math.cos(best_t))
+
+
+@njit(cache=True)
 def field_batch(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, qs, out, grad):
     """Estimated LCU and its world-frame gradient ``(d/dx, d/dy)`` at every row of ``qs``."""
     idx, xs, ys, ds, poly = _scratch(seg, verts)
@@ -398,26 +544,10 @@ def features_point(
     out[1], _, _ = min_over_near(
         seg, starts, centres, verts, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, poly, th
     )
-    out[4], out[5] = _max_theta(
-        seg,
-        starts,
-        centres,
-        verts,
-        tpl_f,
-        meta_f,
-        line[0],
-        grid,
-        ny,
-        lb_f,
-        n,
-        idx,
-        xs,
-        ys,
-        ds,
-        poly,
-        n_scan,
-        n_refine,
-    )
+    out[4], out[5] = _max_theta_cut(
+        seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, n_scan,
+        n_refine, x, y,
+    )  # fmt: skip
 
 
 @njit(cache=True)
@@ -434,3 +564,20 @@ def pair_point(
         seg, starts, centres, verts, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, poly, th
     )
     return f, b
+
+
+@njit(cache=True)
+def observe_point(
+    seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b,
+    x, y, th, xt, yt, tht, n_scan, n_refine, out,
+):  # fmt: skip
+    """What an env step needs in one call, into ``out`` ``(8,)``: :func:`features_point` at
+    the sensed pose ``(x, y, th)`` (``out[:6]``), then :func:`pair_point` at the true pose
+    ``(xt, yt, tht)`` (``out[6:]``), with the same values."""
+    features_point(
+        seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b,
+        x, y, th, n_scan, n_refine, out,
+    )  # fmt: skip
+    out[6], out[7] = pair_point(
+        seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, xt, yt, tht
+    )

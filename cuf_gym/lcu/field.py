@@ -122,6 +122,7 @@ class LCUField:
         self._seg, self._starts, self._centres = _segment_table(workspace.segments, templates)
         self._verts = np.ascontiguousarray(robot.vertices)
         self._features_out = np.empty(6)
+        self._observe_out = np.empty(8)
 
     def _args(self, direction: int):
         if direction not in (1, -1):
@@ -195,3 +196,17 @@ class LCUField:
         check_pose(x, y, th)
         fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), self._features_out)  # type: ignore[call-arg]
         return self._features_out.copy()
+
+    def _observation(
+        self, sensed: tuple[float, float, float], true: tuple[float, float, float]
+    ) -> list[float]:
+        """For environments: :meth:`features` at the ``sensed`` pose (defaults
+        ``n_scan``/``n_refine``) followed by :meth:`pair` at the ``true`` pose, the same
+        values as a list of 8 floats, from one compiled call."""
+        x, y, th = sensed
+        xt, yt, tht = true
+        check_pose(x, y, th)
+        check_pose(xt, yt, tht)
+        out = self._observe_out
+        fk.observe_point(*self._both(), x, y, th, xt, yt, tht, 16, 8, out)  # type: ignore[call-arg]
+        return out.tolist()

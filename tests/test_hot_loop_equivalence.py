@@ -1,0 +1,40 @@
+"""The fast paths of the env step and of the follower compute what the plain ones do, bit
+for bit (issue 16), on many more inputs than the recorded trajectories of
+``test_replay.py``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cuf_gym import scenarios
+from cuf_gym.lcu.field import LCUField
+
+
+def _poses(sc: scenarios.Scenario, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Poses along the path with lateral offsets up to 8 unit (near and in the walls) and
+    any heading, plus uniform ones over the bounds."""
+    path = sc.path
+    s = rng.uniform(0.0, path.length, n)
+    x, y, th = path.pose(s).T
+    off = rng.uniform(-8.0, 8.0, n)
+    near = np.column_stack([x - off * np.sin(th), y + off * np.cos(th), rng.uniform(-np.pi, np.pi, n)])
+    x0, y0, x1, y1 = sc.workspace.bounds
+    box = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), rng.uniform(-4.0, 4.0, n)])
+    return np.concatenate([near, box])
+
+
+@pytest.mark.parametrize("name", ["general", "passage90", "random-7", "random-8"])
+def test_features_equal_the_plain_kernels(name: str) -> None:
+    """``LCUField.features`` (one compiled call, the maximum over heading with cuts) equals
+    ``evaluate`` forward and backward and ``max_over_theta(n_scan=16, n_refine=8)``."""
+    sc = scenarios.random_corridor(int(name[7:])) if name.startswith("random") else scenarios.load(name)
+    field = LCUField(sc.robot, sc.workspace)
+    qs = _poses(sc, np.random.default_rng(len(name)), 1500)
+    fwd, grad = field.evaluate(qs, 1)
+    bwd, _ = field.evaluate(qs, -1)
+    m, theta_m = field.max_over_theta(qs[:, :2], n_scan=16, n_refine=8)
+    want = np.column_stack([fwd, bwd, grad, m, theta_m])
+    got = np.array([field.features(q) for q in qs])
+    assert np.array_equal(got, want)
+    assert np.mean(fwd == 0.0) > 0.05 and np.mean(m > 1.0) > 0.2  # near walls and in the open
