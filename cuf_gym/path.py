@@ -123,6 +123,15 @@ def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no co
     return s_r, y_e, th, ka, xr, yr
 
 
+@njit(cache=True)
+def _project_two_kernel(s, x, y, theta, kappa, pa, lo_a, hi_a, pb, lo_b, hi_b):  # pragma: no cover - numba
+    """:func:`_project_kernel` of two positions ``pa``, ``pb`` (2-tuples) in one call."""
+    return (
+        _project_kernel(s, x, y, theta, kappa, pa[0], pa[1], lo_a, hi_a),
+        _project_kernel(s, x, y, theta, kappa, pb[0], pb[1], lo_b, hi_b),
+    )
+
+
 def _finite_difference_heading_curvature(
     s: NDArray[np.float64], xy: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -318,6 +327,26 @@ class ReferencePath:
             self.s, self.x, self.y, self.theta, self.kappa, px, py, lo, hi
         )
         return Projection(float(s_r), float(y_e), wrap(th), float(ka), np.array([xr, yr]))
+
+    def _window(self, s_hint: float | None) -> tuple[float, float]:
+        """The arc-length window of :meth:`project` with the default ``window``."""
+        if s_hint is None:
+            return -1.0, self.s[-1] + 1.0
+        h = min(max(float(s_hint), 0.0), float(self.s[-1]))
+        return h - DEFAULT_WINDOW, h + DEFAULT_WINDOW
+
+    def _project_two(
+        self, xy_a: tuple[float, float], hint_a: float | None, xy_b: tuple[float, float], hint_b: float | None
+    ) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
+        """``(s, y_e, theta_R, kappa_R)`` of :meth:`project` (default window) for two
+        positions, the same values from one compiled call (for environments)."""
+        lo_a, hi_a = self._window(hint_a)
+        lo_b, hi_b = self._window(hint_b)
+        a, b = _project_two_kernel(
+            self.s, self.x, self.y, self.theta, self.kappa, xy_a, lo_a, hi_a, xy_b, lo_b, hi_b
+        )
+        pa = (float(a[0]), float(a[1]), wrap(a[2]), float(a[3]))
+        return pa, (float(b[0]), float(b[1]), wrap(b[2]), float(b[3]))
 
     def errors(
         self, q: ArrayLike, s_hint: float | None = None, window: float | None = None

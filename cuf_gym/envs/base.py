@@ -352,9 +352,10 @@ class RobotEnv(gym.Env):
         if self.render_mode is not None:
             self._trail.append((x, y))
 
-        self._update_true_path()
+        self._sense()
+        self._update_paths()
         self._task_true()
-        obs = self._observe()
+        obs = self._observe(sense=False)
         success = (not collided) and self._is_success()
         terms = self._reward_terms(collided, success)
         w = self.reward_weights
@@ -403,8 +404,13 @@ class RobotEnv(gym.Env):
         self._s, self._y_e, self._kappa = p.s, p.y_e, p.kappa_R
         self._theta_e = wrap(th - p.theta_R)
 
-    def _observe(self):
-        """Draw the sensor noise, compute the observed quantities and encode them."""
+    def _update_paths(self) -> None:
+        """After a step's :meth:`_sense`: :meth:`_update_true_path` (a task may also
+        project the sensed pose here, in the same call)."""
+        self._update_true_path()
+
+    def _sense(self) -> None:
+        """Draw the sensor noise: the sensed pose of this reset or step."""
         x, y, th = self._q
         dx, dy, dth = self.sensor_noise
         rand = self.np_random.random
@@ -415,6 +421,13 @@ class RobotEnv(gym.Env):
         else:
             xo, yo, tho = x, y, th
         self._q_obs = (xo, yo, tho)
+
+    def _observe(self, sense: bool = True):
+        """Draw the sensor noise (unless ``sense`` is False: :meth:`_sense` was called),
+        compute the observed quantities and encode them."""
+        if sense:
+            self._sense()
+        xo, yo, tho = self._q_obs
         field = self.field
         quantities: dict[str, Sequence[float]] = {}
         if "lcu" not in self.obs_parts:  # forward and backward LCU at the true pose only

@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -220,7 +221,7 @@ class ObservationCodec:
     time_limit: float
     lidar_range: float
 
-    @property
+    @cached_property
     def _scales(self) -> tuple[float, float, float, float]:
         x0, y0, x1, y1 = self.bounds
         return 0.5 * (x0 + x1), 0.5 * (y0 + y1), max(0.5 * (x1 - x0), 1.0), max(0.5 * (y1 - y0), 1.0)
