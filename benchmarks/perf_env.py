@@ -5,6 +5,7 @@ Run::
     . .venv/bin/activate
     python -m benchmarks.perf_env                 # ~1 min: speed + 10,000-step collision check
     python -m benchmarks.perf_env --profile       # also print a cProfile of the env step
+    python -m benchmarks.perf_env --all           # also vector envs, PPO and RobustFollower.act
 
 Measures, in one process with fixed seeds, the steps per second of ``PathFollowing-v0``
 on ``general`` with the default (LCU) observations, default noise and uniformly random
@@ -16,7 +17,19 @@ actions (reset on termination or truncation), three ways:
   substep rule, pose updates and ``shape_query`` calls and the same resets (a new
   Space), but no observation, path projection, LCU, reward or info.
 
-The ratio env / bare is the cost of everything the env adds over the physics floor.
+The ratio env / bare is the cost of everything the env adds over the physics floor. Each
+variant is timed by wall clock and by the process's CPU time (``time.process_time``); on a
+shared machine the CPU-time ratio is the steadier of the two (other jobs' load changes
+between the interleaved runs).
+
+``--vector`` (or ``--all``) also times ``gym.vector.SyncVectorEnv`` and ``AsyncVectorEnv``
+(``spawn``) with 2 and 8 envs (env steps per second, all envs together, random actions,
+autoreset) and, when ``stable_baselines3`` is installed, PPO training (``MlpPolicy``, one
+env, ``n_steps=1024``, CPU, one torch thread by default: faster than two on 2 cores) in
+timesteps per second including its updates.
+``--follower`` (or ``--all``) times ``RobustFollower.act`` (the command check included) over
+seeded episodes on ``general`` and ``passage90`` (named and random starts): median and 95th
+percentile [us].
 Then it runs :func:`cuf_gym.envs.validation.compare_with_exact` over 10,000 random
 periods near the walls of ``general`` (Pymunk must miss no exact swept collision).
 Results go to ``benchmarks/results/perf_env.json`` with versions and platform
@@ -49,22 +62,25 @@ ENV_ID = "cuf_gym/PathFollowing-v0"
 RESULTS = Path(__file__).resolve().parent / "results" / "perf_env.json"
 
 
-def env_loop(env: gym.Env, actions: np.ndarray, seed: int) -> tuple[float, int, float]:
-    """Steps ``actions`` through ``env``; returns ``(steps/s, resets, substeps/step)``."""
+def env_loop(env: gym.Env, actions: np.ndarray, seed: int) -> tuple[float, int, float, float]:
+    """Steps ``actions`` through ``env``; returns ``(steps/s, resets, substeps/step, steps
+    per CPU second)``."""
     env.reset(seed=seed)
     resets = substeps = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for a in actions:
         _, _, term, trunc, info = env.step(a)
         substeps += info["n_substeps"]
         if term or trunc:
             env.reset()
             resets += 1
-    dt = time.perf_counter() - t0
-    return len(actions) / dt, resets, substeps / len(actions)
+    dt, dc = time.perf_counter() - t0, time.process_time() - c0
+    return len(actions) / dt, resets, substeps / len(actions), len(actions) / max(dc, 1e-9)
 
 
-def bare_loop(actions: np.ndarray, seed: int, cu: float = 0.2, T: float = 0.5) -> tuple[float, int, float]:
+def bare_loop(
+    actions: np.ndarray, seed: int, cu: float = 0.2, T: float = 0.5
+) -> tuple[float, int, float, float]:
     """The physics floor of :func:`env_loop` (module docstring), same return values."""
     sc = scenarios.load("general")
     robot, segs = sc.robot, sc.workspace.segments.tolist()
@@ -87,7 +103,7 @@ def bare_loop(actions: np.ndarray, seed: int, cu: float = 0.2, T: float = 0.5) -
 
     space, body, shape, (x, y, th), v_c, w_c, k_ep = new_space()
     resets = substeps = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for a0, a1 in actions.tolist():
         a0, a1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
         v_c += min(max(a0 * robot.v_max - v_c, -dv_max), dv_max)
@@ -115,8 +131,95 @@ def bare_loop(actions: np.ndarray, seed: int, cu: float = 0.2, T: float = 0.5) -
         if hit or k_ep >= limit:
             space, body, shape, (x, y, th), v_c, w_c, k_ep = new_space()
             resets += 1
-    dt = time.perf_counter() - t0
-    return len(actions) / dt, resets, substeps / len(actions)
+    dt, dc = time.perf_counter() - t0, time.process_time() - c0
+    return len(actions) / dt, resets, substeps / len(actions), len(actions) / max(dc, 1e-9)
+
+
+def make_env() -> gym.Env:
+    """``PathFollowing-v0`` on ``general`` (a module-level factory: a spawned vector-env
+    worker imports this module, which registers the environments)."""
+    return gym.make(ENV_ID, scenario="general")
+
+
+def vector_throughput(steps: int, seed: int) -> dict[str, float]:
+    """Env steps per second (all envs together) of Sync/AsyncVectorEnv with 2 and 8 envs."""
+    out = {}
+    for kind in ("sync", "async"):
+        for n in (2, 8):
+            fns = [make_env] * n
+            if kind == "sync":
+                venv: gym.vector.VectorEnv = gym.vector.SyncVectorEnv(fns)
+            else:
+                venv = gym.vector.AsyncVectorEnv(fns, context="spawn")
+            rng = np.random.default_rng(seed)
+            venv.reset(seed=seed)
+            iters = max(1, steps // n)
+            actions = rng.uniform(-1.0, 1.0, (iters + 20, n, 2)).astype(np.float32)
+            for a in actions[:20]:  # warm-up
+                venv.step(a)
+            t0 = time.perf_counter()
+            for a in actions[20:]:
+                venv.step(a)
+            out[f"{kind}_{n}"] = iters * n / (time.perf_counter() - t0)
+            venv.close()
+            print(f"{kind + 'VectorEnv':>16} x{n}: {out[f'{kind}_{n}']:9.0f} env steps/s")
+    return out
+
+
+def ppo_throughput(steps: int, seed: int, threads: int = 1) -> float | None:
+    """PPO training timesteps per second with ``threads`` torch threads (``None`` without
+    stable_baselines3)."""
+    try:
+        import torch
+        from stable_baselines3 import PPO
+    except ImportError:
+        print("PPO: stable_baselines3 is not installed (the 'rl' extra): skipped")
+        return None
+    torch.set_num_threads(threads)
+    model = PPO("MlpPolicy", make_env(), n_steps=1024, batch_size=64, seed=seed, device="cpu", verbose=0)
+    model.learn(total_timesteps=1024)  # warm-up: torch, JIT caches
+    done = model.num_timesteps
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    rate = (model.num_timesteps - done) / (time.perf_counter() - t0)
+    print(
+        f"{'PPO training':>19}: {rate:9.0f} timesteps/s "
+        f"(n_steps=1024, 10 epochs, one env, {threads} torch thread(s))"
+    )
+    return rate
+
+
+#: Follower episodes: (scenario, env kwargs, seed, reset options).
+FOLLOWER_EPISODES = [
+    ("general", {}, 0, {"start": "sim1"}),
+    ("general", {}, 1, {"start": "sim2"}),
+    ("general", {}, 2, {"start": "sim3"}),
+    ("passage90", {}, 3, None),
+    ("general", {"starts": "random"}, 4, None),
+    ("general", {"starts": "random"}, 5, None),
+    ("passage90", {"starts": "random"}, 6, None),
+    ("passage90", {"starts": "random"}, 7, None),
+]
+
+
+def follower_timing(max_steps: int, rounds: int) -> dict[str, float]:
+    """Median and p95 [us] of ``RobustFollower.act`` over :data:`FOLLOWER_EPISODES`."""
+    from agents import RobustFollower, run_episode
+
+    times: list[float] = []
+    for r in range(rounds + 1):  # round 0 warms up
+        for name, kwargs, seed, options in FOLLOWER_EPISODES:
+            env = gym.make(ENV_ID, scenario=name, **kwargs)
+            ep = run_episode(env, RobustFollower(env), seed=seed, options=options, max_steps=max_steps)
+            if r > 0:
+                times += (1e6 * ep.act_seconds).tolist()
+    arr = np.array(times)
+    res = {"median_us": float(np.median(arr)), "p95_us": float(np.percentile(arr, 95)), "calls": len(arr)}
+    print(
+        f"RobustFollower.act: median {res['median_us']:.1f} us, p95 {res['p95_us']:.1f} us "
+        f"({len(arr)} calls; target median <= 25 us)"
+    )
+    return res
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -126,6 +229,14 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--collision-steps", type=int, default=10_000, help="0 skips the collision check")
     parser.add_argument("--profile", action="store_true", help="print a cProfile of the unwrapped env")
+    parser.add_argument("--vector", action="store_true", help="also time vector envs and PPO")
+    parser.add_argument("--vector-steps", type=int, default=4000, help="env steps per vector-env variant")
+    parser.add_argument("--ppo-steps", type=int, default=4096, help="PPO timesteps timed")
+    parser.add_argument("--torch-threads", type=int, default=1, help="torch threads of the PPO run")
+    parser.add_argument("--follower", action="store_true", help="also time RobustFollower.act")
+    parser.add_argument("--follower-steps", type=int, default=300, help="steps per follower episode")
+    parser.add_argument("--follower-rounds", type=int, default=2, help="timed rounds of the episodes")
+    parser.add_argument("--all", action="store_true", help="--vector and --follower")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
 
@@ -133,12 +244,15 @@ def main(argv: list[str] | None = None) -> dict:
     wrapped = gym.make(ENV_ID, scenario="general")
     unwrapped = gym.make(ENV_ID, scenario="general").unwrapped
     env_loop(unwrapped, actions[:2000], args.seed)  # warm-up: templates, JIT caches
-    runs: dict[str, list[tuple[float, int, float]]] = {"gym_make": [], "unwrapped": [], "bare_pymunk": []}
+    runs: dict[str, list[tuple[float, int, float, float]]] = {
+        k: [] for k in ("gym_make", "unwrapped", "bare_pymunk")
+    }
     for _ in range(args.repeats):  # interleaved, so that load changes hit all variants
         runs["gym_make"].append(env_loop(wrapped, actions, args.seed))
         runs["unwrapped"].append(env_loop(unwrapped, actions, args.seed))
         runs["bare_pymunk"].append(bare_loop(actions, args.seed))
     speed = {k: statistics.median(r[0] for r in v) for k, v in runs.items()}
+    cpu = {k: statistics.median(r[3] for r in v) for k, v in runs.items()}
     result: dict = {
         "benchmark": "perf_env",
         "env_id": ENV_ID,
@@ -150,6 +264,9 @@ def main(argv: list[str] | None = None) -> dict:
         "steps_per_s": speed,
         "ratio_unwrapped_to_bare": speed["unwrapped"] / speed["bare_pymunk"],
         "ratio_gym_make_to_bare": speed["gym_make"] / speed["bare_pymunk"],
+        "steps_per_cpu_s": cpu,
+        "ratio_unwrapped_to_bare_cpu": cpu["unwrapped"] / cpu["bare_pymunk"],
+        "ratio_gym_make_to_bare_cpu": cpu["gym_make"] / cpu["bare_pymunk"],
         "resets_per_run": runs["unwrapped"][0][1],
         "substeps_per_step": runs["unwrapped"][0][2],
         "bare_substeps_per_step": runs["bare_pymunk"][0][2],
@@ -157,10 +274,17 @@ def main(argv: list[str] | None = None) -> dict:
         "environment": environment(),
     }
     for k, v in speed.items():
-        print(f"{k:>12}: {v:9.0f} steps/s  (runs: {', '.join(f'{r[0]:.0f}' for r in runs[k])})")
+        print(
+            f"{k:>12}: {v:9.0f} steps/s  (runs: {', '.join(f'{r[0]:.0f}' for r in runs[k])}); "
+            f"{cpu[k]:.0f} steps per CPU s"
+        )
     print(
         f"ratio unwrapped / bare Pymunk: {result['ratio_unwrapped_to_bare']:.3f}; "
         f"gym.make / bare: {result['ratio_gym_make_to_bare']:.3f}"
+    )
+    print(
+        f"ratio by CPU time: unwrapped / bare {result['ratio_unwrapped_to_bare_cpu']:.3f}; "
+        f"gym.make / bare {result['ratio_gym_make_to_bare_cpu']:.3f} (target >= 0.5)"
     )
     print(f"resets per run: {result['resets_per_run']}, substeps per step: {result['substeps_per_step']:.2f}")
 
@@ -176,6 +300,12 @@ def main(argv: list[str] | None = None) -> dict:
         env_loop(unwrapped, actions, args.seed)
         prof.disable()
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+
+    if args.vector or args.all:
+        result["vector_env_steps_per_s"] = vector_throughput(args.vector_steps, args.seed)
+        result["ppo_timesteps_per_s"] = ppo_throughput(args.ppo_steps, args.seed, args.torch_threads)
+    if args.follower or args.all:
+        result["robust_follower_act"] = follower_timing(args.follower_steps, args.follower_rounds)
 
     if result["environment"]["versions"]["stable_baselines3"] is None:
         print("note: stable_baselines3 is not installed (the 'rl' extra): its version is not recorded")
