@@ -29,14 +29,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from enum import Enum
-from typing import Any, Literal, cast
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cuf_gym.command_check import CommandCheck
 from cuf_gym.envs.task import Task
-from cuf_gym.geometry import command_bounds, limit_command, wrap
+from cuf_gym.geometry import command_bounds, wrap
+from cuf_gym.lcu.field import LCUField
 
 from .base import ClassicalAgent
 from .control_law import commanded_curvature, k2_from_sensing, reference_curvature, required_lcu, safe_speed
@@ -181,7 +182,7 @@ class RobustFollower(ClassicalAgent):
         q = self.sensed_pose(observation)
         s, y_e, theta_e, kappa_r = self.scenario.path.errors(q, self._s_hint)
         self._s_hint = s
-        self.lcu = cast(float, self.field(q, direction=self.direction))  # one pose: a float
+        self.lcu = self._lcu_at(q, self.direction)
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
             if self.mode is Mode.FOLLOWING:
@@ -199,10 +200,18 @@ class RobustFollower(ClassicalAgent):
         self._v, self._w = v, w
         return self.to_action(v, w)
 
+    def _lcu_at(self, q: NDArray[np.float64], direction: int) -> float:
+        """``float(self.field(q, direction=direction))``, by the scalar fast path of an
+        :class:`~cuf_gym.lcu.LCUField` (the same value)."""
+        field = self.field
+        if type(field) is LCUField:
+            return field._value(q[0], q[1], q[2], direction)
+        return float(field(q, direction=direction))  # type: ignore[arg-type]
+
     def _speed(self, q: NDArray[np.float64], kappa: float, sign: int) -> float:
         """Signed safe speed (6.24) for curvature ``kappa`` moving in direction ``sign``."""
         p = self.params
-        lcu = self.lcu if sign == self.direction else cast(float, self.field(q, direction=sign))
+        lcu = self.lcu if sign == self.direction else self._lcu_at(q, sign)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
         return sign * safe_speed(lcu, lcu_req, p.V, p.safety_factor)
 
@@ -320,8 +329,10 @@ class RobustFollower(ClassicalAgent):
     def _limit(self, v: float, w: float, q: NDArray[np.float64]) -> tuple[float, float]:
         """Velocity and acceleration limits, then (optionally) the command check."""
 
-        def clip(a: float, b: float) -> tuple[float, float]:
-            return limit_command(a, b, self._v, self._w, self.robot, self.T)
+        v_lo, v_hi, w_lo, w_hi = command_bounds(self._v, self._w, self.robot, self.T)
+
+        def clip(a: float, b: float) -> tuple[float, float]:  # limit_command, the bounds computed once
+            return float(min(max(a, v_lo), v_hi)), float(min(max(b, w_lo), w_hi))
 
         command = clip(*self._keep_curvature(v, w))
         p = self.params

@@ -130,7 +130,13 @@ class CommandCheck:
     ) -> tuple[float, float] | None:
         """The first ``(v, w)`` of ``candidates`` that :meth:`is_safe`, else ``None``."""
         margin = self.first_margin(pose)
-        for v, w in candidates:
-            if self.is_safe(pose, v, w, margin):
-                return v, w
-        return None
+        cands = list(candidates)
+        if not cands:
+            return None
+        x, y, th = (float(c) for c in pose)  # type: ignore[union-attr]
+        table = np.array(cands, dtype=np.float64).reshape(-1, 2)
+        i = _kernels.first_braking_safe(
+            self.robot.vertices, self._dirs, self.workspace.segments, x, y, th, table, self.cu_robot, self.T,
+            self.robot.wheelbase, self._params, float(margin), self._limits, self.max_periods,
+        )  # fmt: skip
+        return None if i < 0 else cands[i]

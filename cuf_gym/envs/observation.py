@@ -278,7 +278,12 @@ class ObservationCodec:
     def pose(self, obs: NDArray | dict) -> NDArray[np.float64]:
         """The observed pose ``(x, y, theta)`` [unit, unit, rad], world frame, clipped to the
         workspace bounds: ``decode(obs)["pose"]`` without decoding the other parts."""
-        px, py, c, s = self.layout.unpack(obs, ("pose",))["pose"]
+        layout = self.layout
+        if type(obs) is np.ndarray and obs.shape == (layout.size,) and "pose" in layout.slices:
+            i = layout.slices["pose"].start  # a flat observation: its 4 pose entries as floats
+            px, py, c, s = obs[i : i + 4].tolist()
+        else:
+            px, py, c, s = layout.unpack(obs, ("pose",))["pose"]
         cx, cy, hx, hy = self._scales
         return np.array([cx + px * hx, cy + py * hy, math.atan2(s, c)])
 

@@ -622,3 +622,29 @@ def static_collides_serial(verts, segs, qs):
         _, gaps = _prepare(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], 0.0, 0.0, 0.0)
         out[i] = _static_hit(gaps)
     return out
+
+
+@njit(cache=True)
+def first_braking_safe(
+    verts, dirs, segs, x, y, th, cands, cu, T, B, params, margin, limits, max_periods
+) -> int:
+    """Index of the first row ``(v, w)`` of ``cands`` that :func:`braking_safe` accepts, or
+    -1; a row equal to an earlier (rejected) one, zero signs included, is not checked again."""
+    for i in range(cands.shape[0]):
+        seen = False
+        for j in range(i):
+            a0, a1, b0, b1 = cands[j, 0], cands[j, 1], cands[i, 0], cands[i, 1]
+            if (
+                a0 == b0
+                and a1 == b1
+                and math.copysign(1.0, a0) == math.copysign(1.0, b0)
+                and (math.copysign(1.0, a1) == math.copysign(1.0, b1))
+            ):
+                seen = True
+                break
+        if seen:
+            continue
+        v, w = cands[i, 0], cands[i, 1]
+        if braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods):
+            return i
+    return -1

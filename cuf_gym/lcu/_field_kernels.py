@@ -581,3 +581,14 @@ def observe_point(
     out[6], out[7] = pair_point(
         seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, xt, yt, tht
     )
+
+
+@njit(cache=True)
+def value_point(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, x, y, th):
+    """Estimated LCU at one pose: :func:`field_batch`'s value for one row."""
+    idx, xs, ys, ds, poly = _scratch(seg, verts)
+    n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
+    v, _, _ = min_over_near(
+        seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, th
+    )
+    return v

@@ -153,6 +153,12 @@ class LCUField:
         _, grad = self.evaluate(q, direction)
         return grad[0] if single else grad
 
+    def _value(self, x: float, y: float, theta: float, direction: int = 1) -> float:
+        """``float(self((x, y, theta), direction))`` for one pose given as floats, from one
+        compiled call without the array handling (for agents' control cycles)."""
+        check_pose(x, y, theta)
+        return fk.value_point(*self._args(direction), float(x), float(y), float(theta))  # type: ignore[call-arg]
+
     def max_over_theta(
         self, xy: ArrayLike, direction: int = 1, n_scan: int | None = None, n_refine: int = 12
     ) -> tuple[float | NDArray[np.float64], float | NDArray[np.float64]]:
