@@ -237,37 +237,35 @@ class ObservationCodec:
         ``lidar``: ranges [unit].
         """
         values: list[float] = []
+        cos, sin = math.cos, math.sin
         for part in self.layout.parts:
             q = quantities[part]
             if part == "pose":
                 cx, cy, hx, hy = self._scales
                 px, py = (q[0] - cx) / hx, (q[1] - cy) / hy
-                values += [min(max(px, -1.0), 1.0), min(max(py, -1.0), 1.0), math.cos(q[2]), math.sin(q[2])]
+                values += [min(max(px, -1.0), 1.0), min(max(py, -1.0), 1.0), cos(q[2]), sin(q[2])]
             elif part == "velocity":
                 values += [q[0] / self.v_max, q[1] / self.w_max]
             elif part == "path":
                 y_e, theta_e, kappa, s, direction = q
                 progress = min(max(s / self.path_length, 0.0), 1.0)
-                values += [
-                    squash(y_e, Y_E_SCALE),
-                    theta_e / math.pi,
-                    squash(kappa * self.l_c, 1.0),
-                    progress,
-                    float(direction),
-                ]
+                k = kappa * self.l_c
+                # squash() written out (the same operations): this runs at every env step
+                values += [y_e / (abs(y_e) + Y_E_SCALE), theta_e / math.pi, k / (abs(k) + 1.0), progress]
+                values.append(float(direction))
             elif part == "goal":
                 d, b, he = q
-                values += [d / (d + self.l_c), math.cos(b), math.sin(b), math.cos(he), math.sin(he)]
+                values += [d / (d + self.l_c), cos(b), sin(b), cos(he), sin(he)]
             elif part == "lcu":
                 f, bw, gx, gy, m, rel = q
                 values += [
-                    squash(f, LCU_SCALE),
-                    squash(bw, LCU_SCALE),
-                    squash(gx, GRAD_SCALE),
-                    squash(gy, GRAD_SCALE),
-                    squash(m, LCU_SCALE),
-                    math.cos(rel),
-                    math.sin(rel),
+                    f / (abs(f) + LCU_SCALE),
+                    bw / (abs(bw) + LCU_SCALE),
+                    gx / (abs(gx) + GRAD_SCALE),
+                    gy / (abs(gy) + GRAD_SCALE),
+                    m / (abs(m) + LCU_SCALE),
+                    cos(rel),
+                    sin(rel),
                 ]
             elif part == "time":
                 values.append(min(max(q[0] / self.time_limit, 0.0), 1.0))
