@@ -146,7 +146,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         description=(
             "Run every agent x scenario x cu_robot x seed episode (agents.bench), appending each "
             "to DIR/results.jsonl as it finishes (an interrupted run resumes), then write "
-            "DIR/summary.md with 95 %% intervals and the plots, and print the headline table. "
+            "DIR/summary.md with 95 % intervals and the plots, and print the headline table. "
             "Default: shipped maps and 2 held-out corridors, cu_robot 0.1/0.2/0.4, 2 seeds."
         ),
     )
@@ -176,6 +176,9 @@ def _run_bench(args: argparse.Namespace) -> int:
         rep = report.write_report(result.records, args.out, result.header)
     except (ValueError, OSError) as exc:
         raise UsageError(str(exc)) from exc
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished episodes are in {args.out}; rerun to resume", file=sys.stderr)
+        return 130
     print(report.headline_table(result.records))
     print(
         f"{result.ran} episodes run, {result.skipped} already in {result.path} "

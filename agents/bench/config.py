@@ -100,9 +100,9 @@ class BenchConfig:
     @classmethod
     def default(cls, agents: tuple[str, ...] | None = None) -> BenchConfig:
         """The quick sweep of ``cuf-gym bench``: both shipped maps and two held-out
-        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 2 seeds (12 episodes per agent);
-        ``agents`` default to every registered agent."""
-        return cls(agents=_all_agents() if agents is None else tuple(agents))
+        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 2 seeds (24 episodes per agent),
+        the exact LCU at every 4th pose; ``agents`` default to every registered agent."""
+        return cls(agents=_all_agents() if agents is None else tuple(agents), lcu_stride=4)
 
     @classmethod
     def full(cls, agents: tuple[str, ...] | None = None) -> BenchConfig:

@@ -12,6 +12,7 @@ shield available, ``RobustFollower+shield`` is listed too. Until those functions
 from __future__ import annotations
 
 import functools
+import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -78,13 +79,12 @@ def _make_policy(name: str, env: gym.Env) -> Agent:
 
 
 def _policy_names() -> tuple[str, ...]:
+    """The shipped policies, or none without stable-baselines3 (the ``rl`` extra)."""
     try:
         from agents.rl import shipped_policy_names
     except (ImportError, AttributeError):
         return ()
-    try:
-        from agents import load_policy  # noqa: F401 - only whether it exists
-    except ImportError:
+    if importlib.util.find_spec("stable_baselines3") is None:
         return ()
     return tuple(shipped_policy_names())
 

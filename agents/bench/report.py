@@ -229,7 +229,12 @@ def write_report(records: list[Record], out: Path, header: dict[str, Any] | None
     lines = ["# cuf-gym bench", ""]
     if header is not None:
         versions = ", ".join(f"{k} {v}" for k, v in header["environment"]["versions"].items() if v)
-        lines += [f"Configuration fingerprint `{header['fingerprint']}`; {versions}.", ""]
+        stride = header["config"].get("lcu_stride", 1)
+        sampled = "every pose" if stride == 1 else f"every {stride}th pose and the last"
+        lines += [
+            f"Configuration fingerprint `{header['fingerprint']}`; {versions}. Exact LCU at {sampled}.",
+            "",
+        ]
     lines += [
         f"{len(records)} episodes; agents {', '.join(_agents(records))}; scenarios {', '.join(scenarios)}.",
         "Rates: Wilson 95 % intervals; means: percentile-bootstrap 95 % intervals. "
