@@ -67,6 +67,10 @@ class TrainConfig:
     :param eval_every: environment steps between evaluations.
     :param eval_episodes: episodes per evaluation (fixed training-range corridors).
     :param hyperparameters: overrides of :func:`default_hyperparameters`.
+    :param normalize_reward: scale rewards by the running std of the return
+        (``VecNormalize``); ``None``: yes for PPO, no for SAC (whose entropy bonus would
+        then swamp rewards scaled down by a return std in the hundreds, so SAC stays
+        random).
     """
 
     algo: Literal["ppo", "sac"] = "ppo"
@@ -81,6 +85,7 @@ class TrainConfig:
     eval_every: int = 25_000
     eval_episodes: int = 10
     hyperparameters: dict[str, Any] = field(default_factory=dict)
+    normalize_reward: bool | None = None
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
@@ -105,6 +110,11 @@ class TrainConfig:
         """Keyword arguments of ``gym.make`` for training (the evaluation agent's env takes
         the same ``obs_mode``)."""
         return {"scenario": "random", "starts": "random", "obs_mode": self.obs_mode}
+
+    @property
+    def reward_normalized(self) -> bool:
+        """Whether training rewards are normalized (see ``normalize_reward``)."""
+        return self.algo == "ppo" if self.normalize_reward is None else self.normalize_reward
 
     def model_kwargs(self) -> dict[str, Any]:
         """The algorithm's keyword arguments: defaults, then :attr:`hyperparameters`."""

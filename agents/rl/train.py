@@ -130,7 +130,7 @@ def train(
     gamma = float(kwargs.get("gamma", 0.99))
     venv: VecEnv = DummyVecEnv([make_env(config) for _ in range(config.n_envs)])
     venv.seed(config.seed)
-    venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma)
+    venv = VecNormalize(venv, norm_obs=True, norm_reward=config.reward_normalized, clip_obs=10.0, gamma=gamma)
     eval_env: VecEnv = DummyVecEnv([make_env(config)])
     eval_env.seed(config.seed + 1_000_003)
     eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0, training=False)
