@@ -133,7 +133,7 @@ class CommandCheck:
         cands = list(candidates)
         if not cands:
             return None
-        x, y, th = (float(c) for c in pose)  # type: ignore[union-attr]
+        x, y, th = (float(c) for c in pose)  # type: ignore[union-attr, arg-type]
         table = np.array(cands, dtype=np.float64).reshape(-1, 2)
         i = _kernels.first_braking_safe(
             self.robot.vertices, self._dirs, self.workspace.segments, x, y, th, table, self.cu_robot, self.T,
