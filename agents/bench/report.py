@@ -28,6 +28,7 @@ from scipy import stats
 from cuf_gym import plotting
 
 from .episode import GROUP_CORRIDORS, GROUP_MAPS, load_scenario
+from .registry import SHIELD_SUFFIX
 
 __all__ = [
     "SUMMARY_NAME",
@@ -163,8 +164,26 @@ def _cell_tables(records: list[Record]) -> list[str]:
 
 
 # ---------------------------------------------------------------------- figures
+def _styles(agents: list[str]) -> dict[str, tuple[str, str]]:
+    """Colour and line style per agent: a shielded copy (``P+shield``) has its policy's
+    colour, dashed."""
+    from matplotlib import colormaps, colors
+
+    bases = list(dict.fromkeys(a.removesuffix(SHIELD_SUFFIX) for a in agents))
+    palette = (
+        [f"C{i}" for i in range(10)]
+        if len(bases) <= 10
+        else [str(colors.to_hex(colormaps["tab20"](i))) for i in range(20)]
+    )
+    color = {b: palette[i % len(palette)] for i, b in enumerate(bases)}
+    return {
+        a: (color[a.removesuffix(SHIELD_SUFFIX)], "--" if a.endswith(SHIELD_SUFFIX) else "-") for a in agents
+    }
+
+
 def _rates_figure(records: list[Record], path: Path) -> Path:
     agents = _agents(records)
+    styles = _styles(agents)
     cus = sorted({float(r["cu_robot"]) for r in records})
     fig, axes = plotting.new_figure(1, 2, figsize=(12.0, 4.5))
     width = 0.02 * (max(cus) - min(cus) or 1.0)
@@ -181,14 +200,15 @@ def _rates_figure(records: list[Record], path: Path) -> Path:
                 ps.append(k / n)
                 lo.append(k / n - a)
                 hi.append(b - k / n)
-            ax.errorbar(xs, ps, yerr=[lo, hi], marker="o", capsize=3, label=agent)
+            color, ls = styles[agent]
+            ax.errorbar(xs, ps, yerr=[lo, hi], marker="o", capsize=3, label=agent, color=color, ls=ls)
         ax.set_xlabel("cu_robot (wheel-speed noise, fraction)")
         ax.set_ylabel(f"{key} rate")
         ax.set_ylim(-0.05, 1.05)
         ax.set_xticks(cus)
         ax.set_title(f"{key} rate (95 % Wilson intervals)")
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize="small")
+    axes[1].legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return plotting.save_figure(fig, path)
 
 
@@ -198,11 +218,10 @@ def _trajectory_figure(records: list[Record], scenario: str, path: Path) -> Path
     fig, ax = plotting.new_figure(figsize=(9.0, min(max(7.0 * (y1 - y0) / (x1 - x0), 3.5), 10.0) + 1.0))
     plotting.draw_workspace(ax, sc.workspace)
     plotting.draw_path(ax, sc.path, color="0.55")
-    colors = {a: f"C{i % 10}" for i, a in enumerate(_agents(records))}
-    for agent, color in colors.items():
+    for agent, (color, ls) in _styles(_agents(records)).items():
         for i, r in enumerate(r for r in records if r["agent"] == agent):
             xy = np.asarray(r["trajectory"])[:, :2]
-            ax.plot(xy[:, 0], xy[:, 1], "-", color=color, lw=0.9, alpha=0.7, label=None if i else agent)
+            ax.plot(xy[:, 0], xy[:, 1], ls, color=color, lw=0.9, alpha=0.7, label=None if i else agent)
             end = "x" if r["collision"] else ("o" if r["success"] else "s")
             ax.plot(*xy[-1], end, color=color, ms=6, mfc="none")
     ax.set_xlabel("x [unit]")
