@@ -409,10 +409,15 @@ def test_lcuf_margin_by_brute_force(lcuf_world):
 
 
 def test_lcuf_infeasible_problem_fails_cleanly(default_robot):
-    """A wall across the corridor: the optimizer cannot reach the goal behind it. The plan
-    says so (no exception), its poses and margins are still filled in."""
+    """A wall across the corridor: the goal behind it cannot be reached. By default the
+    geodesic guess says so before any optimization (no steps); from the straight line
+    without restarts the optimizer tries and the plan says why it fails (no exception),
+    its poses and margins still filled in."""
     ws = corridor(half_width=12.0) + Workspace.thin_wall([0.0, -12.0], [0.0, 12.0])
-    planner = LCUFPlanner(default_robot, ws, time_budget=0.5)
+    default = LCUFPlanner(default_robot, ws, ccuf_expansions=200).plan([-30.0, 0.0, 0.0], [30.0, 0.0, 0.0])
+    assert not default.success and default.steps == 0
+    assert default.reason.startswith("no initial guess: geodesic: the goal is not reachable on the grid")
+    planner = LCUFPlanner(default_robot, ws, time_budget=0.5, guess="straight", restarts=0)
     plan = planner.plan([-30.0, 0.0, 0.0], [30.0, 0.0, 0.0])
     assert not plan.success
     assert "collides" in plan.reason or "misses the goal" in plan.reason, plan.reason

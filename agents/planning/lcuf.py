@@ -36,17 +36,20 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from cuf_gym.geometry import Robot, Workspace, arc_delta, wrap_angle
+from cuf_gym.geometry import Robot, Workspace, arc_delta, collides, integrate_arc, swept_collides, wrap_angle
 from cuf_gym.lcu import LCUField
 from cuf_gym.path import ReferencePath
 
-from .plan import Plan, certify, check_pose, rollout_controls, within_goal
+from ._blas import single_blas_thread
+from .ccuf import CCUFPlanner
+from .guess import GeodesicGuess, clearance_geodesic
+from .plan import Plan, certify, check_pose, failed_plan, rollout_controls, within_goal
 
 __all__ = ["LCUFParams", "LCUFPlanner"]
 
@@ -69,7 +72,7 @@ class LCUFParams:
     :param time_budget: wall-time limit of both phases [s].
     :param goal_distance: goal tolerance on position for ``success`` [unit].
     :param goal_heading: goal tolerance on heading [rad].
-    :param theta_step: heading step of the central difference of the field [rad].
+    :param theta_step: heading step of the forward difference of the field [rad].
     :param parallel: evaluate the exact margins on all cores.
     """
 
@@ -80,14 +83,20 @@ class LCUFParams:
     goal_weight: float = 0.05
     heading_weight: float = 2.0
     v_init: float = 1.0
-    track_iterations: int = 1000
-    max_iterations: int = 400
+    track_iterations: int = 300
+    max_iterations: int = 150
     penalty_rounds: int = 3
-    time_budget: float = 0.8
+    time_budget: float = 10.0
     goal_distance: float = 2.0
     goal_heading: float = math.pi / 8
     theta_step: float = 1e-3
     parallel: bool = False
+    guess: Literal["geodesic", "straight"] = "geodesic"
+    restarts: int = 2
+    ccuf_expansions: int = 20_000
+    geodesic: GeodesicGuess = GeodesicGuess()
+    smooth_window: float = 4.0
+    track_heading: float = 0.25
 
     def __post_init__(self) -> None:
         if self.knots < 2:
@@ -108,6 +117,10 @@ class LCUFParams:
             raise ValueError("goal_weight and heading_weight must be >= 0")
         if self.track_iterations < 0 or self.max_iterations < 0 or self.penalty_rounds < 0:
             raise ValueError("iteration counts must be >= 0")
+        if self.restarts < 0 or self.ccuf_expansions < 1 or not self.smooth_window >= 0:
+            raise ValueError("need restarts >= 0, ccuf_expansions >= 1 and smooth_window >= 0")
+        if self.guess not in ("geodesic", "straight"):
+            raise ValueError(f"guess must be 'geodesic' or 'straight', got {self.guess!r}")
 
 
 PoseLoss = Callable[[NDArray[np.float64]], tuple[float, NDArray[np.float64]]]
@@ -162,10 +175,39 @@ class LCUFPlanner:
             plan = certify(self, start, goal, np.zeros((0, 2)), {"steps": 0, "knots": p.knots})
             plan.wall_time = time.perf_counter() - t0
             return plan
-        ref_poses, raw = self._initial_guess(start, goal, init)
-        stats: dict[str, Any] = {"steps": len(raw), "knots": p.knots}
-        controls = self._optimize(start, goal, ref_poses, raw, t0 + p.time_budget, stats)
-        stats["optimize_time_s"] = time.perf_counter() - t0
+        deadline = t0 + p.time_budget
+        attempts: list[dict[str, Any]] = []
+        best: tuple[tuple[int, float], NDArray[np.float64], dict[str, Any]] | None = None
+        for label in self._attempt_labels(init)[: 1 + p.restarts]:
+            if attempts and time.perf_counter() > deadline:
+                break
+            if label == "geodesic-wide" and any(a["guess"] == "geodesic" and a["no_guess"] for a in attempts):
+                continue  # the same grid: no path there either
+            stats, controls, why = self._attempt(label, start, goal, init, deadline)
+            attempts.append(
+                {
+                    "guess": label,
+                    "ok": not why,
+                    "no_guess": controls is None,
+                    "reason": why,
+                    "time_s": stats["attempt_time_s"],
+                }
+            )
+            if controls is None:
+                continue
+            end = rollout_controls(start, controls, p.T)[-1]
+            rank = (0 if not why else 1 if "goal" in why else 2, math.hypot(*(end[:2] - goal[:2])))
+            if best is None or rank < best[0]:
+                best = (rank, controls, stats)
+            if not why:
+                break
+        t1 = time.perf_counter()
+        if best is None:
+            stats = {"knots": p.knots, "attempts": attempts, "optimize_time_s": t1 - t0}
+            why = "; ".join(f"{a['guess']}: {a['reason']}" for a in attempts)
+            return failed_plan(self.name, start, goal, p.T, f"no initial guess: {why}", t1 - t0, stats)
+        _, controls, stats = best
+        stats.update(attempts=attempts, optimize_time_s=t1 - t0)
         plan = certify(self, start, goal, controls, stats)
         plan.wall_time = time.perf_counter() - t0
         plan.stats["evaluation_time_s"] = plan.wall_time - stats["optimize_time_s"]
@@ -177,6 +219,42 @@ class LCUFPlanner:
         return self._objective(np.asarray(goal, dtype=np.float64))(q)[0]
 
     # ------------------------------------------------------------------ internals
+    def _attempt_labels(self, init) -> list[str]:
+        """The initial guesses in the order they are tried (see :attr:`LCUFParams.restarts`)."""
+        first = ["init"] if init is not None else ["straight"] if self.params.guess == "straight" else []
+        return first + ["geodesic", "geodesic-wide", "ccuf"]
+
+    def _attempt(
+        self, label: str, start, goal, init, deadline: float
+    ) -> tuple[dict[str, Any], NDArray[np.float64] | None, str]:
+        """One optimization from the guess ``label``: its statistics, controls (None when
+        no guess could be made) and why it fails ("" when its rollout is collision-free
+        and ends within the goal tolerance)."""
+        p = self.params
+        t0 = time.perf_counter()
+        knots = p.knots * (2 if label == "geodesic-wide" else 1)
+        stats: dict[str, Any] = {"guess": label, "knots": knots}
+        try:
+            guess = init if label == "init" else _Guess(label, deadline)
+            ref_poses, raw = self._initial_guess(start, goal, guess, stats)
+        except _NoGuess as exc:
+            stats["attempt_time_s"] = time.perf_counter() - t0
+            return stats, None, str(exc)
+        stats["steps"] = len(raw)
+        stats["guess_time_s"] = time.perf_counter() - t0
+        with single_blas_thread():
+            controls = self._optimize(start, goal, ref_poses, raw, deadline, stats, knots)
+        stats["attempt_time_s"] = time.perf_counter() - t0
+        u = controls
+        q = rollout_controls(start, u, p.T)
+        hits = np.asarray(swept_collides(self.robot, self.workspace, q[:-1], u[:, 0], u[:, 1], p.T))
+        if hits.any():
+            return stats, controls, f"step {int(np.argmax(hits))} collides under the exact continuous sweep"
+        if not within_goal(q[-1], goal, p):
+            return stats, controls, "end pose misses the goal tolerance"
+        return stats, controls, ""
+
+    # ------------------------------------------------------------------ internals
     def _optimize(
         self,
         start: NDArray[np.float64],
@@ -185,35 +263,48 @@ class LCUFPlanner:
         raw: NDArray[np.float64],
         deadline: float,
         stats: dict[str, Any],
+        knots: int | None = None,
     ) -> NDArray[np.float64]:
         """The two phases (tracking the guess's positions, then the objective with penalty
-        continuation) until ``deadline`` (``time.perf_counter`` [s]); returns the controls
-        ``(K, 2)`` and records the iteration counts in ``stats``."""
+        continuation); ``deadline`` (``time.perf_counter`` [s]) only caps them (then
+        ``stats["time_capped"]`` is True). Returns the controls ``(K, 2)`` and records the
+        iteration counts in ``stats``. The main phase keeps the best point whose rollout
+        passes the exact sweep, so a collision-free tracked guess is never lost."""
         p = self.params
-        opt = _Optimizer(self, start, len(raw))
+        opt = _Optimizer(self, start, len(raw), deadline, knots or p.knots)
         z = opt.fit(raw)
         stats["initial_min_lcu_estimated"] = self._min_lcu(start, opt.controls(z))
-        ref_xy = ref_poses[:, :2]
+        ref_xy, ref_th = ref_poses[:, :2], np.unwrap(ref_poses[:, 2])
+        lever2 = (p.track_heading * self.robot.characteristic_length) ** 2
 
         def track(q):
             d = q[:, :2] - ref_xy
-            grad = np.zeros_like(q)
+            dth = wrap_angle(q[:, 2] - ref_th)
+            grad = np.empty_like(q)
             grad[:, :2] = 2.0 * d / len(q)
-            return float(np.sum(d * d) / len(q)), grad
+            grad[:, 2] = 2.0 * lever2 * dth / len(q)
+            return float((np.sum(d * d) + lever2 * np.sum(dth * dth)) / len(q)), grad
 
-        z, it1 = opt.minimize(z, track, p.track_iterations, deadline)
+        t0 = time.perf_counter()
+        z, it1 = opt.minimize(z, track, p.track_iterations)
+        stats["track_time_s"] = time.perf_counter() - t0
         stats["tracked_min_lcu_estimated"] = self._min_lcu(start, opt.controls(z))
+        stats["tracked_collision_free"] = opt.collision_free(z)
         scale, it2, rounds = 1.0, 0, 0
         while True:
-            z, its = opt.minimize(z, self._objective(goal, scale), p.max_iterations, deadline)
+            z, its = opt.minimize(z, self._objective(goal, scale), p.max_iterations, keep_feasible=True)
             it2 += its
             end = rollout_controls(start, opt.controls(z), p.T)[-1]
-            if within_goal(end, goal, p) or rounds >= p.penalty_rounds or time.perf_counter() > deadline:
+            if within_goal(end, goal, p) or rounds >= p.penalty_rounds or opt.capped:
                 break
             scale *= 4.0
             rounds += 1
         stats.update(
-            track_iterations=it1, iterations=it2, penalty_rounds=rounds, objective_evaluations=opt.evaluations
+            track_iterations=it1,
+            iterations=it2,
+            penalty_rounds=rounds,
+            objective_evaluations=opt.evaluations,
+            time_capped=opt.capped,
         )
         return opt.controls(z)
 
@@ -228,10 +319,9 @@ class LCUFPlanner:
 
         def loss(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
             lcu, gxy = field.evaluate(q)
-            qp, qm = q.copy(), q.copy()
+            qp = q.copy()
             qp[:, 2] += p.theta_step
-            qm[:, 2] -= p.theta_step
-            gth = (field.evaluate(qp)[0] - field.evaluate(qm)[0]) / (2 * p.theta_step)
+            gth = (field.evaluate(qp)[0] - lcu) / p.theta_step
             lo = float(lcu.min())
             e = np.exp(-p.beta * (lcu - lo))
             s = e.sum()
@@ -250,7 +340,9 @@ class LCUFPlanner:
 
         return loss
 
-    def _initial_guess(self, start, goal, init) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def _initial_guess(
+        self, start, goal, init, stats: dict[str, Any]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Reference poses ``(K + 1, 3)`` and raw controls ``(K, 2)`` of the guess."""
         p = self.params
         if isinstance(init, Plan):
@@ -272,19 +364,111 @@ class LCUFPlanner:
             return init.poses, init.controls
         if isinstance(init, ReferencePath):
             poses = init.sample_every(p.v_init * p.T)
-        elif init is None:
+        elif isinstance(init, _Guess) and init.label == "straight":
             d = float(np.hypot(*(goal[:2] - start[:2])))
             k = max(2, math.ceil(d / (p.v_init * p.T)))
             a = np.linspace(0.0, 1.0, k + 1)[:, None]
             xy = start[:2] + a * (goal[:2] - start[:2])
             heading = math.atan2(goal[1] - start[1], goal[0] - start[0])
             poses = np.column_stack([xy, np.full(k + 1, heading)])
+        elif isinstance(init, _Guess) and init.label in ("geodesic", "geodesic-wide"):
+            gp = p.geodesic
+            if init.label == "geodesic-wide":
+                gp = replace(gp, w_risk=4.0 * gp.w_risk if gp.w_risk > 0 else 1.0)
+            xy, info = clearance_geodesic(self.robot, self.workspace, self.field, start, goal, params=gp)
+            stats["geodesic"] = info
+            if xy is None:
+                raise _NoGuess(info["reason"])
+            # the smoothest of these spline guesses whose poses are collision-free
+            w = p.smooth_window
+            for window, lead, every in ((w, 2.0, 2.0), (0.5 * w, 1.0, 2.0), (0.0, 0.5, 0.5)):
+                poses = _smooth_path(xy, window, start, goal, lead, every).sample_every(p.v_init * p.T)
+                if not np.any(collides(self.robot, self.workspace, poses)):
+                    break
+            info["smooth_window"] = window
+        elif isinstance(init, _Guess) and init.label == "ccuf":
+            ccuf = CCUFPlanner(
+                self.robot, self.workspace, field=self.field, controls="coarse", T=p.T,
+                goal_distance=p.goal_distance, goal_heading=p.goal_heading,
+                max_expansions=p.ccuf_expansions, time_budget=max(1e-3, init.deadline - time.perf_counter()),
+            )  # fmt: skip
+            found = ccuf.plan(start, goal)
+            stats["ccuf"] = {"success": found.success, "reason": found.reason, "steps": found.steps}
+            if not found.success or found.steps < 2:
+                raise _NoGuess(f"no CCUF plan ({found.reason})")
+            return found.poses, found.controls
         else:
             u = _guess_controls(init)
             return rollout_controls(start, u, p.T), u
-        step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
-        turn = wrap_angle(np.diff(poses[:, 2]))
-        return poses, np.column_stack([step / p.T, turn / p.T])
+        return poses, _pursuit_controls(start, poses, self.robot, p)
+
+
+@dataclass(frozen=True)
+class _Guess:
+    """One of the planner's own initial guesses (as opposed to a user's ``init``)."""
+
+    label: str
+    deadline: float = math.inf
+
+
+class _NoGuess(Exception):
+    """No initial guess could be made (the plan fails with this reason)."""
+
+
+def _smooth_path(
+    xy: NDArray[np.float64], window: float, start: NDArray[np.float64], goal: NDArray[np.float64],
+    lead: float = 2.0, every: float = 2.0, ds: float = 0.5,
+) -> ReferencePath:  # fmt: skip
+    """A spline through the polyline ``xy`` ``(P, 2)`` (from the start's position to the
+    goal's) resampled every ``ds``, smoothed by a moving average over ``window`` [unit]
+    (end points kept), that leaves the start along its heading and reaches the goal along
+    its heading (a straight lead of ``lead`` [unit] at both ends), through waypoints
+    ``every`` [unit] apart."""
+    keep = np.concatenate([[True], np.hypot(*np.diff(xy, axis=0).T) > 1e-9])
+    xy = xy[keep]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    n = max(2, math.ceil(s[-1] / ds) + 1)
+    t = np.linspace(0.0, s[-1], n)
+    pts = np.column_stack([np.interp(t, s, xy[:, 0]), np.interp(t, s, xy[:, 1])])
+    half = int(round(0.5 * window / ds))
+    if half > 0 and n > 2:
+        pad = np.vstack([np.repeat(pts[:1], half, 0), pts, np.repeat(pts[-1:], half, 0)])
+        kernel = np.ones(2 * half + 1) / (2 * half + 1)
+        pts = np.column_stack([np.convolve(pad[:, i], kernel, mode="valid") for i in range(2)])
+    lead = min(lead, 0.25 * s[-1])
+    ahead = start[:2] + lead * np.array([math.cos(start[2]), math.sin(start[2])])
+    behind = goal[:2] - lead * np.array([math.cos(goal[2]), math.sin(goal[2])])
+    far = (np.hypot(*(pts - start[:2]).T) > 2 * lead) & (np.hypot(*(pts - goal[:2]).T) > 2 * lead)
+    mid = pts[far][:: max(1, int(round(every / ds)))]
+    way = np.vstack([start[:2], ahead, mid, behind, goal[:2]])
+    keep = np.concatenate([[True], np.hypot(*np.diff(way, axis=0).T) > 1e-6])
+    return ReferencePath.from_waypoints(way[keep])
+
+
+def _pursuit_controls(
+    start: NDArray[np.float64], poses: NDArray[np.float64], robot: Robot, p: LCUFParams
+) -> NDArray[np.float64]:
+    """Controls ``(K, 2)`` that follow the reference ``poses`` ``(K + 1, 3)`` from ``start``
+    in closed loop (pure pursuit of the pose ``lookahead`` periods ahead; the speed that
+    reaches the next reference position along the heading), within the speed and turn
+    rate limits: a guess that stays near the reference where open-loop differences of its
+    poses drift away."""
+    k_all = len(poses) - 1
+    out = np.empty((k_all, 2))
+    q = np.asarray(start, dtype=np.float64).copy()
+    look = 4
+    for k in range(k_all):
+        c, s_ = math.cos(q[2]), math.sin(q[2])
+        ex, ey = poses[k + 1, 0] - q[0], poses[k + 1, 1] - q[1]
+        v = min(max((ex * c + ey * s_) / p.T, p.v_min), robot.v_max)
+        tx, ty = poses[min(k + look, k_all), :2] - q[:2]
+        lx, ly = tx * c + ty * s_, -tx * s_ + ty * c  # target in the body frame
+        d2 = lx * lx + ly * ly
+        w = 2.0 * v * ly / d2 if d2 > 1e-12 else 0.0
+        w = min(max(w, -robot.w_max), robot.w_max)
+        out[k] = v, w
+        q = integrate_arc(q, v, w, p.T)
+    return out
 
 
 def _guess_controls(init: object) -> NDArray[np.float64]:
@@ -310,12 +494,22 @@ def _guess_controls(init: object) -> NDArray[np.float64]:
 class _Optimizer:
     """The knot parametrization, the closed-form rollout and its adjoint gradient."""
 
-    def __init__(self, planner: LCUFPlanner, start: NDArray[np.float64], steps: int) -> None:
+    def __init__(
+        self,
+        planner: LCUFPlanner,
+        start: NDArray[np.float64],
+        steps: int,
+        deadline: float = math.inf,
+        knots: int | None = None,
+    ) -> None:
         p, r = planner.params, planner.robot
+        self.robot, self.workspace = r, planner.workspace
+        self.deadline = deadline
+        self.capped = False
         self.T = p.T
         self.start = start
         self.K = steps
-        n = min(p.knots, steps)
+        n = min(knots or p.knots, steps)
         self.n = n
         knots_at = np.linspace(0.0, steps - 1, n)
         spacing = knots_at[1] - knots_at[0] if n > 1 else 1.0
@@ -359,25 +553,35 @@ class _Optimizer:
         grad = np.concatenate([self.L.T @ du[:, 0], self.L.T @ du[:, 1]])
         return j, grad
 
+    def collision_free(self, z: NDArray[np.float64]) -> bool:
+        """The rollout of ``z`` passes the exact continuous sweep."""
+        u = self.controls(z)
+        q = _rollout(self.start, u, self.T)
+        return not bool(np.any(swept_collides(self.robot, self.workspace, q[:-1], u[:, 0], u[:, 1], self.T)))
+
     def minimize(
-        self, z, loss: PoseLoss, iterations: int, deadline: float
+        self, z, loss: PoseLoss, iterations: int, keep_feasible: bool = False
     ) -> tuple[NDArray[np.float64], int]:
-        """L-BFGS-B from ``z``; stops at ``iterations`` or the deadline. Returns the best
-        point seen and the iteration count."""
-        if iterations == 0 or time.perf_counter() > deadline:
+        """L-BFGS-B from ``z`` for at most ``iterations`` iterations (or until the time
+        cap). Returns the best point seen (with ``keep_feasible``, the best whose rollout
+        is collision-free, when ``z`` is) and the iteration count."""
+        if iterations == 0 or self.capped or time.perf_counter() > self.deadline:
+            self.capped = self.capped or iterations > 0
             return z, 0
         best = {"j": math.inf, "z": z}
+        feasible = keep_feasible and self.collision_free(z)
         count = [0]
 
         def fun(x):
             j, g = self.value_and_grad(x, loss)
-            if j < best["j"]:
+            if j < best["j"] and (not feasible or self.collision_free(x)):
                 best.update(j=j, z=x.copy())
             return j, g
 
         def callback(intermediate_result):
             count[0] += 1
-            if time.perf_counter() > deadline:
+            if time.perf_counter() > self.deadline:
+                self.capped = True
                 raise StopIteration
 
         minimize(
@@ -426,12 +630,13 @@ def _adjoint(
     fx_th, fy_th = -c * sm, c * cm
     fx_v, fy_v = T * sc * cm, T * sc * sm
     fx_w, fy_w = dc_dw * cm - c * sm * 0.5 * T, dc_dw * sm + c * cm * 0.5 * T
+    # Adjoints of q_{k+1}: x and y carry over unchanged (reverse cumulative sums of dJ/dq);
+    # theta adds the lever arms of the later steps.
+    lx = np.cumsum(dq[:0:-1, 0])[::-1]  # lx[k] = sum_{j > k} dJ/dx_j
+    ly = np.cumsum(dq[:0:-1, 1])[::-1]
+    arm = lx * fx_th + ly * fy_th  # theta_k -> x_{k+1}, y_{k+1}
+    lt = np.cumsum(dq[:0:-1, 2] + np.concatenate([[0.0], arm[:0:-1]]))[::-1]
     out = np.empty_like(u)
-    lx, ly, lt = (float(a) for a in dq[-1])
-    for k in range(len(u) - 1, -1, -1):
-        out[k, 0] = lx * fx_v[k] + ly * fy_v[k]
-        out[k, 1] = lx * fx_w[k] + ly * fy_w[k] + lt * T
-        lt = lt + lx * fx_th[k] + ly * fy_th[k] + dq[k, 2]
-        lx = lx + dq[k, 0]
-        ly = ly + dq[k, 1]
+    out[:, 0] = lx * fx_v + ly * fy_v
+    out[:, 1] = lx * fx_w + ly * fy_w + lt * T
     return out
