@@ -130,3 +130,29 @@ def test_guess_parameters_are_checked():
         LCUFParams(guess="line")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="restarts"):
         LCUFParams(restarts=-1)
+
+
+def test_lcuf_replans_from_the_shifted_plan(passage):
+    """Warm start: the previous plan shifted by one period, from a slightly perturbed
+    start. Collision-free by a dense static check apart from the planner's sweep, keeps
+    the previous estimated margin within 10 %; exact margins only on request."""
+    sc, field = passage
+    planner = LCUFPlanner(sc.robot, sc.workspace, field=field)
+    first = planner.plan(sc.start, sc.goal)
+    assert first.success, first.reason
+    start = first.poses[1] + np.array([0.05, -0.05, 0.01])
+    again = planner.replan(first, start)
+    assert again.success, again.reason
+    assert again.stats["guess"] == "warm" and "replan_fallback" not in again.stats
+    assert again.steps == first.steps - 1
+    np.testing.assert_array_equal(again.start, start)
+    _assert_collision_free(sc.robot, sc.workspace, again)
+    assert np.all(np.isnan(again.lcu_exact)) and np.all(np.isnan(again.ccu_exact))
+    assert again.min_lcu_estimated >= 0.9 * first.min_lcu_estimated
+    exact = planner.replan(first, start, exact=True)
+    np.testing.assert_array_equal(exact.controls, again.controls)
+    lcu = np.asarray(exact_lcu(sc.robot, sc.workspace, exact.poses[::10], 1.0, T))
+    np.testing.assert_allclose(exact.lcu_exact[::10], lcu)
+    assert exact.min_lcu_exact >= 0.9 * first.min_lcu_exact
+    with pytest.raises(ValueError, match="shift"):
+        planner.replan(first, shift=-1)

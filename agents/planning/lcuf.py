@@ -97,6 +97,8 @@ class LCUFParams:
     geodesic: GeodesicGuess = GeodesicGuess()
     smooth_window: float = 4.0
     track_heading: float = 0.25
+    replan_track_iterations: int = 20
+    replan_iterations: int = 40
 
     def __post_init__(self) -> None:
         if self.knots < 2:
@@ -213,6 +215,63 @@ class LCUFPlanner:
         plan.stats["evaluation_time_s"] = plan.wall_time - stats["optimize_time_s"]
         return plan
 
+    def replan(
+        self, previous: Plan, start: ArrayLike | None = None, *, shift: int = 1, exact: bool = False
+    ) -> Plan:
+        """Real-time replanning from a warm start: the ``previous`` plan (to the same goal)
+        shifted by ``shift`` periods, re-optimized from ``start`` (default: the previous
+        plan's pose after ``shift`` periods; e.g. the sensed pose) for ``replan_iterations``
+        iterations after ``replan_track_iterations`` of tracking the previous poses.
+
+        The result is verified with the exact continuous sweep; its exact LCU and CCU are
+        computed only with ``exact=True`` (otherwise NaN: they cost more than the
+        optimization). When the warm start fails (collides or misses the goal) and
+        ``restarts > 0``, it plans afresh with :meth:`plan` (``stats["replan_fallback"]``
+        says why)."""
+        t0 = time.perf_counter()
+        p = self.params
+        if shift < 0:
+            raise ValueError(f"shift must be >= 0, got {shift}")
+        goal = previous.goal
+        k = min(shift, previous.steps)
+        start = check_pose(self.robot, self.workspace, previous.poses[k] if start is None else start, "start")
+        stats: dict[str, Any] = {"guess": "warm", "knots": p.knots, "shift": k}
+        u = previous.controls[k:]
+        if within_goal(start, goal, p) or not len(u):
+            return self._zero_or_fresh(start, goal, t0, stats, exact)
+        if len(u) < 2:
+            u = np.vstack([u, u[-1:]])
+        ref = rollout_controls(previous.poses[k], u, p.T)
+        stats["steps"] = len(u)
+        with single_blas_thread():
+            controls = self._optimize(
+                start, goal, ref, u, t0 + p.time_budget, stats,
+                track_iterations=p.replan_track_iterations, max_iterations=p.replan_iterations,
+            )  # fmt: skip
+        q = rollout_controls(start, controls, p.T)
+        hits = np.asarray(
+            swept_collides(self.robot, self.workspace, q[:-1], controls[:, 0], controls[:, 1], p.T)
+        )
+        why = "collides" if hits.any() else "" if within_goal(q[-1], goal, p) else "misses the goal"
+        if why and p.restarts > 0:
+            fresh = self.plan(start, goal)
+            fresh.stats["replan_fallback"] = f"the warm start {why}"
+            fresh.wall_time = time.perf_counter() - t0
+            return fresh
+        stats["optimize_time_s"] = time.perf_counter() - t0
+        plan = certify(self, start, goal, controls, stats, exact=exact)
+        plan.wall_time = time.perf_counter() - t0
+        plan.stats["evaluation_time_s"] = plan.wall_time - stats["optimize_time_s"]
+        return plan
+
+    def _zero_or_fresh(self, start, goal, t0: float, stats: dict[str, Any], exact: bool) -> Plan:
+        """A zero-step plan at the goal, or a fresh plan when the previous one is used up."""
+        if within_goal(start, goal, self.params):
+            plan = certify(self, start, goal, np.zeros((0, 2)), stats | {"steps": 0}, exact=exact)
+            plan.wall_time = time.perf_counter() - t0
+            return plan
+        return self.plan(start, goal)
+
     def objective(self, goal: ArrayLike, controls: ArrayLike, start: ArrayLike) -> float:
         """The main objective ``J`` of ``controls`` ``(K, 2)`` from ``start`` (for tests)."""
         q = rollout_controls(start, controls, self.params.T)
@@ -264,6 +323,8 @@ class LCUFPlanner:
         deadline: float,
         stats: dict[str, Any],
         knots: int | None = None,
+        track_iterations: int | None = None,
+        max_iterations: int | None = None,
     ) -> NDArray[np.float64]:
         """The two phases (tracking the guess's positions, then the objective with penalty
         continuation); ``deadline`` (``time.perf_counter`` [s]) only caps them (then
@@ -286,13 +347,15 @@ class LCUFPlanner:
             return float((np.sum(d * d) + lever2 * np.sum(dth * dth)) / len(q)), grad
 
         t0 = time.perf_counter()
-        z, it1 = opt.minimize(z, track, p.track_iterations)
+        n_track = p.track_iterations if track_iterations is None else track_iterations
+        n_main = p.max_iterations if max_iterations is None else max_iterations
+        z, it1 = opt.minimize(z, track, n_track)
         stats["track_time_s"] = time.perf_counter() - t0
         stats["tracked_min_lcu_estimated"] = self._min_lcu(start, opt.controls(z))
         stats["tracked_collision_free"] = opt.collision_free(z)
         scale, it2, rounds = 1.0, 0, 0
         while True:
-            z, its = opt.minimize(z, self._objective(goal, scale), p.max_iterations, keep_feasible=True)
+            z, its = opt.minimize(z, self._objective(goal, scale), n_main, keep_feasible=True)
             it2 += its
             end = rollout_controls(start, opt.controls(z), p.T)[-1]
             if within_goal(end, goal, p) or rounds >= p.penalty_rounds or opt.capped:

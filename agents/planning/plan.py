@@ -335,6 +335,7 @@ def evaluate_controls(
     stats: dict[str, Any] | None = None,
     wall_time: float = 0.0,
     reason: str = "",
+    exact: bool = True,
 ) -> Plan:
     """Build a :class:`Plan` from ``controls`` ``(K, 2)``: integrate the exact arcs, check
     every step with the continuous sweep, compute exact LCU at the poses and exact CCU of
@@ -344,6 +345,9 @@ def evaluate_controls(
 
     ``success`` is True only if ``reason`` is empty, the path is collision-free and (when
     ``goal_tolerance = (distance [unit], heading [rad])`` is given) the end pose is within it.
+    ``exact=False`` skips the exact LCU and CCU (their arrays are NaN, and so are
+    ``min_lcu_exact`` and ``min_ccu``; for real-time replanning): the sweep still decides
+    ``collision_free``.
     """
     u = np.asarray(controls, dtype=np.float64).reshape(-1, 2)
     poses = rollout_controls(start, u, T)
@@ -353,12 +357,18 @@ def evaluate_controls(
         )
         collision_free = not bool(hits.any())
         v_r, v_l = vw_to_wheels(u[:, 0], u[:, 1], robot.wheelbase)
-        ccu = np.asarray(exact_ccu(robot, workspace, poses[:-1], v_r, v_l, T, parallel=parallel))
+        if exact:
+            ccu = np.asarray(exact_ccu(robot, workspace, poses[:-1], v_r, v_l, T, parallel=parallel))
+        else:
+            ccu = np.full(len(u), np.nan)
     else:
         hits = np.zeros(0, dtype=bool)
         collision_free = not bool(collides(robot, workspace, poses[0], parallel=parallel))
         ccu = np.zeros(0)
-    lcu = np.asarray(exact_lcu(robot, workspace, poses, 1.0, T, parallel=parallel))
+    if exact or not len(u):
+        lcu = np.asarray(exact_lcu(robot, workspace, poses, 1.0, T, parallel=parallel))
+    else:
+        lcu = np.full(len(poses), np.nan)
     lcu_est = np.asarray(field(poses)) if field is not None else np.full(len(poses), np.nan)
     plan = Plan(
         planner=planner,
@@ -436,16 +446,21 @@ class Planner(Protocol):
 
 
 def certify(
-    planner: Planner, start: ArrayLike, goal: ArrayLike, controls: ArrayLike, stats: dict[str, Any]
+    planner: Planner,
+    start: ArrayLike,
+    goal: ArrayLike,
+    controls: ArrayLike,
+    stats: dict[str, Any],
+    exact: bool = True,
 ) -> Plan:
     """The :class:`Plan` of a planner's controls: :func:`evaluate_controls` with the
     planner's robot, workspace, name, field and parameters (``T``, ``parallel``, goal
-    tolerances)."""
+    tolerances); ``exact=False`` skips the exact margins."""
     p = planner.params
     return evaluate_controls(
         planner.robot, planner.workspace, start, goal, controls, p.T, planner=planner.name,
         field=planner.field, parallel=p.parallel, goal_tolerance=(p.goal_distance, p.goal_heading),
-        stats=stats,
+        stats=stats, exact=exact,
     )  # fmt: skip
 
 
