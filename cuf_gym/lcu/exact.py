@@ -25,7 +25,7 @@ from ..geometry.collision import as_configs
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 
-__all__ = ["DEFAULT_N_SIDE", "box_params", "exact_ccu", "exact_lcu"]
+__all__ = ["DEFAULT_N_SIDE", "box_params", "exact_ccu", "exact_lcu", "exact_lcu_rays"]
 
 #: Controls sampled per side of the perturbation box. Doubling it to 64 changes no value
 #: of the test suite by more than 1 % (``tests/test_lcu_exact.py::test_density``).
@@ -104,3 +104,38 @@ def exact_lcu(
     if not np.isfinite(V) or V == 0:
         raise ValueError(f"V must be a non-zero finite speed [unit/s], got {V}")
     return exact_ccu(robot, workspace, q, V, V, T, **options)
+
+
+def exact_lcu_rays(
+    robot: Robot,
+    workspace: Workspace,
+    q: ArrayLike,
+    V: float = 1.0,
+    T: float = 0.5,
+    *,
+    u_max: float = 10.0,
+    tol: float = 1e-3,
+    n_side: int = DEFAULT_N_SIDE,
+) -> float | NDArray[np.float64]:
+    """Exact LCU computed as the template build computes it (all cores): per segment, in
+    the segment's frame, the minimum over the sampled perturbation rays of each ray's
+    first collision (:mod:`cuf_gym.lcu._build_kernels`), then the minimum over segments.
+
+    Same definition, sampling and tolerance as :func:`exact_lcu`; the two agree within
+    ``tol`` except where the sampled box is not monotone in ``u``: this method returns a
+    value at which every sampled control is safe and just above which one collides, the
+    bisection of :func:`exact_lcu` may step over such a collision (or find a lower one)."""
+    from . import _build_kernels
+
+    if not np.isfinite(V) or V == 0:
+        raise ValueError(f"V must be a non-zero finite speed [unit/s], got {V}")
+    if not (np.isfinite(T) and T > 0 and u_max > 0 and tol > 0 and n_side >= 1):
+        raise ValueError("need T > 0, u_max > 0, tol > 0 and n_side >= 1")
+    qs, single = as_configs(q)
+    out = np.empty(len(qs))
+    reach = robot.characteristic_length + (1.0 + u_max) * abs(V) * T
+    _build_kernels.lcu_workspace(
+        robot.vertices, workspace.segments, np.ascontiguousarray(qs, dtype=np.float64), float(V), float(T),
+        robot.wheelbase, float(u_max), float(tol), np.sort(box_params(int(n_side))), reach, out,
+    )  # fmt: skip
+    return float(out[0]) if single else out
