@@ -120,6 +120,9 @@ class CCUFParams:
     :param max_expansions: search expansion limit.
     :param heuristic: ``"geodesic"`` (point visibility graph) or ``"euclidean"``.
     :param parallel: spread the CCU batches over all cores.
+    :param reverse: add the backward twin ``(-v, w)`` of every forward control of the set
+        (the lattice's nodes then also hold the direction of their last edge).
+    :param switch_cost: cost [s] of every change between forward and backward motion.
     """
 
     controls: ControlSet | str = "coarse"
@@ -139,6 +142,8 @@ class CCUFParams:
     max_expansions: int = 200_000
     heuristic: Literal["geodesic", "euclidean"] = "geodesic"
     parallel: bool = False
+    reverse: bool = False
+    switch_cost: float = 2.0
 
     def __post_init__(self) -> None:
         if isinstance(self.controls, str):
@@ -157,6 +162,8 @@ class CCUFParams:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.steps_per_edge < 1 or self.heading_bins < 1 or self.max_expansions < 1:
             raise ValueError("steps_per_edge, heading_bins and max_expansions must be >= 1")
+        if not (math.isfinite(self.switch_cost) and self.switch_cost >= 0):
+            raise ValueError(f"switch_cost must be >= 0, got {self.switch_cost}")
         if self.w_risk < 0 or not 0 <= self.margin <= self.ccu_cap:
             raise ValueError(f"need w_risk >= 0 and 0 <= margin <= ccu_cap, got {self.w_risk}, {self.margin}")
         if self.mode not in ("cost", "bottleneck"):
@@ -216,6 +223,10 @@ class CCUFPlanner:
         self.workspace = workspace
         self.params = replace(params or CCUFParams(), **overrides)
         self._u = self.params.controls.array()  # type: ignore[union-attr]
+        if self.params.reverse:
+            twins = self._u[self._u[:, 0] > 0] * [-1.0, 1.0]
+            self._u = np.unique(np.vstack([self._u, twins]), axis=0)
+        self._dir = np.where(self._u[:, 0] < 0, -1, 1)
         if np.any(np.abs(self._u[:, 0]) > robot.v_max + 1e-12) or np.any(
             np.abs(self._u[:, 1]) > robot.w_max + 1e-12
         ):
@@ -301,6 +312,18 @@ class CCUFPlanner:
         x, y, th = (float(a) for a in np.asarray(q, dtype=np.float64).reshape(3))
         b = round(wrap(th) / (2 * math.pi / p.heading_bins)) % p.heading_bins
         return round(x / p.cell), round(y / p.cell), int(b)
+
+    def key_of(self, q: ArrayLike, control: int) -> tuple[int, ...]:
+        """The lattice node of pose ``q`` reached by control ``control`` (-1: the start):
+        its cell, and with ``reverse`` the direction of that control (0 at the start)."""
+        cell = self.cell_of(q)
+        if not self.params.reverse:
+            return cell
+        return (*cell, 0 if control < 0 else int(self._dir[control]))
+
+    def switches(self, parent_control: int, control: int) -> int:
+        """1 when ``control`` reverses the direction of ``parent_control`` (-1: the start)."""
+        return int(parent_control >= 0 and self._dir[parent_control] != self._dir[control])
 
     def edge_cost(self, ccus: ArrayLike) -> float:
         """Cost of an edge whose periods have CCU ``ccus`` (inf if one is not positive)."""
@@ -411,8 +434,8 @@ class _AStar:
         self.optimistic = self.m * p.T * (1.0 + p.w_risk / p.ccu_cap)  # cheapest edge cost
         self.needs_ccu = bottleneck or p.w_risk > 0 or margin > 0
         self.nodes: list[_Node] = []
-        self.closed: dict[tuple[int, int, int], int] = {}
-        self.best_g: dict[tuple[int, int, int], float] = {}
+        self.closed: dict[tuple[int, ...], int] = {}
+        self.best_g: dict[tuple[int, ...], float] = {}
         self.heap: list[_Entry] = []
         self.ties = 0
 
@@ -432,7 +455,7 @@ class _AStar:
                 None,
                 "no path: the goal is walled off from the start (point geodesic distance is infinite)",
             )
-        self.push(h0, 0.0, p.ccu_cap, True, self.planner.cell_of(start), start, -1, -1)
+        self.push(h0, 0.0, p.ccu_cap, True, self.planner.key_of(start, -1), start, -1, -1)
         while self.heap:
             if time.perf_counter() > self.search.deadline:
                 return (
@@ -463,20 +486,20 @@ class _AStar:
         """Compute the exact CCU of an entry's edge and queue it again with its true cost
         (or prune it below the margin)."""
         p, stats = self.planner.params, self.search.stats
-        _, f, _, _, _, _, cell, pose, parent, ci = entry
+        _, f, _, g_opt, _, _, cell, pose, parent, ci = entry
         up = self.nodes[parent]
         ccus = self.planner.edge_ccu(up.pose, ci, stats)
         low = float(ccus.min())
         if low < self.margin or (p.w_risk > 0 and low <= 0):
             stats["pruned_margin"] += 1
             return
-        g = up.g + self.planner.edge_cost(ccus)
+        g = up.g + self.planner.edge_cost(ccus) + p.switch_cost * self.planner.switches(up.control, ci)
         q = p.bottleneck_quantum
         bneck = min(up.bottleneck, math.floor(min(low, p.ccu_cap) / q + 1e-9) * q)
         if not self.bottleneck and g >= self.best_g.get(cell, math.inf):
             return
         self.best_g[cell] = min(g, self.best_g.get(cell, math.inf))
-        f = g + (f - (up.g + self.optimistic))  # h is unchanged
+        f = g + (f - g_opt)  # h is unchanged
         self.push(f, g, bneck, True, cell, pose, parent, ci)
 
     def close(self, entry: _Entry) -> int:
@@ -490,7 +513,7 @@ class _AStar:
     def expand(self, node_id: int) -> None:
         """Queue the collision-free successors of a node in cells not yet closed."""
         p, stats, node = self.planner.params, self.search.stats, self.nodes[node_id]
-        cell = self.planner.cell_of(node.pose)
+        cell = self.planner.key_of(node.pose, node.control)
         all_idx = np.arange(len(self.planner._u))
         stats["expansions"] += 1
         poses, hits = self.planner._successors(node.pose, all_idx)
@@ -502,16 +525,17 @@ class _AStar:
         ends = poses[ok, -1]
         hs = self.dist(ends[:, :2]) * self.scale
         for j, e, h in zip(ok, ends, hs, strict=True):
-            c = self.planner.cell_of(e)
+            c = self.planner.key_of(e, int(j))
             if c == cell or c in self.closed or not math.isfinite(h):
                 continue
+            switch = p.switch_cost * self.planner.switches(node.control, int(j))
             if self.needs_ccu:  # lazy: the optimistic cost until the entry reaches the top
-                g_opt = node.g + self.optimistic
+                g_opt = node.g + self.optimistic + switch
                 if not self.bottleneck and g_opt >= self.best_g.get(c, math.inf):
                     continue
                 self.push(g_opt + h, g_opt, node.bottleneck, False, c, e, node_id, int(j))
             else:
-                g_new = node.g + self.m * p.T
+                g_new = node.g + self.m * p.T + switch
                 if g_new >= self.best_g.get(c, math.inf):
                     continue
                 self.best_g[c] = g_new

@@ -6,8 +6,10 @@ A :class:`Plan` holds ``K`` controls ``(v, w)`` [unit/s, rad/s], one per control
 in closed form (:func:`cuf_gym.geometry.integrate_arc`). :func:`evaluate_controls` fills
 in everything else the same way for every planner:
 
-* ``lcu_exact`` ``(K + 1,)``: exact LCU (forward, speed ``V = 1``, period ``T``) at every
-  pose; its minimum is the margin of **Proposition 4.2**;
+* ``lcu_exact`` ``(K + 1,)``: exact LCU (speed ``|V| = 1``, period ``T``) at every
+  pose, in the direction of travel (forward, or backward where the step from that pose
+  has ``v < 0``; the end pose takes the last step's); its minimum is the margin of
+  **Proposition 4.2**;
 * ``lcu_estimated`` ``(K + 1,)``: the estimated field (templates, chapter 5) at the same
   poses;
 * ``ccu_exact`` ``(K,)``: exact CCU of every step's own wheel speeds from its start pose;
@@ -89,7 +91,8 @@ class Plan:
     :param T: control period [s].
     :param poses: ``(K + 1, 3)`` poses at the start of every period and the end pose.
     :param controls: ``(K, 2)`` controls ``(v, w)`` [unit/s, rad/s].
-    :param lcu_exact: ``(K + 1,)`` exact forward LCU (``V = 1``, period ``T``) at the poses.
+    :param lcu_exact: ``(K + 1,)`` exact LCU (``|V| = 1``, period ``T``) at the poses, in
+        the direction of travel (backward where the step from the pose has ``v < 0``).
     :param lcu_estimated: ``(K + 1,)`` estimated (template) LCU at the poses (NaN when
         the planner had no field).
     :param ccu_exact: ``(K,)`` exact CCU of each step's wheel speeds from its start pose.
@@ -365,11 +368,17 @@ def evaluate_controls(
         hits = np.zeros(0, dtype=bool)
         collision_free = not bool(collides(robot, workspace, poses[0], parallel=parallel))
         ccu = np.zeros(0)
-    if exact or not len(u):
-        lcu = np.asarray(exact_lcu(robot, workspace, poses, 1.0, T, parallel=parallel))
-    else:
-        lcu = np.full(len(poses), np.nan)
-    lcu_est = np.asarray(field(poses)) if field is not None else np.full(len(poses), np.nan)
+    # the LCU in the direction of travel: of the step that starts there (the end pose: the last step's)
+    back = np.concatenate([u[:, 0] < 0, u[-1:, 0] < 0]) if len(u) else np.zeros(1, dtype=bool)
+    lcu = np.full(len(poses), np.nan)
+    lcu_est = np.full(len(poses), np.nan)
+    for sel, sign in ((~back, 1), (back, -1)):
+        if not sel.any():
+            continue
+        if exact or not len(u):
+            lcu[sel] = np.asarray(exact_lcu(robot, workspace, poses[sel], float(sign), T, parallel=parallel))
+        if field is not None:
+            lcu_est[sel] = np.asarray(field(poses[sel], sign))
     plan = Plan(
         planner=planner,
         start=start,  # type: ignore[arg-type]  # __post_init__ converts it
