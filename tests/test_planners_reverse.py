@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from test_planners import _assert_collision_free, _box_collisions
 
-from agents.planning import CCUFPlanner
+from agents.planning import CCUFPlanner, LCUFPlanner
 from cuf_gym.geometry import Robot, Workspace, vw_to_wheels
 from cuf_gym.lcu import exact_lcu
 
@@ -56,3 +56,24 @@ def test_switching_cost(default_robot: Robot) -> None:
     assert np.count_nonzero(np.diff(np.sign(v))) == 0
     with pytest.raises(ValueError, match="switch_cost"):
         CCUFPlanner(default_robot, room, switch_cost=-1.0, estimate_lcu=False)
+
+
+def test_lcuf_backward_from_start_and_goal(default_robot: Robot, dead_end: Workspace) -> None:
+    """LCUF with ``reverse=True``: the geodesic (forward) finds no way out of the dead end,
+    the CCUF fallback with reverse edges does, and the optimizer keeps its backward speeds
+    within the speed and acceleration limits."""
+    start, goal = np.array([20.0, 0.0, 0.0]), np.array([-20.0, 0.0, 0.0])
+    forward = LCUFPlanner(default_robot, dead_end, ccuf_expansions=500).plan(start, goal)
+    assert not forward.success and forward.steps == 0 and "not reachable" in forward.reason
+    planner = LCUFPlanner(default_robot, dead_end, reverse=True)
+    plan = planner.plan(start, goal)
+    assert plan.success, plan.reason
+    assert [a["guess"] for a in plan.stats["attempts"]] == ["geodesic", "ccuf"]
+    v, w = plan.controls.T
+    assert np.all(v < 0) and np.all(-v >= planner.params.v_min - 1e-12) and np.all(-v <= 1.0 + 1e-12)
+    assert np.all(np.abs(np.diff(v)) <= default_robot.a_max * T + 1e-9)
+    assert np.all(np.abs(np.diff(w)) <= default_robot.alpha_max * T + 1e-9)
+    _assert_collision_free(default_robot, dead_end, plan)
+    back = np.asarray(exact_lcu(default_robot, dead_end, plan.poses[::8], -1.0, T))
+    np.testing.assert_allclose(plan.lcu_exact[::8], back)
+    assert plan.min_lcu_exact > 0.5

@@ -98,6 +98,7 @@ class LCUFParams:
     smooth_window: float = 4.0
     track_heading: float = 0.25
     replan_track_iterations: int = 20
+    reverse: bool = False
     replan_iterations: int = 40
 
     def __post_init__(self) -> None:
@@ -274,8 +275,9 @@ class LCUFPlanner:
 
     def objective(self, goal: ArrayLike, controls: ArrayLike, start: ArrayLike) -> float:
         """The main objective ``J`` of ``controls`` ``(K, 2)`` from ``start`` (for tests)."""
-        q = rollout_controls(start, controls, self.params.T)
-        return self._objective(np.asarray(goal, dtype=np.float64))(q)[0]
+        u = np.asarray(controls, dtype=np.float64).reshape(-1, 2)
+        q = rollout_controls(start, u, self.params.T)
+        return self._objective(np.asarray(goal, dtype=np.float64), dirs=_directions(u))(q)[0]
 
     # ------------------------------------------------------------------ internals
     def _attempt_labels(self, init) -> list[str]:
@@ -332,7 +334,9 @@ class LCUFPlanner:
         iteration counts in ``stats``. The main phase keeps the best point whose rollout
         passes the exact sweep, so a collision-free tracked guess is never lost."""
         p = self.params
-        opt = _Optimizer(self, start, len(raw), deadline, knots or p.knots)
+        signs = np.where(raw[:, 0] < 0, -1.0, 1.0) if p.reverse else None
+        opt = _Optimizer(self, start, len(raw), deadline, knots or p.knots, signs)
+        dirs = np.concatenate([opt.s, opt.s[-1:]]).astype(int)
         z = opt.fit(raw)
         stats["initial_min_lcu_estimated"] = self._min_lcu(start, opt.controls(z))
         ref_xy, ref_th = ref_poses[:, :2], np.unwrap(ref_poses[:, 2])
@@ -355,7 +359,7 @@ class LCUFPlanner:
         stats["tracked_collision_free"] = opt.collision_free(z)
         scale, it2, rounds = 1.0, 0, 0
         while True:
-            z, its = opt.minimize(z, self._objective(goal, scale), n_main, keep_feasible=True)
+            z, its = opt.minimize(z, self._objective(goal, scale, dirs), n_main, keep_feasible=True)
             it2 += its
             end = rollout_controls(start, opt.controls(z), p.T)[-1]
             if within_goal(end, goal, p) or rounds >= p.penalty_rounds or opt.capped:
@@ -372,19 +376,24 @@ class LCUFPlanner:
         return opt.controls(z)
 
     def _min_lcu(self, start: NDArray[np.float64], controls: NDArray[np.float64]) -> float:
-        """Minimum estimated LCU along the rollout of ``controls`` from ``start``."""
-        return float(np.min(self.field(rollout_controls(start, controls, self.params.T))))
+        """Minimum estimated LCU (in the direction of travel) along the rollout of ``controls``."""
+        q = rollout_controls(start, controls, self.params.T)
+        return float(np.min(_field_along(self.field, q, _directions(controls))[0]))
 
-    def _objective(self, goal: NDArray[np.float64], scale: float = 1.0) -> PoseLoss:
+    def _objective(
+        self, goal: NDArray[np.float64], scale: float = 1.0, dirs: NDArray[np.int64] | None = None
+    ) -> PoseLoss:
+        """``J`` of the poses; ``dirs`` ``(K + 1,)``: the direction of travel at every pose
+        (+1 forward, -1 backward: the field's backward templates; default all forward)."""
         p = self.params
         field = self.field
         wp, wh = scale * p.goal_weight, scale * p.heading_weight
 
         def loss(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-            lcu, gxy = field.evaluate(q)
+            lcu, gxy = _field_along(field, q, dirs)
             qp = q.copy()
             qp[:, 2] += p.theta_step
-            gth = (field.evaluate(qp)[0] - lcu) / p.theta_step
+            gth = (_field_along(field, qp, dirs)[0] - lcu) / p.theta_step
             lo = float(lcu.min())
             e = np.exp(-p.beta * (lcu - lo))
             s = e.sum()
@@ -451,7 +460,7 @@ class LCUFPlanner:
             info["smooth_window"] = window
         elif isinstance(init, _Guess) and init.label == "ccuf":
             ccuf = CCUFPlanner(
-                self.robot, self.workspace, field=self.field, controls="coarse", T=p.T,
+                self.robot, self.workspace, field=self.field, controls="coarse", T=p.T, reverse=p.reverse,
                 goal_distance=p.goal_distance, goal_heading=p.goal_heading,
                 max_expansions=p.ccuf_expansions, time_budget=max(1e-3, init.deadline - time.perf_counter()),
             )  # fmt: skip
@@ -459,7 +468,7 @@ class LCUFPlanner:
             stats["ccuf"] = {"success": found.success, "reason": found.reason, "steps": found.steps}
             if not found.success or found.steps < 2:
                 raise _NoGuess(f"no CCUF plan ({found.reason})")
-            return found.poses, found.controls
+            return _extend_to_goal(found.poses, found.controls, goal, p)
         else:
             u = _guess_controls(init)
             return rollout_controls(start, u, p.T), u
@@ -564,8 +573,10 @@ class _Optimizer:
         steps: int,
         deadline: float = math.inf,
         knots: int | None = None,
+        signs: NDArray[np.float64] | None = None,
     ) -> None:
         p, r = planner.params, planner.robot
+        self.s = np.ones(steps) if signs is None else np.asarray(signs, dtype=np.float64)
         self.robot, self.workspace = r, planner.workspace
         self.deadline = deadline
         self.capped = False
@@ -596,11 +607,15 @@ class _Optimizer:
         return np.column_stack([self.L @ z[: self.n], self.L @ z[self.n :]])
 
     def controls(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.clip(self.raw(z), self.lo, self.hi)
+        """Controls ``(K, 2)``: the speed channel is the magnitude, times each step's sign."""
+        u = np.clip(self.raw(z), self.lo, self.hi)
+        u[:, 0] *= self.s
+        return u
 
     def fit(self, raw: NDArray[np.float64]) -> NDArray[np.float64]:
         """Knot parameters whose controls best fit ``raw`` ``(K, 2)`` (least squares), within bounds."""
-        coef, *_ = np.linalg.lstsq(self.L, np.clip(raw, self.lo, self.hi), rcond=None)
+        target = np.column_stack([np.abs(raw[:, 0]), raw[:, 1]])
+        coef, *_ = np.linalg.lstsq(self.L, np.clip(target, self.lo, self.hi), rcond=None)
         z = np.concatenate([coef[:, 0], coef[:, 1]])
         b = np.array(self.bounds)
         return np.clip(z, b[:, 0], b[:, 1])
@@ -609,9 +624,11 @@ class _Optimizer:
         self.evaluations += 1
         raw = self.raw(z)
         u = np.clip(raw, self.lo, self.hi)
+        u[:, 0] *= self.s
         q = _rollout(self.start, u, self.T)
         j, dq = loss(q)
         du = _adjoint(q, u, self.T, dq)
+        du[:, 0] *= self.s
         du[(raw < self.lo) | (raw > self.hi)] = 0.0
         grad = np.concatenate([self.L.T @ du[:, 0], self.L.T @ du[:, 1]])
         return j, grad
@@ -657,6 +674,46 @@ class _Optimizer:
             options={"maxiter": iterations, "maxfun": 4 * iterations + 20},
         )
         return best["z"], count[0]
+
+
+def _extend_to_goal(
+    poses: NDArray[np.float64], controls: NDArray[np.float64], goal: NDArray[np.float64], p: LCUFParams
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A lattice plan that ends within the goal tolerance but not at the goal (CCUF stops
+    at the edge of its goal disc), continued straight to the goal position at
+    ``v_init`` in the direction of its last step: the optimizer keeps the number of steps,
+    so it needs room to end inside the tolerance."""
+    end = poses[-1]
+    d = math.hypot(goal[0] - end[0], goal[1] - end[1])
+    if d <= 0.25 * p.goal_distance:
+        return poses, controls
+    n = math.ceil(d / (p.v_init * p.T))
+    sign = -1.0 if controls[-1, 0] < 0 else 1.0
+    more = np.tile([sign * d / (n * p.T), 0.0], (n, 1))
+    u = np.vstack([controls, more])
+    return rollout_controls(poses[0], u, p.T), u
+
+
+def _directions(controls: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Direction of travel ``(K + 1,)`` at the poses of ``controls`` ``(K, 2)``: the sign of
+    the step from each pose (forward for ``v >= 0``), the end pose the last step's."""
+    d = np.where(np.asarray(controls)[:, 0] < 0, -1, 1)
+    return np.concatenate([d, d[-1:]]) if len(d) else np.ones(1, dtype=np.int64)
+
+
+def _field_along(
+    field: LCUField, q: NDArray[np.float64], dirs: NDArray[np.int64] | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Estimated LCU ``(K + 1,)`` and its ``(x, y)`` gradient at poses ``q`` in the
+    directions ``dirs`` (None: forward)."""
+    if dirs is None or np.all(dirs > 0):
+        return field.evaluate(q)
+    lcu, grad = np.empty(len(q)), np.empty((len(q), 2))
+    for sign in (1, -1):
+        sel = dirs == sign
+        if sel.any():
+            lcu[sel], grad[sel] = field.evaluate(q[sel], sign)
+    return lcu, grad
 
 
 def _rollout(start: NDArray[np.float64], u: NDArray[np.float64], T: float) -> NDArray[np.float64]:
