@@ -249,8 +249,64 @@ def _run_train(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------- templates
+def _add_templates(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "templates",
+        help="build (or find) the LCU field templates of a robot",
+        description=(
+            "Build the estimated field's templates (docs/definitions.md, Estimated field) for the robot "
+            "in FILE (a robot mapping with 'vertices' and 'wheelbase', or a scenario file with a 'robot') "
+            "into the template cache, on all cores with a progress bar; nothing to do if they are shipped "
+            "or cached already. Prints the cache key and the file."
+        ),
+    )
+    p.add_argument("--robot", type=Path, help="robot or scenario .json (default robot if none)")
+    p.add_argument("--V", type=float, default=1.0, help="nominal speed [unit/s] (default: 1)")
+    p.add_argument("--T", type=float, default=0.5, help="control period [s] (default: 0.5)")
+    p.add_argument("--u-max", type=float, default=10.0, help="cap of the LCU values (default: 10)")
+    p.add_argument("--cache", type=Path, default=None, help="cache folder (default: the user cache)")
+    p.add_argument("--coarse", action="store_true", help="the quick coarse templates only")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_templates)
+
+
+def _run_templates(args: argparse.Namespace) -> int:
+    import json
+
+    from .geometry.robot import Robot
+    from .lcu import templates as tpl
+
+    robot = Robot.default()
+    if args.robot is not None:
+        try:
+            data = json.loads(args.robot.read_text())
+            robot = Robot.from_dict(data["robot"] if isinstance(data, dict) and "robot" in data else data)
+        except (OSError, ValueError, TypeError, KeyError) as exc:
+            msg = f"--robot {str(args.robot)!r}: not a readable robot or scenario file ({exc})"
+            raise UsageError(msg) from exc
+    try:
+        spec = tpl.TemplateSpec(robot, args.V, args.T, u_max=args.u_max)
+        if args.coarse:
+            spec = tpl.coarse_spec(spec)
+        directory = Path(args.cache) if args.cache is not None else tpl.cache_dir()
+        shipped = (tpl._SHIPPED_DIR / f"{spec.key}.npz").is_file()
+        start = time.perf_counter()
+        tpl.load_templates(spec, cache=directory, progress=not args.no_progress, reuse=False)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
+    where = tpl._SHIPPED_DIR if shipped else directory
+    print(f"templates {spec.key}: {where / (spec.key + '.npz')} ({time.perf_counter() - start:.1f} s)")
+    return 0
+
+
 #: Functions that each add one subcommand (see the module docstring).
-_COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (_add_demo, _add_bench, _add_train)
+_COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
+    _add_demo,
+    _add_bench,
+    _add_train,
+    _add_templates,
+)
 
 
 # ---------------------------------------------------------------------- main

@@ -77,6 +77,11 @@ class LCUField:
     :param templates: a prebuilt :class:`TemplateSet` (otherwise loaded or built, cached).
     :param grid: template grid when loading.
     :param cache: template cache directory.
+    :param missing: when the templates are neither shipped nor cached: ``"coarse"``
+        (default) uses quick coarse templates at once, with a warning, while the full ones
+        build in a background process (``cuf-gym templates --robot FILE`` builds them in
+        the foreground); ``"build"`` builds the full ones first (about a minute). See
+        :func:`~cuf_gym.lcu.templates.load_templates`; :attr:`coarse` says which is used.
 
     >>> from cuf_gym import scenarios
     >>> sc = scenarios.load("passage90")
@@ -97,15 +102,18 @@ class LCUField:
         grid: TemplateGrid | None = None,
         cache: str | Path | None = None,
         u_max: float = 10.0,
+        missing: str = "coarse",
     ) -> None:
         if templates is None:
             spec = TemplateSpec(robot, V, T, u_max=u_max, grid=grid or TemplateGrid())
-            templates = load_templates(spec, cache=cache)
+            templates = load_templates(spec, cache=cache, missing=missing)
         elif not (math.isclose(templates.V, V) and math.isclose(templates.T, T)):
             raise ValueError(f"templates were built for V={templates.V}, T={templates.T}")
         self.robot = robot
         self.workspace = workspace
         self.templates = templates
+        #: True while the field uses the coarse stand-in templates (see ``missing``).
+        self.coarse = templates.coarse
         self.V = float(V)
         self.T = float(T)
         self.conservative = bool(conservative)

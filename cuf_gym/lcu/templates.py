@@ -39,26 +39,34 @@ import hashlib
 import json
 import math
 import os
+import subprocess
+import sys
 import tempfile
 import warnings
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from filelock import FileLock
+from filelock import FileLock, Timeout
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
-from .exact import DEFAULT_N_SIDE, exact_lcu
+from . import _build_kernels as _bk
+from .exact import DEFAULT_N_SIDE, box_params
 
 __all__ = [
     "TemplateGrid",
     "TemplateSet",
     "TemplateSpec",
+    "COARSE_GRID",
     "build_templates",
+    "coarse_spec",
+    "spec_from_dict",
+    "spec_to_dict",
+    "start_background_build",
     "cache_dir",
     "load_templates",
     "template_key",
@@ -66,7 +74,9 @@ __all__ = [
 
 FORMAT_VERSION = 1
 #: Bumped whenever the exact-LCU kernel changes its results, so old caches are rebuilt.
-KERNEL_VERSION = 1
+#: 2: templates built by :mod:`cuf_gym.lcu._build_kernels` (minimum over perturbation rays,
+#: issue 14) instead of ``exact_lcu``'s box bisection.
+KERNEL_VERSION = 2
 _SHIPPED_DIR = Path(__file__).with_name("data")
 #: Templates already loaded in this process, by (key, cache directory); read-only arrays.
 _MEMO: dict[tuple[str, str], TemplateSet] = {}
@@ -160,6 +170,9 @@ class TemplateSet:
     covering ``[-R, R]`` (and ``L_j/2`` more along a piece); headings are
     ``-pi + k 2 pi / n``.
 
+    ``coarse`` marks the quick stand-in (:data:`COARSE_GRID`) that :func:`load_templates`
+    returns with ``missing="coarse"`` while the full templates are not yet built.
+
     ``packed[d]`` holds the 3-D templates of direction ``d`` back to back (Left End, Right
     End, Pieces; ``left``, ``right`` and ``pieces`` are views into it); ``packed_meta`` rows
     ``(offset, nx, x0, 0)`` locate each. ``lower_bound`` is :func:`lower_bounds`.
@@ -178,6 +191,8 @@ class TemplateSet:
     lower_bound: NDArray[np.float64]
     packed: NDArray[np.float32]
     packed_meta: NDArray[np.float64]
+    #: True for the coarse stand-in of :func:`load_templates` (``missing="coarse"``).
+    coarse: bool = False
 
 
 def reach_radius(robot: Robot, V: float, T: float, u_max: float) -> float:
@@ -265,35 +280,141 @@ def _jobs(grid: TemplateGrid, reach: float) -> Iterator[tuple[str, Workspace, ND
         yield f"piece{j}", Workspace([seg]), np.stack([x.ravel(), y.ravel(), t.ravel()], 1)  # type: ignore[arg-type]
 
 
+def _line_lookup(grid: TemplateGrid) -> tuple[int, int] | None:
+    """``(line_dy steps per dy, line headings per heading)`` when the 3-D grids' ``(y,
+    theta)`` nodes are nodes of the Line template, else None."""
+    ry, rt = grid.dy / grid.line_dy, grid.line_n_theta / grid.n_theta
+    if abs(ry - round(ry)) > 1e-9 or abs(rt - round(rt)) > 1e-9:
+        return None
+    return round(ry), round(rt)
+
+
+def _plan(
+    name: str, spec: TemplateSpec, line3: NDArray[np.float64]
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Which nodes of the 3-D template ``name`` need an exact LCU, and the values of the
+    others (``(nx, ny, nt)`` each), from the Line template's values ``line3`` at the
+    template's ``(y, theta)`` nodes ``(ny, nt)``.
+
+    The template's obstacle ``S`` is a part of the line, so its LCU is at least the
+    line's: ``u_max`` where the line's is. During any control of the box at ``u`` every
+    body point stays within ``rho(u) = l_c + (1 + u) |V| T`` of the axle centre's start;
+    where the chord of that disk on the line, at ``u`` just above the line's value
+    (``+ 2 tol``), lies inside ``S``, the robot meets ``S`` exactly when it meets the line
+    up to that ``u``, so the value is the line's. Nodes farther than the reach from ``S``
+    are ``u_max``."""
+    grid, reach, u_max, tol = spec.grid, spec.reach, spec.u_max, spec.tol
+    lc, VT = spec.robot.characteristic_length, abs(spec.V) * spec.T
+    ax = axes(grid, reach)
+    if name == "left":
+        xs, a, b = ax["end_x"], 0.0, math.inf
+    elif name == "right":
+        xs, a, b = ax["end_x"], -math.inf, 0.0
+    else:
+        half = grid.piece_lengths[int(name[5:])] / 2
+        xs, a, b = ax[f"{name}_x"], -half, half
+    x = xs[:, None, None]
+    y = ax["y"][None, :, None]
+    u_line = line3[None]
+    rho = lc + (1.0 + u_line + 2.0 * tol) * VT
+    h = np.sqrt(np.maximum(rho**2 - y**2, 0.0))
+    chord_inside = (rho < np.abs(y)) | ((x - h >= a) & (x + h <= b))
+    dist = np.hypot(np.maximum(np.maximum(a - x, x - b), 0.0), y)  # axle centre to S
+    shape = (len(xs), len(ax["y"]), grid.n_theta)
+    values = np.broadcast_to(u_line, shape).copy()
+    values[np.broadcast_to(dist > reach, shape)] = u_max
+    todo = ~np.broadcast_to(chord_inside | (u_line >= u_max) | (dist > reach), shape)
+    return todo, values
+
+
+def _exact_rows(
+    spec: TemplateSpec,
+    ws: Workspace,
+    qs: NDArray[np.float64],
+    todo: NDArray[np.bool_],
+    speed: float,
+    row: int,
+    out: NDArray[np.float64],
+    bar,
+    rows_per_chunk: int,
+) -> None:
+    """Exact LCU (:func:`~cuf_gym.lcu._build_kernels.lcu_rows`, all cores) at the ``todo``
+    nodes of ``qs``, in rows of ``row`` headings, into ``out``; rows in a fixed shuffled
+    order, so that the progress bar's rate (and its estimate) is the average one."""
+    n_rows = len(qs) // row
+    rows = np.flatnonzero(todo.reshape(n_rows, row).any(axis=1))
+    rows = rows[np.random.default_rng(0).permutation(len(rows))]
+    seg = np.ascontiguousarray(ws.segments[0], dtype=np.float64)
+    params = np.sort(box_params(int(spec.n_side)))  # by perimeter position: see lcu_cell
+    for a in range(0, len(rows), rows_per_chunk):
+        sel = (rows[a : a + rows_per_chunk, None] * row + np.arange(row)).ravel()
+        part = np.zeros(len(sel))
+        _bk.lcu_rows(
+            spec.robot.vertices, seg, np.ascontiguousarray(qs[sel]), np.ascontiguousarray(todo[sel]),
+            float(speed), float(spec.T), spec.robot.wheelbase, float(spec.u_max), float(spec.tol),
+            params, row, part,
+        )  # fmt: skip
+        keep = todo[sel]
+        out[sel[keep]] = part[keep]
+        bar.update(int(keep.sum()))
+
+
 def build_templates(
     spec: TemplateSpec, *, chunk: int = 20_000, progress: bool = True
 ) -> dict[str, NDArray[np.float32]]:
-    """Compute every template array of ``spec`` with :func:`exact_lcu` on all cores
-    (progress bar); arrays indexed ``[direction, ...]`` as in :class:`TemplateSet`."""
-    robot, V, T, grid, reach = spec.robot, spec.V, spec.T, spec.grid, spec.reach
+    """Compute every template array of ``spec`` on all cores (progress bar); arrays
+    indexed ``[direction, ...]`` as in :class:`TemplateSet`.
+
+    The Line template first, every node by :func:`~cuf_gym.lcu._build_kernels.lcu_rows`
+    (the exact LCU as a minimum over the sampled perturbation rays, seeded along each row
+    of headings); then the 3-D templates, where the line's values settle every node that
+    :func:`_plan` can (a far node, or one whose reachable part of the line lies inside the
+    template's obstacle) and the rest are computed the same way. The progress bar counts
+    exact computations: its total is known once the Line template is done."""
+    grid, reach = spec.grid, spec.reach
     jobs = list(_jobs(grid, reach))
-    total = 2 * sum(len(q) for _, _, q in jobs)
-    out: dict[str, NDArray[np.float32]] = {}
-    with tqdm(total=total, desc="LCU templates", unit="cfg", disable=not progress) as bar:
-        for name, ws, qs in jobs:
-            values = np.empty((2, len(qs)), dtype=np.float32)
-            for d, speed in enumerate((V, -V)):
-                for a in range(0, len(qs), chunk):
-                    values[d, a : a + chunk] = exact_lcu(
-                        robot,
-                        ws,
-                        qs[a : a + chunk],
-                        speed,
-                        T,
-                        u_max=spec.u_max,
-                        tol=spec.tol,
-                        n_side=spec.n_side,
-                        parallel=True,
-                    )
-                    bar.update(len(qs[a : a + chunk]))
-            out[name] = values
     shapes = _shapes(grid, reach)
-    return {name: arr.reshape(shapes[name]) for name, arr in out.items()}
+    lookup = _line_lookup(grid)
+    out: dict[str, NDArray[np.float32]] = {}
+    n_line = 2 * len(jobs[0][2])
+    rows_line = max(1, chunk // grid.line_n_theta)
+    rows_3d = max(1, chunk // grid.n_theta)
+    with tqdm(total=n_line, desc="LCU templates", unit="LCU", disable=not progress) as bar:
+        name, ws, qs = jobs[0]
+        line = np.empty((2, len(qs)))
+        for d, speed in enumerate((spec.V, -spec.V)):
+            _exact_rows(
+                spec, ws, qs, np.ones(len(qs), bool), speed, grid.line_n_theta, line[d], bar, rows_line
+            )
+        out["line"] = line.astype(np.float32).reshape(shapes["line"])
+        line_arr = line.reshape(shapes["line"])
+        ax = axes(grid, reach)
+        plans = {}
+        for d, speed in enumerate((spec.V, -spec.V)):
+            if lookup is not None:
+                iy = np.rint((ax["y"] - ax["line_y"][0]) / grid.line_dy).astype(int)
+                inside = (iy >= 0) & (iy < line_arr.shape[1])
+                line3 = np.full((len(ax["y"]), grid.n_theta), float(spec.u_max))
+                line3[inside] = line_arr[d][iy[inside]][:, :: lookup[1]]
+            else:  # the Line template's values at the 3-D grid's (y, theta) nodes
+                yy, tt = np.meshgrid(ax["y"], ax["theta"], indexing="ij")
+                q3 = np.stack([np.zeros(yy.size), yy.ravel(), tt.ravel()], 1)
+                flat = np.empty(len(q3))
+                _exact_rows(spec, ws, q3, np.ones(len(q3), bool), speed, grid.n_theta, flat, bar, rows_3d)
+                line3 = flat.reshape(len(ax["y"]), grid.n_theta)
+            line3 = np.where(line3 >= spec.u_max, spec.u_max, line3)
+            for name, _, _ in jobs[1:]:
+                plans[name, d] = _plan(name, spec, line3)
+        bar.total = bar.n + sum(int(todo.sum()) for todo, _ in plans.values())
+        bar.refresh()
+        for name, ws, qs in jobs[1:]:
+            values = np.empty((2, len(qs)))
+            for d, speed in enumerate((spec.V, -spec.V)):
+                todo, base = plans[name, d]
+                values[d] = base.ravel()
+                _exact_rows(spec, ws, qs, todo.ravel(), speed, grid.n_theta, values[d], bar, rows_3d)
+            out[name] = values.astype(np.float32).reshape(shapes[name])
+    return out
 
 
 def lower_bounds(arrays: dict, grid: TemplateGrid, reach: float) -> NDArray[np.float64]:
@@ -365,7 +486,12 @@ def _write_atomic(path: Path, arrays: dict) -> None:
 
 
 def load_templates(
-    spec: TemplateSpec, *, cache: Path | str | None = None, progress: bool = True, reuse: bool = True
+    spec: TemplateSpec,
+    *,
+    cache: Path | str | None = None,
+    progress: bool = True,
+    reuse: bool = True,
+    missing: str = "build",
 ) -> TemplateSet:
     """Templates of ``spec`` from the shipped data, the cache, or a fresh build (then cached).
 
@@ -376,16 +502,108 @@ def load_templates(
     :param progress: show a progress bar while building.
     :param reuse: return the set already loaded in this process for the same key and
         cache directory instead of reading the file again.
+    :param missing: what to do when the templates are neither shipped nor cached:
+        ``"build"`` builds them now (all cores, about a minute at the default grid on two
+        cores); ``"coarse"`` returns at once (seconds) the templates of :func:`coarse_spec`,
+        flagged ``coarse=True`` and announced by a warning, and starts the full build in a
+        background process (:func:`start_background_build`; ``cuf-gym templates --robot
+        FILE`` builds them in the foreground), so that a later load finds them.
     """
+    if missing not in ("build", "coarse"):
+        raise ValueError(f"missing must be 'build' or 'coarse', got {missing!r}")
     directory = Path(cache) if cache is not None else cache_dir()
     memo_key = (spec.key, str(directory))
     if reuse and memo_key in _MEMO:
         return _MEMO[memo_key]
     arrays = _first_valid(spec, [_SHIPPED_DIR / f"{spec.key}.npz", directory / f"{spec.key}.npz"])
+    if arrays is None and missing == "coarse" and spec.grid != COARSE_GRID:
+        quick = coarse_spec(spec)
+        started = start_background_build(spec, directory)
+        warnings.warn(
+            f"LCU templates for this robot (key {spec.key}) are not built yet: using COARSE templates "
+            f"(grid {quick.grid}; less accurate) while "
+            + ("a background process builds the full ones" if started else "the full ones are built")
+            + f" into {directory}; `cuf-gym templates --robot FILE` builds them in the foreground",
+            stacklevel=2,
+        )
+        coarse_set = load_templates(quick, cache=directory, progress=False, reuse=reuse)
+        return replace(coarse_set, coarse=True)
     if arrays is None:
         arrays = _build_once(spec, directory, progress)
     _MEMO[memo_key] = _assemble(spec, arrays)
     return _MEMO[memo_key]
+
+
+#: Grid of the quick stand-in templates (:func:`coarse_spec`): 1 unit in x and y, 16
+#: headings (Line: 0.25 unit, 32 headings); a few seconds to build.
+COARSE_GRID = TemplateGrid(dx=1.0, dy=1.0, n_theta=16, line_dy=0.25, line_n_theta=32)
+
+
+def coarse_spec(spec: TemplateSpec) -> TemplateSpec:
+    """``spec`` on :data:`COARSE_GRID` (same robot, speed, period and LCU options)."""
+    return replace(spec, grid=replace(COARSE_GRID, piece_lengths=spec.grid.piece_lengths))
+
+
+def spec_to_dict(spec: TemplateSpec) -> dict:
+    """JSON-ready description of ``spec`` (inverse: :func:`spec_from_dict`)."""
+    return {
+        "robot": spec.robot.to_dict(),
+        "V": spec.V,
+        "T": spec.T,
+        "u_max": spec.u_max,
+        "tol": spec.tol,
+        "n_side": spec.n_side,
+        "grid": {**asdict(spec.grid), "piece_lengths": list(spec.grid.piece_lengths)},
+    }
+
+
+def spec_from_dict(data: dict) -> TemplateSpec:
+    """Inverse of :func:`spec_to_dict`."""
+    grid = dict(data["grid"])
+    grid["piece_lengths"] = tuple(grid["piece_lengths"])
+    fields = {k: data[k] for k in ("V", "T", "u_max", "tol", "n_side")}
+    return TemplateSpec(Robot.from_dict(data["robot"]), grid=TemplateGrid(**grid), **fields)
+
+
+#: Background builds started by this process, by (key, cache directory).
+_BACKGROUND: dict[tuple[str, str], subprocess.Popen] = {}
+
+
+def start_background_build(spec: TemplateSpec, cache: Path | str | None = None) -> bool:
+    """Start building the templates of ``spec`` in a detached background process (all
+    cores, its output in ``<cache>/<key>.log``) unless this process already started one
+    or another process holds the build lock. Returns whether a process was started."""
+    directory = Path(cache) if cache is not None else cache_dir()
+    memo_key = (spec.key, str(directory))
+    if memo_key in _BACKGROUND:
+        return False
+    _writable(directory)
+    path = directory / f"{spec.key}.npz"
+    try:
+        with FileLock(f"{path}.lock", timeout=0):
+            pass
+    except Timeout:
+        return False  # another process is building them
+    code = (
+        "import sys; from cuf_gym.lcu.templates import _build_from_json; "
+        "_build_from_json(sys.argv[1], sys.argv[2])"
+    )
+    with open(directory / f"{spec.key}.log", "w") as log:
+        _BACKGROUND[memo_key] = subprocess.Popen(
+            [sys.executable, "-c", code, json.dumps(spec_to_dict(spec)), str(directory)],
+            stdin=subprocess.DEVNULL,
+            stdout=log,
+            stderr=log,
+            start_new_session=True,
+        )
+    return True
+
+
+def _build_from_json(spec_json: str, cache: str) -> None:
+    """Entry point of :func:`start_background_build`'s process."""
+    spec = spec_from_dict(json.loads(spec_json))
+    load_templates(spec, cache=cache, progress=False)
+    print(f"built {Path(cache) / (spec.key + '.npz')}")
 
 
 def _first_valid(spec: TemplateSpec, paths: list[Path], warn: bool = True) -> dict | None:
