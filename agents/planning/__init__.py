@@ -1,11 +1,12 @@
 """Motion planners with certified control-uncertainty margins (seed chapters 3-5, docs/planners.md):
 :class:`CCUFPlanner` (A* on a lattice of exact-CCU edges) and :class:`LCUFPlanner`
 (control-sequence optimization on the estimated LCU field), both returning a
-:class:`Plan`."""
+:class:`Plan`, and :class:`OMPLPlanner`, a baseline on the optional ``ompl`` bindings."""
 
 from .ccuf import CCUFParams, CCUFPlanner, ControlSet
 from .follow import PlanThenFollow
 from .lcuf import LCUFParams, LCUFPlanner
+from .ompl_planner import OMPLParams, OMPLPlanner
 from .plan import Plan, evaluate_controls, rollout_controls
 
 __all__ = [
@@ -14,6 +15,8 @@ __all__ = [
     "ControlSet",
     "LCUFParams",
     "LCUFPlanner",
+    "OMPLParams",
+    "OMPLPlanner",
     "Plan",
     "PlanThenFollow",
     "evaluate_controls",
