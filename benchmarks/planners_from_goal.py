@@ -13,6 +13,8 @@ from training) it plans with
   margin 0.2, 10 s budget);
 * ``LCUF``: :class:`agents.LCUFPlanner`, default parameters, no ``init`` (the clearance-
   aware geodesic guess, restarts when an attempt fails);
+* ``OMPL`` (where the optional ``ompl`` bindings import): :class:`agents.planning.OMPLPlanner`,
+  RRT* on Reeds-Shepp curves, path length objective, ``--ompl-time`` seconds (wall clock);
 
 and prints success, wall and CPU time [s] (both include the exact evaluation of the plan;
 the machine may be shared, so the CPU time is the steadier figure), length [unit],
@@ -35,7 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.planning import CCUFPlanner, LCUFPlanner, Plan
+from agents.planning import CCUFPlanner, LCUFPlanner, OMPLPlanner, Plan
+from agents.planning.ompl_planner import ompl_available
 from benchmarks._common import save_results
 from cuf_gym import scenarios
 from cuf_gym.lcu import LCUField
@@ -72,7 +75,7 @@ def row(plan: Plan, wall: float, cpu: float) -> dict:
     }
 
 
-def run_problem(sc: Scenario) -> dict[str, dict]:
+def run_problem(sc: Scenario, ompl_time: float) -> dict[str, dict]:
     field = LCUField(sc.robot, sc.workspace)
     # warm-up: compiled kernels (the first CCU, sweep and field queries of a map)
     CCUFPlanner(sc.robot, sc.workspace, field=field, max_expansions=2).plan(sc.start, sc.goal)
@@ -81,10 +84,14 @@ def run_problem(sc: Scenario) -> dict[str, dict]:
     )
     ccuf = CCUFPlanner(sc.robot, sc.workspace, field=field)
     lcuf = LCUFPlanner(sc.robot, sc.workspace, field=field)
-    return {
+    out = {
         "CCUF": row(*timed(lambda: ccuf.plan(sc.start, sc.goal))),
         "LCUF": row(*timed(lambda: lcuf.plan(sc.start, sc.goal))),
     }
+    if ompl_time > 0 and ompl_available():
+        ompl = OMPLPlanner(sc.robot, sc.workspace, field=field, planning_time=ompl_time)
+        out["OMPL"] = row(*timed(lambda: ompl.plan(sc.start, sc.goal)))
+    return out
 
 
 def replanning(n: int) -> dict:
@@ -125,7 +132,12 @@ def summarize(rows: dict[str, dict[str, dict]]) -> dict:
         "lcuf_success": int(l_ok.sum()),
         "lcuf_success_where_ccuf_succeeds": int((l_ok & c_ok).sum()),
     }
-    for planner, ok in (("CCUF", c_ok), ("LCUF", l_ok)):
+    pairs = [("CCUF", c_ok), ("LCUF", l_ok)]
+    if all("OMPL" in rows[n] for n in names):
+        o_ok = np.array([rows[n]["OMPL"]["success"] for n in names])
+        out["ompl_success"] = int(o_ok.sum())
+        pairs.append(("OMPL", o_ok))
+    for planner, ok in pairs:
         p = planner.lower()
         out |= {
             f"{p}_median_min_lcu_exact": med(planner, "min_lcu_exact", ok),
@@ -149,13 +161,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--corridors", type=int, default=20, help="held-out random corridors")
     parser.add_argument("--replans", type=int, default=10, help="warm-start replans on passage90")
+    parser.add_argument(
+        "--ompl-time", type=float, default=2.0, help="OMPL's planning time [s] (0: no OMPL row)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="results JSON (default benchmarks/results/)")
     args = parser.parse_args(argv)
     rows: dict[str, dict[str, dict]] = {}
     head = ("problem", "planner", "ok", "wall s", "cpu s", "length", "LCU", "CCU")
     print("{:<22} {:<7} {:>5} {:>7} {:>6} {:>7} {:>6} {:>6}".format(*head))
     for sc in problems(args.corridors):
-        rows[sc.name] = run_problem(sc)
+        rows[sc.name] = run_problem(sc, args.ompl_time)
         for planner, r in rows[sc.name].items():
             print(
                 f"{sc.name:<22} {planner:<7} {r['success']!s:>5} {r['wall_s']:>7.2f} {r['cpu_s']:>6.2f} "

@@ -18,16 +18,24 @@ with ``softmin_beta(l) = -log(sum exp(-beta l)) / beta`` (a smooth lower bound o
 minimum, within ``log(K + 1) / beta``), poses ``q_k`` integrated in closed form from the
 controls, ``LCU_est`` the template field (forward, ``V = 1``, period ``T``). The gradient
 is exact for the integration (adjoint through the closed-form arcs), uses the field's own
-``(x, y)`` gradient and a central difference in heading.
+``(x, y)`` gradient and a forward difference in heading.
 
 **Initial guess.** A :class:`Plan` (e.g. from :class:`CCUFPlanner`), a reference path
-(sampled every ``v_init T``) or, by default, the straight line to the goal. Its controls
-are fitted by least squares, then a first optimization phase tracks the guess's
-positions (so that the smoothed controls do not drift away from it), then the
-objective above is optimized; while the end pose misses the goal tolerance the terminal
-weights are multiplied by 4 and the optimization resumed (``penalty_rounds`` times).
-``time_budget`` [s] bounds both phases together; the exact evaluation of the result
-(sweep, exact LCU and CCU) comes after it.
+(sampled every ``v_init T``), controls, or by default the clearance-aware geodesic of
+:mod:`agents.planning.guess` smoothed into a spline (``guess="straight"``: the straight
+line to the goal). A path's controls come from a closed-loop pure pursuit of it and are
+fitted by least squares; a first optimization phase tracks the guess's positions and
+headings (so that the smoothed controls do not drift away from it), then the objective
+above is optimized, keeping the best point whose rollout passes the exact sweep; while
+the end pose misses the goal tolerance the terminal weights are multiplied by 4 and the
+optimization resumed (``penalty_rounds`` times).
+
+**Restarts.** An attempt that collides or misses the goal is followed by the next guess
+(``restarts`` of them): the given ``init``, the geodesic, a wider geodesic, the CCUF
+coarse plan. **Budgets**: iteration counts decide, so a call is reproducible;
+``time_budget`` [s] only caps all attempts together (``stats["time_capped"]``). The exact
+evaluation of the result (sweep, exact LCU and CCU) comes after it. :meth:`LCUFPlanner.replan`
+re-optimizes a previous plan shifted by one period (real-time replanning).
 """
 
 from __future__ import annotations
@@ -60,7 +68,7 @@ class LCUFParams:
 
     :param T: control period [s].
     :param knots: knots per control channel.
-    :param v_min: lowest speed [unit/s] (forward motion only; > 0).
+    :param v_min: lowest speed magnitude [unit/s] (> 0).
     :param beta: sharpness of the soft minimum [1 / LCU].
     :param goal_weight: terminal position penalty [1/unit^2].
     :param heading_weight: terminal heading penalty [1/rad^2].
@@ -69,11 +77,22 @@ class LCUFParams:
     :param max_iterations: iterations of the main phase (per penalty round).
     :param penalty_rounds: times the terminal weights may be multiplied by 4 when the end
         pose misses the goal tolerance (penalty continuation).
-    :param time_budget: wall-time limit of both phases [s].
+    :param time_budget: wall-time cap of all attempts [s] (the iteration counts decide).
     :param goal_distance: goal tolerance on position for ``success`` [unit].
     :param goal_heading: goal tolerance on heading [rad].
     :param theta_step: heading step of the forward difference of the field [rad].
     :param parallel: evaluate the exact margins on all cores.
+    :param guess: the default initial guess, ``"geodesic"`` or ``"straight"``.
+    :param restarts: further guesses tried when an attempt fails.
+    :param ccuf_expansions: expansion budget of the CCUF fallback guess.
+    :param geodesic: :class:`~agents.planning.guess.GeodesicGuess` of the geodesic guess.
+    :param smooth_window: moving-average window of the geodesic before the spline [unit].
+    :param track_heading: heading weight of the tracking phase, as a fraction of the
+        robot's characteristic length (a lever arm).
+    :param replan_track_iterations: tracking iterations of :meth:`LCUFPlanner.replan`.
+    :param replan_iterations: main iterations of :meth:`LCUFPlanner.replan`.
+    :param reverse: keep the sign of every step's speed from the guess (backward motion;
+        the CCUF fallback then has reverse edges).
     """
 
     T: float = 0.5
@@ -162,7 +181,7 @@ class LCUFPlanner:
         """Optimize from ``start`` to ``goal`` (poses ``(x, y, theta)`` [unit, unit, rad],
         world frame). ``init``: a :class:`Plan` from the same start, a
         :class:`ReferencePath`, controls ``(K, 2)`` [unit/s, rad/s] with ``K >= 2``, or
-        None (the straight line).
+        None (the geodesic guess).
 
         A plan that misses the goal or collides comes back with ``success=False`` and the
         reason. Bad input raises before any optimization: a start or goal that is not a

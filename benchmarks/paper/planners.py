@@ -13,9 +13,11 @@ For each scenario it plans from ``scenario.start`` to ``scenario.goal`` with
   (6 controls) and fine (15 controls) presets, default parameters (``w_risk = 1``,
   ``margin = 0.2``, cell 1.5 unit, heading pi/16, 4 periods per edge, 10 s budget);
 * ``CCUF bottleneck``: the coarse set in bottleneck mode (max-min CCU);
-* ``LCUF (path guess)``: :class:`agents.LCUFPlanner` initialized from the scenario's
-  reference path (the passage's centre line), default parameters (0.8 s optimization
-  budget);
+* ``LCUF (no init)``: :class:`agents.LCUFPlanner` from the start and goal alone (its
+  clearance-aware geodesic guess, restarts), default parameters (iteration budgets; the
+  10 s time budget only caps);
+* ``LCUF (path guess)``: the same initialized from the scenario's reference path (the
+  passage's centre line);
 * ``LCUF (CCUF guess)``: the same initialized from the ``CCUF coarse`` plan (its wall
   time excludes that plan's);
 * ``... x20``: the same LCUF runs with 20x the time and iteration budgets, for the
@@ -54,6 +56,7 @@ COLORS = {
     "CCUF coarse": "tab:red",
     "CCUF fine": "tab:purple",
     "CCUF bottleneck": "tab:brown",
+    "LCUF (no init)": "tab:orange",
     "LCUF (path guess)": "tab:blue",
     "LCUF (CCUF guess)": "tab:green",
 }
@@ -119,7 +122,7 @@ def run_scenario(name: str, parallel: bool, large: float) -> tuple[dict[str, Pla
         max_iterations=int(large * p.max_iterations),
         track_iterations=int(large * p.track_iterations),
     )
-    guesses = {"path guess": sc.path}
+    guesses = {"no init": None, "path guess": sc.path}
     if plans["CCUF coarse"].success:
         guesses["CCUF guess"] = plans["CCUF coarse"]
     comparisons = {}
@@ -159,7 +162,7 @@ def figures(name: str, plans: dict[str, Plan], large: float) -> list[str]:
     out = []
     groups = {
         "fig4_7_8": ["CCUF coarse", "CCUF fine"],
-        "fig5_5_6": ["LCUF (path guess)", "LCUF (CCUF guess)"],
+        "fig5_5_6": ["LCUF (no init)", "LCUF (path guess)", "LCUF (CCUF guess)"],
     }
     for tag, names in groups.items():
         names = [n for n in names if n in plans and plans[n].steps]
