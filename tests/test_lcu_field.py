@@ -276,7 +276,7 @@ def test_shipped_templates_load_without_a_build(tmp_path, monkeypatch):
     """The shipped file is found under the default spec's key: a drift of the key (or of
     the file) would make every user rebuild for half an hour."""
     spec = TemplateSpec.default()
-    assert spec.key == "e67711c66b1e89400878d085"  # KERNEL_VERSION 2 (issue 14): rebuilt by the ray-min build
+    assert spec.key == "37071cccab374e9c2a624ff5"
     assert (tpl._SHIPPED_DIR / f"{spec.key}.npz").is_file()
 
     def no_build(*args, **kwargs):
