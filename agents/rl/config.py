@@ -39,14 +39,14 @@ def default_hyperparameters(algo: str) -> dict[str, Any]:
         }
     if algo == "sac":
         return {
-            "buffer_size": 300_000,
-            "learning_starts": 5_000,
+            "buffer_size": 200_000,
+            "learning_starts": 10_000,
             "batch_size": 256,
             "gamma": 0.995,
             "learning_rate": 3e-4,
             "train_freq": 1,
-            "gradient_steps": 1,
-            "policy_kwargs": {"net_arch": [256, 256]},
+            "gradient_steps": -1,  # one gradient step per transition, whatever n_envs
+            "policy_kwargs": {"net_arch": [128, 128]},
         }
     raise ValueError(f"unknown algorithm {algo!r}; known: {ALGOS}")
 
