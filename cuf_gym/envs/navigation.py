@@ -110,15 +110,14 @@ class NavigationEnv(RobotEnv):
         if g.shape != (3,) or not np.all(np.isfinite(g)):
             raise ValueError(f"options['goal'] must be a finite pose (x, y, theta), got {goal!r}")
         x0, y0, x1, y1 = self.scenario.workspace.bounds
+        pose = tuple(round(float(v), 4) for v in g)
         if not (x0 <= g[0] <= x1 and y0 <= g[1] <= y1):
             raise ValueError(
-                f"goal pose {tuple(g.round(4))} is outside the map: x must lie in [{x0:g}, {x1:g}] "
+                f"goal pose {pose} is outside the map: x must lie in [{x0:g}, {x1:g}] "
                 f"and y in [{y0:g}, {y1:g}]"
             )
         if collides(self.robot, self.scenario.workspace, g):
-            raise ValueError(
-                f"goal pose {tuple(g.round(4))} is in collision with a wall; move it into free space"
-            )
+            raise ValueError(f"goal pose {pose} is in collision with a wall; move it into free space")
         self._goal = (float(g[0]), float(g[1]), float(g[2]))
         self._diagonal = max(math.hypot(x1 - x0, y1 - y0), 1.0)
         self._d: float | None = None

@@ -43,7 +43,7 @@ def _convexity_problem(vertices: NDArray[np.float64]) -> str | None:
     if np.any(bad):
         i = (int(np.argmax(bad)) + 1) % len(vertices)
         kind = "reflex" if cross[i - 1] < 0 else "collinear"
-        return f"vertex {i} at {tuple(vertices[i].round(6))} is {kind}"
+        return f"vertex {i} at {tuple(round(float(c), 6) for c in vertices[i])} is {kind}"
     # A star polygon can turn left at every vertex yet wind more than once.
     turning = np.arctan2(cross, np.einsum("ij,ij->i", edges, nxt)).sum()
     if abs(turning - 2 * np.pi) > 1e-6:
