@@ -82,6 +82,7 @@ class LCUField:
         build in a background process (``cuf-gym templates --robot FILE`` builds them in
         the foreground); ``"build"`` builds the full ones first (about a minute). See
         :func:`~cuf_gym.lcu.templates.load_templates`; :attr:`coarse` says which is used.
+        Coarse templates are always queried as with ``conservative=True``.
 
     >>> from cuf_gym import scenarios
     >>> sc = scenarios.load("passage90")
@@ -116,7 +117,9 @@ class LCUField:
         self.coarse = templates.coarse
         self.V = float(V)
         self.T = float(T)
-        self.conservative = bool(conservative)
+        # coarse stand-in templates over-estimate near walls when interpolated (benchmarks/
+        # perf_templates.py), so they are always queried conservatively
+        self.conservative = bool(conservative) or templates.coarse
         self.u_max = templates.u_max
         g = templates.grid
         ax = axes(g, templates.reach)

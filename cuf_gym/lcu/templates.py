@@ -533,7 +533,7 @@ def load_templates(
         started = start_background_build(spec, directory)
         warnings.warn(
             f"LCU templates for this robot (key {spec.key}) are not built yet: using COARSE templates "
-            f"(grid {quick.grid}; less accurate) while "
+            f"(grid {quick.grid}; queried conservatively: far below the exact LCU near walls) while "
             + ("a background process builds the full ones" if started else "the full ones are built")
             + f" into {directory}; `cuf-gym templates --robot FILE` builds them in the foreground",
             stacklevel=2,
