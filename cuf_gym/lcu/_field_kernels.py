@@ -233,21 +233,27 @@ def _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys,
 
 
 @njit(cache=True)
+def _overlaps_segment(seg, k, verts, x, y, poly, th):
+    """The robot at ``(x, y)`` in segment ``k``'s frame and world heading ``th`` overlaps
+    the segment (exact static test; ``poly`` is scratch)."""
+    c = math.cos(th - seg[k, 5])
+    s = math.sin(th - seg[k, 5])
+    for j in range(verts.shape[0]):
+        poly[j, 0] = x + c * verts[j, 0] - s * verts[j, 1]
+        poly[j, 1] = y + s * verts[j, 0] + c * verts[j, 1]
+    half = 0.5 * seg[k, 4]
+    return poly_seg_overlap(poly, -half, 0.0, half, 0.0)
+
+
+@njit(cache=True)
 def _overlaps(seg, verts, lc, n, idx, xs, ys, ds, poly, th):
     """The robot at heading ``th`` overlaps one of the near segments (exact static test in
     each segment's frame, only for segments closer than ``l_c``; ``poly`` is scratch)."""
-    m = verts.shape[0]
     for i in range(n):
         if ds[i] > lc:
             break
         k = idx[i]
-        c = math.cos(th - seg[k, 5])
-        s = math.sin(th - seg[k, 5])
-        for j in range(m):
-            poly[j, 0] = xs[i] + c * verts[j, 0] - s * verts[j, 1]
-            poly[j, 1] = ys[i] + s * verts[j, 0] + c * verts[j, 1]
-        half = 0.5 * seg[k, 4]
-        if poly_seg_overlap(poly, -half, 0.0, half, 0.0):
+        if _overlaps_segment(seg, k, verts, xs[i], ys[i], poly, th):
             return True
     return False
 
@@ -297,7 +303,6 @@ def _overlaps_circle(seg, verts, lc, n, idx, xs, ys, ds, poly, th, ox, oy, r):
     """:func:`_overlaps` (the same answer): a segment farther than ``r`` from the world
     centre ``(ox, oy)`` of the robot's bounding circle (:func:`_bounding_circle`, 1e-3 unit
     wider, far more than round-off) cannot overlap, and skips the exact test."""
-    m = verts.shape[0]
     for i in range(n):
         if ds[i] > lc:
             break
@@ -308,13 +313,7 @@ def _overlaps_circle(seg, verts, lc, n, idx, xs, ys, ds, poly, th, ox, oy, r):
         b = -ex * seg[k, 3] + ey * seg[k, 2]
         if (abs(b) if a <= 0.0 else math.sqrt(a * a + b * b)) > r:
             continue
-        c = math.cos(th - seg[k, 5])
-        s = math.sin(th - seg[k, 5])
-        for j in range(m):
-            poly[j, 0] = xs[i] + c * verts[j, 0] - s * verts[j, 1]
-            poly[j, 1] = ys[i] + s * verts[j, 0] + c * verts[j, 1]
-        half = 0.5 * seg[k, 4]
-        if poly_seg_overlap(poly, -half, 0.0, half, 0.0):
+        if _overlaps_segment(seg, k, verts, xs[i], ys[i], poly, th):
             return True
     return False
 
