@@ -125,7 +125,7 @@ class LCUField:
         ax = axes(g, templates.reach)
         self._grid = fk.grid_vector(
             y0=ax["y"][0], dx=g.dx, dy=g.dy, n_theta=g.n_theta, line_dy=g.line_dy,
-            line_n_theta=g.line_n_theta, u_max=templates.u_max, conservative=conservative,
+            line_n_theta=g.line_n_theta, u_max=templates.u_max, conservative=self.conservative,
             line_y0=ax["line_y"][0], reach=templates.reach, lb_step=LOWER_BOUND_STEP,
             lc=robot.characteristic_length,
         )  # fmt: skip
