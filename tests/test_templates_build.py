@@ -153,9 +153,11 @@ def test_coarse_stand_in(robot, tmp_path, monkeypatch):
     ws = Workspace([[[-10.0, -3.0], [10.0, -3.0]]])
     with pytest.warns(UserWarning, match="COARSE"):
         field = LCUField(robot, ws, u_max=U_MAX, grid=GRID, cache=tmp_path)
-    assert field.coarse
-    q = np.array([[0.0, 0.0, 0.3], [1.0, -0.5, -0.2]])
-    assert np.all(np.abs(field(q) - exact_lcu(robot, ws, q, u_max=U_MAX)) < 0.25)
+    assert field.coarse and field.conservative
+    q = np.random.default_rng(5).uniform([-8.0, -1.5, -np.pi], [8.0, 3.0, np.pi], (400, 3))
+    est, ex = field(q), exact_lcu(robot, ws, q, u_max=U_MAX)
+    assert np.mean(est <= ex + 2e-3) >= 0.98  # conservative: (almost) never above the exact LCU
+    assert np.mean(est) > 0.3 * np.mean(ex)
     full = tpl.load_templates(spec, cache=tmp_path, progress=False)  # builds now
     with warnings.catch_warnings():
         warnings.simplefilter("error")
