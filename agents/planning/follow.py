@@ -40,11 +40,12 @@ class PlanThenFollow(RobustFollower):
 
     :param env: a ``cuf_gym`` environment with a goal (``Navigation-v0``).
     :param params: :class:`RobustFollowerParams` of the follower.
-    :param planner: ``"lcuf"`` (default: LCUF from the start and goal alone, with its
-        clearance-aware initial guess and restarts; on random starts in ``general`` it
-        succeeded from 18 of 20 where CCUF did from 14, with about 1.7 times CCUF's
-        minimum LCU), ``"ccuf"``, or ``"ccuf+lcuf"`` (LCUF initialized from the CCUF
-        plan, keeping the CCUF plan when LCUF fails).
+    :param planner: ``"ccuf"`` (default), ``"lcuf"`` (LCUF from the start and goal
+        alone, with its clearance-aware initial guess and restarts: it plans from more
+        starts and with larger margins, but in a 24-episode ``cuf-gym bench`` the robust
+        follower completed its plans less often, 46 % against CCUF's 67 %), or
+        ``"ccuf+lcuf"`` (LCUF initialized from the CCUF plan, keeping the CCUF plan when
+        LCUF fails).
     :param ccuf: :class:`CCUFParams` of the CCUF planner.
     :param lcuf: :class:`LCUFParams` of the LCUF planner.
     :param extension: length of the straight extension past the plan's end [unit].
@@ -60,7 +61,7 @@ class PlanThenFollow(RobustFollower):
         env: gym.Env | None = None,
         params: RobustFollowerParams | None = None,
         *,
-        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "lcuf",
+        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "ccuf",
         ccuf: CCUFParams | None = None,
         lcuf: LCUFParams | None = None,
         extension: float = 3.0,
