@@ -24,18 +24,16 @@ from __future__ import annotations
 
 import abc
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any, ClassVar, cast
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from cuf_gym.envs.base import RobotEnv
 from cuf_gym.envs.task import Task
 from cuf_gym.lcu.field import LCUField
 from cuf_gym.scenarios import Scenario
-
-if TYPE_CHECKING:  # pragma: no cover - typing only
-    from cuf_gym.envs.base import RobotEnv
 
 __all__ = ["Agent", "ClassicalAgent"]
 
@@ -77,12 +75,12 @@ class ClassicalAgent(Agent):
         self._env: RobotEnv | None = None
         if env is not None:
             base = env.unwrapped
-            if not isinstance(getattr(type(base), "task", None), property):
+            if not isinstance(base, RobotEnv):
                 raise TypeError(
                     f"{type(base).__name__} is not a cuf_gym environment (no task); pass a cuf_gym env "
                     "or None and give the task to reset()"
                 )
-            self._env = cast("RobotEnv", base)  # checked above: it has a task
+            self._env = base
         self.given_params = replace(params or self.Params(), **overrides)
         self.params = self.given_params
         self._task: Task | None = None

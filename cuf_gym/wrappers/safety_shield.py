@@ -38,18 +38,16 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Any, Literal, SupportsFloat, cast
+from typing import Any, Literal, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
 
 from ..command_check import CommandCheck
+from ..envs.base import RobotEnv
 from ..envs.task import Task
 from ..geometry.kinematics import limit_command
 from ..safe_speed import required_lcu, safe_speed
-
-if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ..envs.base import RobotEnv
 
 __all__ = ["SafetyShield"]
 
@@ -87,7 +85,8 @@ class SafetyShield(gym.ActionWrapper):
         penalty: float = 0.0,
     ) -> None:
         super().__init__(env)
-        if not isinstance(getattr(type(env.unwrapped), "task", None), property):
+        base = env.unwrapped
+        if not isinstance(base, RobotEnv):
             raise TypeError(f"SafetyShield needs a cuf_gym environment, got {type(env.unwrapped).__name__}")
         if mode not in ("verified", "safe_speed"):
             raise ValueError(f"mode must be 'verified' or 'safe_speed', got {mode!r}")
@@ -100,6 +99,7 @@ class SafetyShield(gym.ActionWrapper):
             raise ValueError(f"need safety_factor > 1 and V > 0, got {safety_factor!r} and {V!r}")
         if not (math.isfinite(penalty) and penalty >= 0):
             raise ValueError(f"penalty must be a finite number >= 0, got {penalty!r}")
+        self._base: RobotEnv = base
         self.mode = mode
         self.cu_robot = cu_robot
         self.sensing_margin = sensing_margin
@@ -115,7 +115,7 @@ class SafetyShield(gym.ActionWrapper):
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
-        self._task = cast("RobotEnv", self.env.unwrapped).task
+        self._task = self._base.task
         self._check = (
             None
             if self.mode == "safe_speed"
@@ -173,7 +173,7 @@ class SafetyShield(gym.ActionWrapper):
     def _command(self, v: float, w: float) -> tuple[float, float]:
         """The command the env applies for the target ``(v, w)``: the acceleration limits
         from the last command."""
-        base = cast("RobotEnv", self.env.unwrapped)
+        base = self._base
         task = self._task
         assert task is not None
         v_prev, w_prev = base.command
@@ -185,7 +185,7 @@ class SafetyShield(gym.ActionWrapper):
         braking does not verify)."""
         check = self._check
         assert check is not None
-        q = cast("RobotEnv", self.env.unwrapped).sensed_pose
+        q = self._base.sensed_pose
         margin = check.first_margin(q)
         if check.is_safe(q, *self._command(*target), margin):
             return None, False
@@ -201,7 +201,7 @@ class SafetyShield(gym.ActionWrapper):
         assert task is not None
         v, w = target
         robot, cu = task.robot, task.cu_robot if self.cu_robot is None else self.cu_robot
-        q = cast("RobotEnv", self.env.unwrapped).sensed_pose
+        q = self._base.sensed_pose
         moving = abs(v) > 1e-9
         if not moving and abs(w) < 1e-9:
             return None
