@@ -33,12 +33,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from benchmarks._common import free_configurations, save_results
+from benchmarks._common import save_results
+from benchmarks.field_accuracy import sample_counted
 from cuf_gym import Robot, scenarios
-from cuf_gym.lcu import LCUField, exact_lcu
+from cuf_gym.lcu import LCUField
 from cuf_gym.lcu import templates as tpl
-
-LOW = 0.05
 
 
 def robots() -> dict[str, Robot]:
@@ -68,22 +67,7 @@ def samples(robot: Robot, n: int, n_corridors: int, rng: np.random.Generator):
     out = []
     for i in range(n_corridors):
         sc = scenarios.random_corridor(20_000 + i, robot=robot)
-        qs, ds, ex = [], [], []
-        have = 0
-        while have < share:
-            q = free_configurations(sc, 4 * share, rng)
-            d = np.where(np.arange(len(q)) % 2 == 0, 1, -1)
-            e = np.empty(len(q))
-            for sign in (1, -1):
-                e[d == sign] = exact_lcu(robot, sc.workspace, q[d == sign], float(sign), parallel=True)
-            keep = (e >= LOW) & (e < 10.0)
-            qs.append(q[keep])
-            ds.append(d[keep])
-            ex.append(e[keep])
-            have += int(keep.sum())
-        out.append(
-            (sc.workspace, np.concatenate(qs)[:share], np.concatenate(ds)[:share], np.concatenate(ex)[:share])
-        )
+        out.append((sc.workspace, *sample_counted(sc, share, rng, 10.0)))
     return out
 
 
