@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cuf_gym import scenarios
+from cuf_gym.envs.base import RobotEnv
 from cuf_gym.envs.simulation import DEFAULT_MARGIN
 from cuf_gym.geometry import clearance
 from cuf_gym.lcu import exact_lcu
@@ -163,6 +164,7 @@ def _build(key: EpisodeKey, env_kwargs: Mapping[str, Any]) -> tuple[gym.Env, Age
 def _min_exact_lcu(env: gym.Env, poses: NDArray[np.float64], signs: NDArray[np.int_]) -> float:
     """Smallest exact LCU over ``poses`` ``(K, 3)``, each in its direction ``signs`` ``(K,)``."""
     base = env.unwrapped
+    assert isinstance(base, RobotEnv)
     sc = base.scenario
     return min(
         float(np.min(exact_lcu(sc.robot, sc.workspace, poses[signs == d], V=d * base.lcu_V, T=base.T)))
@@ -212,6 +214,7 @@ def run_record(
     ep = run_episode(env, agent, seed=key.seed, options=options)
 
     base = env.unwrapped
+    assert isinstance(base, RobotEnv)
     robot, sc = base.robot, base.scenario
     poses = ep.true_poses
     commands = np.array([i["command"] for i in ep.infos])

@@ -23,6 +23,7 @@ from ..base import Agent
 from ..conventional import ConventionalFollower
 from ..planning.follow import PlanThenFollow
 from ..pure_pursuit import RegulatedPurePursuit
+from ..rl.policies import PolicyAgent
 from ..robust_follower import RobustFollower
 
 __all__ = ["NAVIGATION", "PATH_FOLLOWING", "SHIELD_SUFFIX", "AgentSpec", "agent_specs", "shield_wrapper"]
@@ -66,7 +67,7 @@ def shield_wrapper() -> Callable[[gym.Env], gym.Env] | None:
 
 
 @functools.cache
-def _policy(name: str) -> Agent:
+def _policy(name: str) -> PolicyAgent:
     """The shipped policy ``name``, loaded once per process (episodes run one after the
     other in a process and every episode resets the agent, so one instance serves all)."""
     from agents import load_policy
