@@ -154,10 +154,7 @@ def _build(key: EpisodeKey, env_kwargs: Mapping[str, Any]) -> tuple[gym.Env, Age
     kwargs = {**env_kwargs, **spec.env_kwargs, "cu_robot": key.cu_robot}
     env = gym.make(spec.env_id, scenario=load_scenario(key.scenario), **kwargs)
     if spec.shield:
-        wrapper = shield_wrapper()
-        if wrapper is None:
-            raise RuntimeError(f"{key.agent} needs cuf_gym.wrappers.SafetyShield, which does not exist")
-        env = wrapper(env)
+        env = shield_wrapper()(env)
     return env, spec.make(env)
 
 

@@ -4,9 +4,9 @@ Classical agents are always there. Learned policies join when the RL extra provi
 them: every name of ``agents.rl.shipped_policy_names()`` becomes two entries, ``P`` (the
 policy as loaded by ``agents.load_policy(P)``, on the env id and env keyword arguments it
 was trained with, read from the loaded agent's ``env_id`` and ``env_kwargs``) and
-``P+shield`` (the same on an env wrapped in ``cuf_gym.wrappers.SafetyShield``). With the
-shield available, ``RobustFollower+shield`` is listed too. Until those functions exist
-(``ImportError``/``AttributeError``) the registry lists the classical agents only.
+``P+shield`` (the same on an env wrapped in ``cuf_gym.wrappers.SafetyShield``), and
+``RobustFollower+shield`` is listed too. Without stable-baselines3 (the ``rl`` extra) the
+registry lists no policies.
 """
 
 from __future__ import annotations
@@ -57,12 +57,10 @@ class AgentSpec:
     identity: dict[str, Any] = field(default_factory=dict)
 
 
-def shield_wrapper() -> Callable[[gym.Env], gym.Env] | None:
-    """``cuf_gym.wrappers.SafetyShield`` if it exists, else ``None``."""
-    try:
-        from cuf_gym.wrappers import SafetyShield
-    except ImportError:
-        return None
+def shield_wrapper() -> Callable[[gym.Env], gym.Env]:
+    """``cuf_gym.wrappers.SafetyShield`` (looked up at call time)."""
+    from cuf_gym.wrappers import SafetyShield
+
     return SafetyShield
 
 
@@ -81,10 +79,8 @@ def _make_policy(name: str, env: gym.Env) -> Agent:
 
 def _policy_names() -> tuple[str, ...]:
     """The shipped policies, or none without stable-baselines3 (the ``rl`` extra)."""
-    try:
-        from agents.rl import shipped_policy_names
-    except (ImportError, AttributeError):
-        return ()
+    from agents.rl import shipped_policy_names
+
     if importlib.util.find_spec("stable_baselines3") is None:
         return ()
     return tuple(shipped_policy_names())
@@ -100,17 +96,12 @@ def agent_specs() -> dict[str, AgentSpec]:
         AgentSpec("RegulatedPurePursuit", PATH_FOLLOWING, {}, RegulatedPurePursuit),
         AgentSpec("PlanThenFollow", NAVIGATION, {}, PlanThenFollow),
     ]
-    shielded = shield_wrapper() is not None
-    if shielded:
-        specs.append(
-            AgentSpec("RobustFollower" + SHIELD_SUFFIX, PATH_FOLLOWING, {}, RobustFollower, shield=True)
-        )
+    specs.append(AgentSpec("RobustFollower" + SHIELD_SUFFIX, PATH_FOLLOWING, {}, RobustFollower, shield=True))
     for name in _policy_names():
         policy = _policy(name)
         make = functools.partial(_make_policy, name)
         env_id, env_kwargs = str(policy.env_id), dict(policy.env_kwargs)
         identity = dict(getattr(policy, "meta", {}))
         specs.append(AgentSpec(name, env_id, env_kwargs, make, identity=identity))
-        if shielded:
-            specs.append(AgentSpec(name + SHIELD_SUFFIX, env_id, env_kwargs, make, True, identity))
+        specs.append(AgentSpec(name + SHIELD_SUFFIX, env_id, env_kwargs, make, True, identity))
     return {s.name: s for s in specs}
