@@ -22,6 +22,7 @@ import gymnasium as gym
 from ..base import Agent
 from ..conventional import ConventionalFollower
 from ..planning.follow import PlanThenFollow
+from ..planning.replanning import ReplanningFollower
 from ..pure_pursuit import RegulatedPurePursuit
 from ..rl.policies import PolicyAgent
 from ..robust_follower import RobustFollower
@@ -95,6 +96,7 @@ def agent_specs() -> dict[str, AgentSpec]:
         AgentSpec("ConventionalFollower", PATH_FOLLOWING, {}, ConventionalFollower),
         AgentSpec("RegulatedPurePursuit", PATH_FOLLOWING, {}, RegulatedPurePursuit),
         AgentSpec("PlanThenFollow", NAVIGATION, {}, PlanThenFollow),
+        AgentSpec("ReplanningFollower", NAVIGATION, {}, ReplanningFollower),
     ]
     specs.append(AgentSpec("RobustFollower" + SHIELD_SUFFIX, PATH_FOLLOWING, {}, RobustFollower, shield=True))
     for name in _policy_names():
