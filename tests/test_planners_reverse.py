@@ -23,10 +23,14 @@ def dead_end() -> Workspace:
 
 def test_a_dead_end_needs_reverse_edges(default_robot: Robot, dead_end: Workspace) -> None:
     start, goal = np.array([20.0, 0.0, 0.0]), np.array([-20.0, 0.0, 0.0])
-    forward = CCUFPlanner(default_robot, dead_end, estimate_lcu=False).plan(start, goal)
+    forward = CCUFPlanner(default_robot, dead_end, estimate_lcu=False, reverse=False).plan(start, goal)
     assert not forward.success and "no path" in forward.reason
     plan = CCUFPlanner(default_robot, dead_end, estimate_lcu=False, reverse=True).plan(start, goal)
     assert plan.success, plan.reason
+    # the default ("auto") searches forward first, then with reverse edges: the same plan
+    auto = CCUFPlanner(default_robot, dead_end, estimate_lcu=False).plan(start, goal)
+    assert auto.success and "exhausted" in auto.stats["reverse_fallback"]
+    np.testing.assert_array_equal(auto.controls, plan.controls)
     assert np.all(plan.controls[:, 0] < 0)  # straight back out, no switch needed
     _assert_collision_free(default_robot, dead_end, plan)
     # the margins are the backward ones: exact backward LCU computed apart ...
@@ -56,16 +60,21 @@ def test_switching_cost(default_robot: Robot) -> None:
     assert np.count_nonzero(np.diff(np.sign(v))) == 0
     with pytest.raises(ValueError, match="switch_cost"):
         CCUFPlanner(default_robot, room, switch_cost=-1.0, estimate_lcu=False)
+    with pytest.raises(ValueError, match="reverse"):
+        CCUFPlanner(default_robot, room, reverse="yes", estimate_lcu=False)
+    with pytest.raises(ValueError, match="reverse"):
+        LCUFPlanner(default_robot, room, reverse=None)
 
 
 def test_lcuf_backward_from_start_and_goal(default_robot: Robot, dead_end: Workspace) -> None:
-    """LCUF with ``reverse=True``: the geodesic (forward) finds no way out of the dead end,
-    the CCUF fallback with reverse edges does, and the optimizer keeps its backward speeds
-    within the speed and acceleration limits."""
+    """LCUF from start and goal alone (the default ``reverse="auto"``): the geodesic
+    (forward) finds no way out of the dead end, the CCUF fallback with reverse edges does,
+    and the optimizer keeps its backward speeds within the speed and acceleration limits;
+    forward-only LCUF fails."""
     start, goal = np.array([20.0, 0.0, 0.0]), np.array([-20.0, 0.0, 0.0])
-    forward = LCUFPlanner(default_robot, dead_end, ccuf_expansions=500).plan(start, goal)
+    forward = LCUFPlanner(default_robot, dead_end, ccuf_expansions=500, reverse=False).plan(start, goal)
     assert not forward.success and forward.steps == 0 and "not reachable" in forward.reason
-    planner = LCUFPlanner(default_robot, dead_end, reverse=True)
+    planner = LCUFPlanner(default_robot, dead_end)
     plan = planner.plan(start, goal)
     assert plan.success, plan.reason
     assert [a["guess"] for a in plan.stats["attempts"]] == ["geodesic", "ccuf"]

@@ -120,8 +120,12 @@ class CCUFParams:
     :param max_expansions: search expansion limit.
     :param heuristic: ``"geodesic"`` (point visibility graph) or ``"euclidean"``.
     :param parallel: spread the CCU batches over all cores.
-    :param reverse: add the backward twin ``(-v, w)`` of every forward control of the set
-        (the lattice's nodes then also hold the direction of their last edge).
+    :param reverse: ``True``: add the backward twin ``(-v, w)`` of every forward control
+        of the set (the lattice's nodes then also hold the direction of their last edge);
+        ``False``: forward motion only; ``"auto"`` (default): search forward, and when the
+        forward lattice reachable from the start is exhausted without reaching the goal
+        (a dead end, a start facing a wall), search again with reverse edges
+        (``stats["reverse_fallback"]`` holds the forward search's reason).
     :param switch_cost: cost [s] of every change between forward and backward motion.
     """
 
@@ -142,7 +146,7 @@ class CCUFParams:
     max_expansions: int = 200_000
     heuristic: Literal["geodesic", "euclidean"] = "geodesic"
     parallel: bool = False
-    reverse: bool = False
+    reverse: bool | Literal["auto"] = "auto"
     switch_cost: float = 2.0
 
     def __post_init__(self) -> None:
@@ -166,6 +170,8 @@ class CCUFParams:
             raise ValueError(f"switch_cost must be >= 0, got {self.switch_cost}")
         if self.w_risk < 0 or not 0 <= self.margin <= self.ccu_cap:
             raise ValueError(f"need w_risk >= 0 and 0 <= margin <= ccu_cap, got {self.w_risk}, {self.margin}")
+        if self.reverse not in (True, False, "auto"):
+            raise ValueError(f"reverse must be True, False or 'auto', got {self.reverse!r}")
         if self.mode not in ("cost", "bottleneck"):
             raise ValueError(f"mode must be 'cost' or 'bottleneck', got {self.mode!r}")
         if self.heuristic not in ("geodesic", "euclidean"):
@@ -223,7 +229,7 @@ class CCUFPlanner:
         self.workspace = workspace
         self.params = replace(params or CCUFParams(), **overrides)
         self._u = self.params.controls.array()  # type: ignore[union-attr]
-        if self.params.reverse:
+        if self.params.reverse is True:
             twins = self._u[self._u[:, 0] > 0] * [-1.0, 1.0]
             self._u = np.unique(np.vstack([self._u, twins]), axis=0)
         self._dir = np.where(self._u[:, 0] < 0, -1, 1)
@@ -270,6 +276,13 @@ class CCUFPlanner:
             plan.wall_time = time.perf_counter() - t0
             return plan
         found, why = self._run(start, goal, self._distance_fn(goal), search)
+        if found is None and p.reverse == "auto" and why.startswith("no path: the lattice"):
+            search.stats["reverse_fallback"] = why  # the forward search's reason
+            backward = CCUFPlanner(
+                self.robot, self.workspace, replace(p, reverse=True), field=self._field,
+                estimate_lcu=self._estimate_lcu,
+            )  # fmt: skip
+            found, why = backward._run(start, goal, self._distance_fn(goal), search)
         t1 = time.perf_counter()
         search.stats["search_time_s"] = t1 - t0
         if found is None:
@@ -317,7 +330,7 @@ class CCUFPlanner:
         """The lattice node of pose ``q`` reached by control ``control`` (-1: the start):
         its cell, and with ``reverse`` the direction of that control (0 at the start)."""
         cell = self.cell_of(q)
-        if not self.params.reverse:
+        if self.params.reverse is not True:
             return cell
         return (*cell, 0 if control < 0 else int(self._dir[control]))
 

@@ -46,8 +46,10 @@ class PlanThenFollow(RobustFollower):
         follower completed its plans less often, 46 % against CCUF's 67 %), or
         ``"ccuf+lcuf"`` (LCUF initialized from the CCUF plan, keeping the CCUF plan when
         LCUF fails).
-    :param ccuf: :class:`CCUFParams` of the CCUF planner.
-    :param lcuf: :class:`LCUFParams` of the LCUF planner.
+    :param ccuf: :class:`CCUFParams` of the CCUF planner (default: goal tolerances 1 unit
+        and 0.25 rad, forward motion only, since the follower drives in one direction
+        per episode).
+    :param lcuf: :class:`LCUFParams` of the LCUF planner (the same defaults).
     :param extension: length of the straight extension past the plan's end [unit].
 
     State: :attr:`plan` (the :class:`Plan` of this episode, None before the first act),
@@ -72,8 +74,9 @@ class PlanThenFollow(RobustFollower):
         if not (math.isfinite(extension) and extension >= 0):
             raise ValueError(f"extension must be a non-negative length [unit], got {extension}")
         self.planner = planner
-        self.ccuf_params = ccuf or CCUFParams(goal_distance=1.0, goal_heading=0.25)
-        self.lcuf_params = lcuf or LCUFParams(goal_distance=1.0, goal_heading=0.25)
+        # forward plans: the follower drives one direction per episode (no cusps)
+        self.ccuf_params = ccuf or CCUFParams(goal_distance=1.0, goal_heading=0.25, reverse=False)
+        self.lcuf_params = lcuf or LCUFParams(goal_distance=1.0, goal_heading=0.25, reverse=False)
         self.extension = float(extension)
         self.plan: Plan | None = None
         self.path: ReferencePath | None = None

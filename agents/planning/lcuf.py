@@ -91,8 +91,11 @@ class LCUFParams:
         robot's characteristic length (a lever arm).
     :param replan_track_iterations: tracking iterations of :meth:`LCUFPlanner.replan`.
     :param replan_iterations: main iterations of :meth:`LCUFPlanner.replan`.
-    :param reverse: keep the sign of every step's speed from the guess (backward motion;
-        the CCUF fallback then has reverse edges).
+    :param reverse: ``True``: keep the sign of every step's speed from the guess (backward
+        motion) and give the CCUF fallback guess reverse edges; ``"auto"`` (default): keep
+        the signs too, with a CCUF fallback that adds reverse edges only when its forward
+        lattice has no way to the goal (so forward guesses stay forward); ``False``:
+        forward motion only.
     """
 
     T: float = 0.5
@@ -117,7 +120,7 @@ class LCUFParams:
     smooth_window: float = 4.0
     track_heading: float = 0.25
     replan_track_iterations: int = 20
-    reverse: bool = False
+    reverse: bool | Literal["auto"] = "auto"
     replan_iterations: int = 40
 
     def __post_init__(self) -> None:
@@ -141,6 +144,8 @@ class LCUFParams:
             raise ValueError("iteration counts must be >= 0")
         if self.restarts < 0 or self.ccuf_expansions < 1 or not self.smooth_window >= 0:
             raise ValueError("need restarts >= 0, ccuf_expansions >= 1 and smooth_window >= 0")
+        if self.reverse not in (True, False, "auto"):
+            raise ValueError(f"reverse must be True, False or 'auto', got {self.reverse!r}")
         if self.guess not in ("geodesic", "straight"):
             raise ValueError(f"guess must be 'geodesic' or 'straight', got {self.guess!r}")
 
@@ -353,7 +358,7 @@ class LCUFPlanner:
         iteration counts in ``stats``. The main phase keeps the best point whose rollout
         passes the exact sweep, so a collision-free tracked guess is never lost."""
         p = self.params
-        signs = np.where(raw[:, 0] < 0, -1.0, 1.0) if p.reverse else None
+        signs = np.where(raw[:, 0] < 0, -1.0, 1.0) if p.reverse is not False else None
         opt = _Optimizer(self, start, len(raw), deadline, knots or p.knots, signs)
         dirs = np.concatenate([opt.s, opt.s[-1:]]).astype(int)
         z = opt.fit(raw)
