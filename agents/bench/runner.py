@@ -8,29 +8,32 @@ rest; a truncated last line (an interrupted write) is dropped with a warning and
 episode run again. A file with another fingerprint (another config or ``cuf_gym``
 version) is refused (:class:`ResultsMismatch`), never mixed in.
 
-Episodes run in worker processes (``spawn``: Numba's threads do not survive ``fork``),
-each keeping its envs and agents per agent, scenario and ``cu_robot``; one process in
-place with ``workers=1``. An episode that raises is reported in :attr:`RunResult.errors`
-and not written, so a rerun tries it again; the others are kept.
+Episodes run on an executor of :mod:`cuf_gym.executor`: worker processes on this
+machine (``backend="local"``, ``spawn``; in place with ``workers=1``) or Ray tasks on a
+cluster (``backend="ray"``); each worker keeps its envs and agents per agent, scenario
+and ``cu_robot``. The results file is the same whichever backend wrote it (its header
+does not name the backend), so a run started on one resumes on the other. An episode
+that raises is reported in :attr:`RunResult.errors` and not written, so a rerun tries it
+again; the others are kept. An episode whose worker process dies is rerun (a bounded
+number of times, then reported as an error); finished episodes are never lost or run
+twice.
 """
 
 from __future__ import annotations
 
+import functools
 import json
-import os
 import platform
 import sys
-import traceback
 import warnings
-from collections.abc import Iterator
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from importlib import metadata
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
+
+from cuf_gym.executor import make_executor
 
 from .config import BenchConfig
 from .episode import Cache, EpisodeKey, run_record
@@ -169,49 +172,13 @@ def _open_results(
     return header, []
 
 
+#: Envs and agents of the episodes a worker process ran, reused by its next ones.
 _WORKER_CACHE: Cache = {}
 
 
-def _init_worker() -> None:
-    """Worker set-up: one thread for Numba and (if installed) torch, per process."""
-    import numba
-
-    numba.set_num_threads(1)
-    try:
-        import torch
-    except ImportError:
-        return
-    torch.set_num_threads(1)
-
-
-def _work(key: EpisodeKey, config: BenchConfig) -> dict[str, Any]:
+def _work(config: BenchConfig, key: EpisodeKey) -> dict[str, Any]:
+    """One episode's record, in a worker process (its envs and agents kept)."""
     return run_record(key, config.env_kwargs, _WORKER_CACHE, config.lcu_stride)
-
-
-def _results(
-    keys: list[EpisodeKey], config: BenchConfig, workers: int
-) -> Iterator[tuple[EpisodeKey, dict[str, Any] | None, str | None]]:
-    """``(key, record, None)`` or ``(key, None, error)`` per key, as episodes finish."""
-    if workers == 1:
-        cache: Cache = {}
-        for key in keys:
-            try:
-                yield key, run_record(key, config.env_kwargs, cache, config.lcu_stride), None
-            except Exception:
-                yield key, None, traceback.format_exc()
-        return
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_init_worker)
-    try:
-        futures: dict[Future, EpisodeKey] = {pool.submit(_work, key, config): key for key in keys}
-        for future in as_completed(futures):
-            key = futures[future]
-            exc = future.exception()
-            if exc is None:
-                yield key, future.result(), None
-            else:
-                yield key, None, "".join(traceback.format_exception(exc))
-    finally:  # an interrupt must not wait for the queued episodes
-        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def run(
@@ -219,24 +186,34 @@ def run(
     out: Path,
     *,
     workers: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
     fresh: bool = False,
     progress: bool = True,
 ) -> RunResult:
     """Run every episode of ``config`` not yet in ``out / results.jsonl``.
 
+    The file, its header and the records are the same whichever backend ran them (a
+    run started on one resumes on the other); records differ only in
+    :data:`~.episode.TIMING_FIELDS`.
+
     :param out: the output folder (created).
-    :param workers: processes (default ``os.cpu_count()``; 1 runs in this process).
+    :param workers: processes (default ``os.cpu_count()``; 1 runs in this process), or
+        with ``backend="ray"`` Ray tasks in flight (default: the cluster's CPUs).
+    :param backend: ``"local"`` (processes on this machine) or ``"ray"``
+        (:mod:`cuf_gym.executor`).
+    :param address: the Ray cluster (default: a local Ray instance).
     :param fresh: start the file anew instead of resuming it.
     :param progress: show a tqdm progress bar (stderr).
     :raises ResultsMismatch: the file holds another configuration's results.
-    :raises ValueError: an agent of ``config`` is not registered, or ``workers < 1``.
+    :raises ValueError: an agent of ``config`` is not registered, ``workers < 1``, or an
+        unknown backend.
+    :raises cuf_gym.executor.MissingRay: ``backend="ray"`` without ``ray`` installed.
     """
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
     unknown = sorted(set(config.agents) - set(agent_specs()))
     if unknown:
         raise ValueError(f"unknown agents {unknown}; known: {sorted(agent_specs())}")
+    executor = make_executor(backend, workers=workers, address=address)  # checks them, starts nothing
     path = Path(out) / RESULTS_NAME
     header, records = _open_results(path, config, fresh)
     done = {_key(r) for r in records}
@@ -245,10 +222,11 @@ def run(
     if not todo:
         return result
     bar = tqdm(total=len(todo), desc="cuf-gym bench", unit="episode", disable=not progress)
-    with bar, path.open("a") as f:
-        for key, record, error in _results(todo, config, min(workers, len(todo))):
+    with executor, bar, path.open("a") as f:
+        for outcome in executor.imap(functools.partial(_work, config), todo):
+            key, record = outcome.item, outcome.value
             if record is None:
-                result.errors.append(EpisodeError(key, str(error)))
+                result.errors.append(EpisodeError(key, str(outcome.error)))
             else:
                 f.write(json.dumps(record) + "\n")
                 f.flush()
