@@ -35,6 +35,7 @@ default options) ship in ``cuf_gym/lcu/data``.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -43,7 +44,7 @@ import subprocess
 import sys
 import tempfile
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -52,6 +53,7 @@ from filelock import FileLock, Timeout
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
+from ..executor import Executor, LocalExecutor
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from . import _build_kernels as _bk
@@ -330,35 +332,82 @@ def _plan(
     return todo, values
 
 
-def _exact_rows(
-    spec: TemplateSpec,
-    ws: Workspace,
-    qs: NDArray[np.float64],
-    todo: NDArray[np.bool_],
-    speed: float,
-    row: int,
-    out: NDArray[np.float64],
-    bar,
-    rows_per_chunk: int,
-) -> None:
-    """Exact LCU (:func:`~cuf_gym.lcu._build_kernels.lcu_rows`, all cores) at the ``todo``
-    nodes of ``qs``, in rows of ``row`` headings, into ``out``; rows in a fixed shuffled
-    order, so that the progress bar's rate (and its estimate) is the average one."""
-    n_rows = len(qs) // row
-    rows = np.flatnonzero(todo.reshape(n_rows, row).any(axis=1))
-    rows = rows[np.random.default_rng(0).permutation(len(rows))]
-    seg = np.ascontiguousarray(ws.segments[0], dtype=np.float64)
+@dataclass(frozen=True)
+class _Rows:
+    """Exact LCU wanted at the ``todo`` nodes of the configurations ``qs`` (rows of
+    ``row`` headings) against the obstacle ``ws`` at nominal speed ``speed``, written into
+    ``out``, in chunks of ``rows_per_chunk`` rows."""
+
+    ws: Workspace
+    qs: NDArray[np.float64]
+    todo: NDArray[np.bool_]
+    speed: float
+    row: int
+    out: NDArray[np.float64]
+    rows_per_chunk: int
+
+
+#: One task of the build: (segment, configurations, todo, speed, row length).
+_Chunk = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], float, int]
+
+
+class _Chunks(Sequence[_Chunk]):
+    """The chunks of some :class:`_Rows`, built when asked for (an executor may hold
+    only those in flight), and where each one's values go (:meth:`target`). Each
+    ``_Rows`` takes its rows that have a ``todo`` node in a fixed shuffled order, so that
+    the progress bar's rate (and its estimate) is the average one."""
+
+    def __init__(self, jobs: list[_Rows]) -> None:
+        self._jobs = jobs
+        self._index: list[tuple[int, NDArray[np.intp]]] = []  # (job, node indices) per chunk
+        for j, job in enumerate(jobs):
+            n_rows = len(job.qs) // job.row
+            rows = np.flatnonzero(job.todo.reshape(n_rows, job.row).any(axis=1))
+            rows = rows[np.random.default_rng(0).permutation(len(rows))]
+            heads = np.arange(job.row)
+            for a in range(0, len(rows), job.rows_per_chunk):
+                self._index.append((j, (rows[a : a + job.rows_per_chunk, None] * job.row + heads).ravel()))
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    def __getitem__(self, i):  # type: ignore[override]  # ints only
+        j, sel = self._index[i]
+        job = self._jobs[j]
+        seg = np.ascontiguousarray(job.ws.segments[0], dtype=np.float64)
+        qs, todo = np.ascontiguousarray(job.qs[sel]), np.ascontiguousarray(job.todo[sel])
+        return seg, qs, todo, float(job.speed), job.row
+
+    def target(self, i: int) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """The output array of chunk ``i`` and the indices of its nodes there."""
+        j, sel = self._index[i]
+        return self._jobs[j].out, sel
+
+
+def _lcu_chunk(spec: TemplateSpec, chunk: _Chunk) -> NDArray[np.float64]:
+    """One task of the build: :func:`~cuf_gym.lcu._build_kernels.lcu_rows` (Numba, the
+    process's threads) at the chunk's ``todo`` nodes (0 at the others)."""
+    seg, qs, todo, speed, row = chunk
     params = np.sort(box_params(int(spec.n_side)))  # by perimeter position: see lcu_cell
-    for a in range(0, len(rows), rows_per_chunk):
-        sel = (rows[a : a + rows_per_chunk, None] * row + np.arange(row)).ravel()
-        part = np.zeros(len(sel))
-        _bk.lcu_rows(
-            spec.robot.vertices, seg, np.ascontiguousarray(qs[sel]), np.ascontiguousarray(todo[sel]),
-            float(speed), float(spec.T), spec.robot.wheelbase, float(spec.u_max), float(spec.tol),
-            params, row, part,
-        )  # fmt: skip
-        keep = todo[sel]
-        out[sel[keep]] = part[keep]
+    part = np.zeros(len(qs))
+    _bk.lcu_rows(
+        spec.robot.vertices, seg, qs, todo, float(speed), float(spec.T), spec.robot.wheelbase,
+        float(spec.u_max), float(spec.tol), params, row, part,
+    )  # fmt: skip
+    return part
+
+
+def _exact_rows(spec: TemplateSpec, jobs: list[_Rows], executor: Executor, bar) -> None:
+    """Exact LCU at the ``todo`` nodes of every job, their chunks handed to ``executor``
+    together (in this process: one chunk after another, each on all cores; on Ray: one
+    task each), each written into its job's ``out`` as it finishes."""
+    chunks = _Chunks(jobs)
+    for outcome in executor.imap(functools.partial(_lcu_chunk, spec), chunks):
+        if outcome.value is None:
+            raise RuntimeError(f"LCU template build: a chunk of exact-LCU rows failed: {outcome.error}")
+        out, sel = chunks.target(outcome.index)
+        keep = outcome.item[2]
+        out[sel[keep]] = outcome.value[keep]
         bar.update(int(keep.sum()))
 
 
@@ -368,17 +417,23 @@ LAST_BUILD: dict[str, int] = {}
 
 
 def build_templates(
-    spec: TemplateSpec, *, chunk: int = 20_000, progress: bool = True
+    spec: TemplateSpec, *, chunk: int = 20_000, progress: bool = True, executor: Executor | None = None
 ) -> dict[str, NDArray[np.float32]]:
-    """Compute every template array of ``spec`` on all cores (progress bar); arrays
-    indexed ``[direction, ...]`` as in :class:`TemplateSet`.
+    """Compute every template array of ``spec`` (progress bar); arrays indexed
+    ``[direction, ...]`` as in :class:`TemplateSet`.
 
     The Line template first, every node by :func:`~cuf_gym.lcu._build_kernels.lcu_rows`
     (the exact LCU as a minimum over the sampled perturbation rays, seeded along each row
     of headings); then the 3-D templates, where the line's values settle every node that
     :func:`_plan` can (a far node, or one whose reachable part of the line lies inside the
-    template's obstacle) and the rest are computed the same way. The progress bar counts
-    exact computations: its total is known once the Line template is done."""
+    template's obstacle) and the rest are computed the same way. The exact values come
+    in chunks of about ``chunk`` configurations, run by ``executor`` (default: in this
+    process, one chunk after another, Numba on all cores; a
+    :class:`~cuf_gym.executor.RayExecutor` runs each chunk as a Ray task): the arrays are
+    the same, bit for bit, whichever runs them. The progress bar counts exact
+    computations: its total is known once the Line template is done."""
+    if executor is None:
+        executor = LocalExecutor(1)
     grid, reach = spec.grid, spec.reach
     jobs = list(_jobs(grid, reach))
     shapes = _shapes(grid, reach)
@@ -387,45 +442,49 @@ def build_templates(
     n_line = 2 * len(jobs[0][2])
     rows_line = max(1, chunk // grid.line_n_theta)
     rows_3d = max(1, chunk // grid.n_theta)
+    speeds = (spec.V, -spec.V)
     # until the Line template is done, the total is an upper estimate (three quarters of the
     # 3-D nodes, more than the build of any robot tried has needed), then the exact count
     n_3d = 2 * sum(len(q) for _, _, q in jobs[1:])
     with tqdm(total=n_line + (3 * n_3d) // 4, desc="LCU templates", unit="LCU", disable=not progress) as bar:
         name, ws, qs = jobs[0]
         line = np.empty((2, len(qs)))
-        for d, speed in enumerate((spec.V, -spec.V)):
-            _exact_rows(
-                spec, ws, qs, np.ones(len(qs), bool), speed, grid.line_n_theta, line[d], bar, rows_line
-            )
+        every = np.ones(len(qs), bool)
+        n_th = grid.line_n_theta
+        line_rows = [_Rows(ws, qs, every, v, n_th, line[d], rows_line) for d, v in enumerate(speeds)]
+        _exact_rows(spec, line_rows, executor, bar)
         out["line"] = line.astype(np.float32).reshape(shapes["line"])
         line_arr = line.reshape(shapes["line"])
         ax = axes(grid, reach)
-        plans = {}
-        for d, speed in enumerate((spec.V, -spec.V)):
-            if lookup is not None:
-                iy = np.rint((ax["y"] - ax["line_y"][0]) / grid.line_dy).astype(int)
-                inside = (iy >= 0) & (iy < line_arr.shape[1])
-                line3 = np.full((len(ax["y"]), grid.n_theta), float(spec.u_max))
-                line3[inside] = line_arr[d][iy[inside]][:, :: lookup[1]]
-            else:  # the Line template's values at the 3-D grid's (y, theta) nodes
-                yy, tt = np.meshgrid(ax["y"], ax["theta"], indexing="ij")
-                q3 = np.stack([np.zeros(yy.size), yy.ravel(), tt.ravel()], 1)
-                flat = np.empty(len(q3))
-                _exact_rows(spec, ws, q3, np.ones(len(q3), bool), speed, grid.n_theta, flat, bar, rows_3d)
-                line3 = flat.reshape(len(ax["y"]), grid.n_theta)
-            line3 = np.where(line3 >= spec.u_max, spec.u_max, line3)
-            for name, _, _ in jobs[1:]:
-                plans[name, d] = _plan(name, spec, line3)
+        line3 = np.full((2, len(ax["y"]), grid.n_theta), float(spec.u_max))
+        if lookup is not None:
+            iy = np.rint((ax["y"] - ax["line_y"][0]) / grid.line_dy).astype(int)
+            inside = (iy >= 0) & (iy < line_arr.shape[1])
+            for d in range(2):
+                line3[d][inside] = line_arr[d][iy[inside]][:, :: lookup[1]]
+        else:  # the Line template's values at the 3-D grid's (y, theta) nodes
+            yy, tt = np.meshgrid(ax["y"], ax["theta"], indexing="ij")
+            q3 = np.stack([np.zeros(yy.size), yy.ravel(), tt.ravel()], 1)
+            flat = np.empty((2, len(q3)))
+            every = np.ones(len(q3), bool)
+            q3_rows = [_Rows(ws, q3, every, v, grid.n_theta, flat[d], rows_3d) for d, v in enumerate(speeds)]
+            _exact_rows(spec, q3_rows, executor, bar)
+            line3 = flat.reshape(2, len(ax["y"]), grid.n_theta)
+        line3 = np.where(line3 >= spec.u_max, spec.u_max, line3)
+        plans = {(name, d): _plan(name, spec, line3[d]) for name, _, _ in jobs[1:] for d in range(2)}
         bar.total = bar.n + sum(int(todo.sum()) for todo, _ in plans.values())
         bar.refresh()
         LAST_BUILD.update(exact=int(bar.total), nodes=n_line + n_3d)
+        values = {name: np.empty((2, len(qs))) for name, _, qs in jobs[1:]}
+        rows: list[_Rows] = []
         for name, ws, qs in jobs[1:]:
-            values = np.empty((2, len(qs)))
-            for d, speed in enumerate((spec.V, -spec.V)):
+            for d, speed in enumerate(speeds):
                 todo, base = plans[name, d]
-                values[d] = base.ravel()
-                _exact_rows(spec, ws, qs, todo.ravel(), speed, grid.n_theta, values[d], bar, rows_3d)
-            out[name] = values.astype(np.float32).reshape(shapes[name])
+                values[name][d] = base.ravel()
+                rows.append(_Rows(ws, qs, todo.ravel(), speed, grid.n_theta, values[name][d], rows_3d))
+        _exact_rows(spec, rows, executor, bar)
+        for name, _, _ in jobs[1:]:
+            out[name] = values[name].astype(np.float32).reshape(shapes[name])
     return out
 
 
@@ -504,6 +563,7 @@ def load_templates(
     progress: bool = True,
     reuse: bool = True,
     missing: str = "build",
+    executor: Executor | None = None,
 ) -> TemplateSet:
     """Templates of ``spec`` from the shipped data, the cache, or a fresh build (then cached).
 
@@ -520,6 +580,8 @@ def load_templates(
         flagged ``coarse=True`` and announced by a warning, and starts the full build in a
         background process (:func:`start_background_build`; ``cuf-gym templates --robot
         FILE`` builds them in the foreground), so that a later load finds them.
+    :param executor: what runs a build's chunks (:func:`build_templates`; default: this
+        process, on all cores).
     """
     if missing not in ("build", "coarse"):
         raise ValueError(f"missing must be 'build' or 'coarse', got {missing!r}")
@@ -541,7 +603,7 @@ def load_templates(
         coarse_set = load_templates(quick, cache=directory, progress=False, reuse=reuse)
         return replace(coarse_set, coarse=True)
     if arrays is None:
-        arrays = _build_once(spec, directory, progress)
+        arrays = _build_once(spec, directory, progress, executor)
     _MEMO[memo_key] = _assemble(spec, arrays)
     return _MEMO[memo_key]
 
@@ -652,7 +714,9 @@ def _writable(directory: Path) -> None:
         ) from exc
 
 
-def _build_once(spec: TemplateSpec, directory: Path, progress: bool) -> dict:
+def _build_once(
+    spec: TemplateSpec, directory: Path, progress: bool, executor: Executor | None = None
+) -> dict:
     """Build and cache the arrays of ``spec`` under a file lock; a process that waited for
     the lock uses the file that the holder wrote."""
     _writable(directory)
@@ -660,7 +724,7 @@ def _build_once(spec: TemplateSpec, directory: Path, progress: bool) -> dict:
     with FileLock(f"{path}.lock"):
         arrays = _first_valid(spec, [path], warn=False)  # built while this process waited
         if arrays is None:
-            arrays = build_templates(spec, progress=progress)
+            arrays = build_templates(spec, progress=progress, executor=executor)
             arrays["key"] = np.array(spec.key)
             _write_atomic(path, arrays)
     return arrays
