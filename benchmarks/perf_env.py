@@ -31,7 +31,8 @@ timesteps per second including its updates.
 seeded episodes on ``general`` and ``passage90`` (named and random starts): median and 95th
 percentile [us].
 Then it runs :func:`cuf_gym.envs.validation.compare_with_exact` over 10,000 random
-periods near the walls of ``general`` (Pymunk must miss no exact swept collision).
+periods near the walls of ``general`` (the simulation must agree with the exact swept
+test: no collision missed, none extra).
 Results go to ``benchmarks/results/perf_env.json`` with versions and platform
 (:func:`benchmarks._common.environment`; the optional ``stable_baselines3`` is recorded
 when installed, otherwise a note says it is not).
@@ -55,7 +56,7 @@ import pymunk
 import cuf_gym  # noqa: F401  (registers the environments)
 from benchmarks._common import environment
 from cuf_gym import scenarios
-from cuf_gym.envs.simulation import DEFAULT_MARGIN, n_substeps
+from cuf_gym.envs.simulation import BROAD_PHASE, n_substeps
 from cuf_gym.envs.validation import compare_with_exact
 
 ENV_ID = "cuf_gym/PathFollowing-v0"
@@ -93,7 +94,7 @@ def bare_loop(
     def new_space():
         space = pymunk.Space()
         for p, q in segs:
-            space.add(pymunk.Segment(space.static_body, tuple(p), tuple(q), DEFAULT_MARGIN))
+            space.add(pymunk.Segment(space.static_body, tuple(p), tuple(q), BROAD_PHASE))
         body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         shape = pymunk.Poly(body, verts)
         space.add(body, shape)
@@ -111,7 +112,7 @@ def bare_loop(
         vr = (v_c + 0.5 * B * w_c) * (1.0 + cu * (2.0 * rand() - 1.0))
         vl = (v_c - 0.5 * B * w_c) * (1.0 + cu * (2.0 * rand() - 1.0))
         v, w = 0.5 * (vr + vl), (vr - vl) / B
-        n = n_substeps(abs(v), abs(w), l_c, T, DEFAULT_MARGIN)
+        n = n_substeps(abs(v), abs(w), l_c, T, BROAD_PHASE)
         hit = False
         for k in range(1, n + 1):
             t = T * k / n
@@ -270,7 +271,7 @@ def main(argv: list[str] | None = None) -> dict:
         "resets_per_run": runs["unwrapped"][0][1],
         "substeps_per_step": runs["unwrapped"][0][2],
         "bare_substeps_per_step": runs["bare_pymunk"][0][2],
-        "margin": DEFAULT_MARGIN,
+        "broad_phase_radius": BROAD_PHASE,
         "environment": environment(),
     }
     for k, v in speed.items():

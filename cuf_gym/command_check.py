@@ -10,7 +10,7 @@ accepted only if it **and the hardest braking after it, down to a stop**, are sa
   the sensing margin (every body point of the true robot lies within
   ``e_p + l_c e_theta`` of the sensed one), shrunk to 90 % of the sensed clearance where
   the walls are closer than that unless ``strict`` (such a pose cannot be told apart from a
-  colliding one), plus the simulator's collision margin;
+  colliding one), plus ``wall_margin`` (0 for an env's task: its collision is touching);
 * each later braking period starts from the nominal predicted pose, with the polygon
   replaced by its error hull (:meth:`cuf_gym.Robot.error_hull`: each vertex grown by the
   position error plus its distance from the axle times the heading error) of the
@@ -92,15 +92,15 @@ class CommandCheck:
     def for_task(
         cls, task: Task, cu_robot: float | None = None, sensing_margin: float | None = None
     ) -> CommandCheck:
-        """The check for an env's episode: its robot, walls, period, collision margin, and
-        its ``cu_robot`` and sensing margin (:attr:`Task.sensing_margin`) unless given."""
+        """The check for an env's episode: its robot, walls and period, no wall margin (the
+        env's collision is touching; its safety buffer only reports near misses), and its
+        ``cu_robot`` and sensing margin (:attr:`Task.sensing_margin`) unless given."""
         return cls(
             task.robot,
             task.workspace,
             task.cu_robot if cu_robot is None else cu_robot,
             task.sensing_margin if sensing_margin is None else sensing_margin,
             task.T,
-            wall_margin=task.margin,
         )
 
     def is_safe(self, pose: ArrayLike, v: float, w: float, margin: float | None = None) -> bool:

@@ -14,7 +14,7 @@ import pytest
 import cuf_gym
 from cuf_gym import scenarios
 from cuf_gym.envs import ENV_IDS, register_envs
-from cuf_gym.envs.simulation import DEFAULT_MARGIN, Simulation, n_substeps
+from cuf_gym.envs.simulation import BROAD_PHASE, Simulation, n_substeps
 from cuf_gym.envs.validation import compare_with_exact
 from cuf_gym.geometry import Robot, Workspace, integrate_arc, wrap_angle
 from cuf_gym.geometry.kinematics import arc_pose
@@ -154,19 +154,23 @@ def test_start_in_wall_raises_clear_error() -> None:
     env = gym.make(PF)
     with pytest.raises(ValueError, match="in collision"):
         env.reset(seed=0, options={"start": (-37.0, 0.0, 0.0)})
-    with pytest.raises(ValueError, match="collision margin"):
-        _near_wall()
+    # a start within the safety buffer is allowed (a near miss, not a collision) ...
+    _, info = _near_wall(0.1)
+    assert not info["collision"]
+    # ... a start touching the wall is not
+    with pytest.raises(ValueError, match="in collision"):
+        _near_wall(0.0)
     with pytest.raises(ValueError, match="unknown start"):
         env.reset(seed=0, options={"start": "nowhere"})
     with pytest.raises(ValueError, match="unknown reset options"):
         env.reset(seed=0, options={"strat": (0, 0, 0)})
 
 
-def _near_wall() -> None:
-    """Reset 0.1 unit (< margin) below the box's top wall: free, yet inside the margin."""
+def _near_wall(gap: float):
+    """Reset ``gap`` below the box's top wall (0.1: free, within the safety buffer)."""
     sc = _box_scenario()
-    top = 20.0 - 4.5 - 0.1  # the robot's left side is at y = +4.5 at theta = 0
-    gym.make(PF, scenario=sc).reset(seed=0, options={"start": (0.0, top, 0.0)})
+    top = 20.0 - 4.5 - gap  # the robot's left side is at y = +4.5 at theta = 0
+    return gym.make(PF, scenario=sc).reset(seed=0, options={"start": (0.0, top, 0.0)})
 
 
 def test_named_start_and_direction() -> None:
@@ -235,7 +239,7 @@ def test_arc_pose_is_integrate_arc() -> None:
 
 
 def test_substep_rule() -> None:
-    l_c, T, m = 14.32, 0.5, DEFAULT_MARGIN
+    l_c, T, m = 14.32, 0.5, BROAD_PHASE
     for v, w in [(0, 0), (1, 0), (0, 1), (0.3, 0.7), (1.2, 1.2)]:
         n = n_substeps(v, w, l_c, T, m)
         assert (v + w * l_c) * T / n < 2 * m
@@ -263,15 +267,42 @@ def test_substeps_catch_tunnelling() -> None:
     assert swept_collides(robot, ws, (0, 0, 0), 0.0, 1.2, 0.5)
     sim = Simulation(robot, ws)
     sim.set_pose(0.0, 0.0, 0.0)
-    assert sim.advance(0.0, 1.2, 0.5)[3]
+    step = sim.advance(0.0, 1.2, 0.5)
+    assert step.collided and step.clearance == 0.0
+    # the reported pose is the first contact: touching, and free a hair earlier
+    q = np.array([step.x, step.y, step.theta])
+    assert collides(robot, ws, q)
+    t_contact = step.theta / 1.2
+    assert not collides(robot, ws, (0.0, 0.0, 1.2 * (t_contact - 1e-6)))
 
 
-def test_pymunk_misses_no_exact_collision() -> None:
+def test_simulation_collides_exactly_when_the_swept_arc_touches() -> None:
     sc = scenarios.load("general")
     check = compare_with_exact(sc.robot, sc.workspace, n=2000, seed=0)
-    assert check.missed == 0 and check.unexplained == 0
+    assert check.missed == 0 and check.extra == 0
     assert check.exact > 200  # the sample is near walls: many collisions
-    assert check.extra < 0.1 * check.steps
+    assert check.near > 20  # and near misses, which are not collisions
+
+
+def test_near_miss_is_a_cost_not_a_collision() -> None:
+    """Driving straight at a wall: the periods within the safety buffer are near misses
+    (cost 1, the episode goes on); the collision comes only when the robot touches."""
+    env = gym.make(PF, scenario=_box_scenario(), cu_robot=0.0, sensor_noise=0.0, safety_buffer=1.0)
+    env.reset(seed=0)
+    near = []
+    for _ in range(200):
+        _, _, term, trunc, info = env.step(np.array([0.5, 0.0]))
+        near.append(info["near_miss"])
+        if term or trunc:
+            break
+    assert term and info["collision"] and not info["near_miss"] and info["clearance"] == 0.0
+    assert any(near) and all(n for n in near[near.index(True) : -1])
+    base = env.unwrapped
+    x_touch = 40.0 - 14.32  # the nose (x = 14.32 in the body frame) on the wall x = 40
+    assert info["true_pose"][0] == pytest.approx(x_touch, abs=1e-6)
+    with pytest.raises(ValueError, match="safety_buffer"):
+        gym.make(PF, safety_buffer=-0.1)
+    assert base.safety_buffer == 1.0
 
 
 def test_collision_terminates_with_cost() -> None:
@@ -287,7 +318,7 @@ def test_collision_terminates_with_cost() -> None:
     assert info["reward_collision"] == pytest.approx(-base.scenario.path.length / (base.robot.v_max * base.T))
     assert info["reward_time"] == -1.0 - np.ceil((base.task.time_limit - info["t"]) / base.T - 1e-9)
     assert reward < base.reward_weights.time * info["reward_time"] < 0.0
-    assert 40.0 - 14.32 - DEFAULT_MARGIN - 0.5 <= info["true_pose"][0] <= 40.0 - 14.32
+    assert info["true_pose"][0] == pytest.approx(40.0 - 14.32, abs=1e-6)  # stops at the contact
 
 
 def test_success_at_path_end_and_time_limit() -> None:
@@ -370,7 +401,7 @@ def test_random_starts_vary_are_seeded_and_free() -> None:
 
     for q in starts:
         assert x0 <= q[0] <= x1 and y0 <= q[1] <= y1
-        assert clearance(env.robot, env.scenario.workspace, q) > env.margin
+        assert clearance(env.robot, env.scenario.workspace, q) > env.safety_buffer
     # an explicit start still wins
     _, info = env.reset(seed=0, options={"start": "sim1"})
     np.testing.assert_allclose(info["true_pose"], env.scenario.starts["sim1"], atol=1e-12)

@@ -18,13 +18,13 @@ PF = "cuf_gym/PathFollowing-v0"
 
 
 def test_task_carries_what_a_model_based_agent_may_know() -> None:
-    env = gym.make(PF, scenario="general", cu_robot=0.35, sensor_noise=(0.1, 0.05, 0.02), margin=0.1)
+    env = gym.make(PF, scenario="general", cu_robot=0.35, sensor_noise=(0.1, 0.05, 0.02), safety_buffer=0.1)
     with pytest.raises(RuntimeError, match="reset"):
         _ = env.unwrapped.task
     env.reset(seed=0, options={"start": "sim3"})
     task = env.unwrapped.task
     assert isinstance(task, Task)
-    assert task.cu_robot == 0.35 and task.sensor_noise == (0.1, 0.05, 0.02) and task.margin == 0.1
+    assert task.cu_robot == 0.35 and task.sensor_noise == (0.1, 0.05, 0.02) and task.safety_buffer == 0.1
     assert task.direction == -1 and task.T == 0.5 and task.time_limit == pytest.approx(288.0, abs=1.0)
     assert task.workspace is env.unwrapped.scenario.workspace and task.robot.a_max > 0
     expected = math.hypot(0.1, 0.05) + task.robot.characteristic_length * 0.02

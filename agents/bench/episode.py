@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 
 from cuf_gym import scenarios
 from cuf_gym.envs.base import RobotEnv
-from cuf_gym.envs.simulation import DEFAULT_MARGIN
+from cuf_gym.envs.simulation import DEFAULT_SAFETY_BUFFER
 from cuf_gym.geometry import clearance
 from cuf_gym.lcu import exact_lcu
 from cuf_gym.lcu.field import LCUField
@@ -115,14 +115,14 @@ def start_for(label: str, seed: int) -> tuple[Pose, int]:
     """The start pose ``(x, y, theta)`` [unit, unit, rad] and direction of motion
     (``+1``/``-1``) of the episodes with ``seed`` on scenario ``label``, for every agent:
     ``cuf_gym.envs.starts.draw_start`` with ``numpy.random.default_rng(seed)`` (the field of
-    the default nominal speed and period, the default collision margin), or the
+    the default nominal speed and period, starts outside the default safety buffer), or the
     scenario's start, forward, where that function does not exist."""
     sc = load_scenario(label)
     try:
         from cuf_gym.envs.starts import draw_start
     except ImportError:
         return sc.start, 1
-    pose, direction = draw_start(sc, np.random.default_rng(seed), _start_field(label), DEFAULT_MARGIN)
+    pose, direction = draw_start(sc, np.random.default_rng(seed), _start_field(label), DEFAULT_SAFETY_BUFFER)
     return (float(pose[0]), float(pose[1]), float(pose[2])), int(direction)
 
 

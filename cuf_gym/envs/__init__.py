@@ -18,13 +18,15 @@ from typing import Any
 from gymnasium.envs.registration import register, registry
 
 __all__ = [
-    "DEFAULT_MARGIN",
+    "BROAD_PHASE",
+    "DEFAULT_SAFETY_BUFFER",
     "ENV_IDS",
     "GoalTolerance",
     "NavigationEnv",
     "PathFollowingEnv",
     "RewardWeights",
     "Simulation",
+    "Step",
     "Task",
     "register_envs",
 ]
@@ -52,12 +54,14 @@ register_envs()
 
 # The classes are imported on first use, so ``import cuf_gym`` stays light.
 _LAZY = {
-    "DEFAULT_MARGIN": ".simulation",
+    "BROAD_PHASE": ".simulation",
+    "DEFAULT_SAFETY_BUFFER": ".simulation",
     "GoalTolerance": ".config",
     "NavigationEnv": ".navigation",
     "PathFollowingEnv": ".path_following",
     "RewardWeights": ".config",
     "Simulation": ".simulation",
+    "Step": ".simulation",
     "Task": ".task",
 }
 

@@ -1,12 +1,12 @@
 """Shared machinery of the cuf_gym environments: :class:`RobotEnv` owns ``reset`` and
 ``step``; tasks (:mod:`.path_following`, :mod:`.navigation`) fill small hooks.
 
-One step (control period ``T``): action -> target ``(v, w)`` -> acceleration limits ->
-command ``(v_c, w_c)`` -> wheel speeds times ``(1 + U[-cu_robot, cu_robot])`` (docs/following.md)
--> exact arc in the Pymunk :class:`~.simulation.Simulation` with collision checks at
-every substep -> bounded uniform sensor noise on the pose -> observation, reward terms,
-episode end. All randomness comes from ``self.np_random``, in a fixed order per step
-(two wheel factors, or two per substep with ``noise_per_substep``, then three sensor
+One step (control period ``T``): action -> target ``(v, w)`` -> acceleration limits -> command
+``(v_c, w_c)`` -> wheel speeds times ``(1 + U[-cu_robot, cu_robot])`` (docs/following.md) -> exact
+arc in the :class:`~.simulation.Simulation` (collision means touching: Pymunk's broad phase at every
+substep, the exact swept-arc test near the walls) -> bounded uniform sensor noise on the pose ->
+observation, reward terms, episode end. All randomness comes from ``self.np_random``, in a fixed
+order per step (two wheel factors, or two per substep with ``noise_per_substep``, then three sensor
 offsets); a zero noise level draws nothing. At reset: the corridor (``scenario="random"``),
 then the start (``starts="random"``), then the sensor offsets.
 
@@ -27,7 +27,6 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from .. import scenarios
-from ..geometry.collision import collides
 from ..geometry.kinematics import limit_command, wrap
 from ..geometry.robot import Robot
 from ..lcu.field import LCUField
@@ -35,7 +34,7 @@ from ..scenarios import Pose, Scenario
 from .actions import ActionMap
 from .config import GoalTolerance, RewardWeights
 from .observation import ObservationCodec, ObservationLayout, resolve_parts
-from .simulation import DEFAULT_MARGIN, Simulation, n_substeps
+from .simulation import DEFAULT_SAFETY_BUFFER, Simulation, n_substeps
 from .starts import draw_start
 from .task import Task
 
@@ -94,7 +93,7 @@ class RobotEnv(gym.Env):
         dict_obs: bool = False,
         n_rays: int = 0,
         lidar_range: float = 30.0,
-        margin: float = DEFAULT_MARGIN,
+        safety_buffer: float = DEFAULT_SAFETY_BUFFER,
         reward_weights: RewardWeights | None = None,
         tolerance: GoalTolerance | None = None,
         time_limit: float | None = None,
@@ -125,9 +124,9 @@ class RobotEnv(gym.Env):
         self.lidar_range = float(lidar_range)
         if self.n_rays < 0 or not (self.lidar_range > 0):
             raise ValueError(f"need n_rays >= 0 and lidar_range > 0, got {n_rays} and {lidar_range}")
-        self.margin = float(margin)
-        if not (math.isfinite(self.margin) and self.margin > 0):
-            raise ValueError(f"margin must be a positive distance [unit], got {margin}")
+        self.safety_buffer = float(safety_buffer)
+        if not (math.isfinite(self.safety_buffer) and self.safety_buffer >= 0):
+            raise ValueError(f"safety_buffer must be a finite distance >= 0 [unit], got {safety_buffer}")
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
         self.tolerance = tolerance if tolerance is not None else GoalTolerance()
         if not (isinstance(self.reward_weights, RewardWeights) and isinstance(self.tolerance, GoalTolerance)):
@@ -166,7 +165,7 @@ class RobotEnv(gym.Env):
     @property
     def task(self) -> Task:
         """What a model-based agent may know of the current episode (:class:`~.task.Task`:
-        robot, map, path, period, noise bounds, margin, time limit, the observation codec
+        robot, map, path, period, noise bounds, safety buffer, time limit, the observation codec
         and the estimated field); a new one at every reset."""
         if self._task is None:
             raise RuntimeError("the task is set by reset(): call reset() first")
@@ -249,7 +248,7 @@ class RobotEnv(gym.Env):
         if self._sim is not None and self._sim.workspace is sc.workspace:
             self._sim.new_space()
         else:
-            self._sim = Simulation(r, sc.workspace, self.margin)
+            self._sim = Simulation(r, sc.workspace, self.safety_buffer)
         self._check_start(start)
         self._q = (start[0], start[1], wrap(start[2]))
         self._sim.set_pose(*self._q)
@@ -257,6 +256,7 @@ class RobotEnv(gym.Env):
         self._time_limit = self.time_limit_arg if self.time_limit_arg is not None else derived_limit
         self._t = 0.0
         self._n_sub = 0
+        self._clearance = math.inf
         self._ended = None
         self._trail = [self._q[:2]]
         self._s: float | None = None
@@ -286,7 +286,7 @@ class RobotEnv(gym.Env):
             T=self.T,
             cu_robot=self.cu_robot,
             sensor_noise=self.sensor_noise,
-            margin=self.margin,
+            safety_buffer=self.safety_buffer,
             lcu_V=self.lcu_V,
             direction=self._direction,
             time_limit=self._time_limit,
@@ -300,7 +300,7 @@ class RobotEnv(gym.Env):
         sc = self.scenario
         if start is None:
             if self.starts == "random":
-                return draw_start(sc, self.np_random, self.field, self.margin)
+                return draw_start(sc, self.np_random, self.field, self.safety_buffer)
             return sc.start, 1
         if isinstance(start, str):
             return sc.start_pose(start), sc.direction(start)
@@ -311,8 +311,8 @@ class RobotEnv(gym.Env):
 
     def _check_start(self, q: Pose) -> None:
         """Raise ``ValueError`` if the start is outside the workspace bounds or the robot
-        there touches a wall capsule (Pymunk); the exact polygon test (slower) only runs
-        then, to word the message."""
+        there touches or overlaps a wall (exact test). A start within the safety buffer
+        is allowed."""
         assert self._sim is not None
         pose = tuple(round(v, 4) for v in q)
         where = f"start pose (x, y, theta) = {pose} in scenario {self.scenario.name!r}"
@@ -322,14 +322,8 @@ class RobotEnv(gym.Env):
                 f"{where} is outside the map: x must lie in [{x0:g}, {x1:g}] and y in [{y0:g}, {y1:g}]"
             )
         self._sim.set_pose(*q)
-        if not self._sim.in_collision():
-            return
-        if collides(self.robot, self.scenario.workspace, q):
+        if self._sim.in_collision():
             raise ValueError(f"{where} is in collision: the robot polygon overlaps or touches a wall")
-        raise ValueError(
-            f"{where} is closer than the collision margin ({self.margin} unit) to a wall; "
-            "move it away or pass a smaller margin="
-        )
 
     def step(self, action: NDArray | Sequence[float]):
         """Apply one action for one control period ``T`` (see the class docstring).
@@ -382,18 +376,19 @@ class RobotEnv(gym.Env):
         rand = self.np_random.random
         if self.noise_per_substep and cu > 0.0:
             bound = (abs(vr) + abs(vl)) * (1.0 + cu)
-            n = n_substeps(0.5 * bound, bound / B, sim.l_c, T, sim.margin)
+            n = n_substeps(0.5 * bound, bound / B, sim.l_c, T, sim.radius)
             controls = []
             for _ in range(n):
                 er, el = 1.0 + cu * (2.0 * rand() - 1.0), 1.0 + cu * (2.0 * rand() - 1.0)
                 controls.append((0.5 * (vr * er + vl * el), (vr * er - vl * el) / B))
-            x, y, th, collided, self._n_sub = sim.advance_chained(controls, T)
+            step = sim.advance_chained(controls, T)
         else:
             if cu > 0.0:
                 vr *= 1.0 + cu * (2.0 * rand() - 1.0)
                 vl *= 1.0 + cu * (2.0 * rand() - 1.0)
-            x, y, th, collided, self._n_sub = sim.advance(0.5 * (vr + vl), (vr - vl) / B, T)
-        return x, y, th, collided
+            step = sim.advance(0.5 * (vr + vl), (vr - vl) / B, T)
+        self._n_sub, self._clearance = step.substeps, step.clearance
+        return step.x, step.y, step.theta, step.collided
 
     # ------------------------------------------------------------------ internals
     def _update_true_path(self) -> None:
@@ -457,8 +452,10 @@ class RobotEnv(gym.Env):
         info: dict[str, Any] = {f"reward_{k}": v for k, v in terms.items()}
         f = self._lcu_true
         info.update(
-            cost=1.0 if collided else 0.0,
+            cost=1.0 if collided or self._clearance < self.safety_buffer else 0.0,
             collision=collided,
+            near_miss=(not collided) and self._clearance < self.safety_buffer,
+            clearance=self._clearance,
             success=success,
             true_pose=np.array(self._q),
             observed_pose=np.array(self._q_obs),

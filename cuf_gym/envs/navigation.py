@@ -93,7 +93,9 @@ class NavigationEnv(RobotEnv):
 
     ## Version History
 
-    - v0: initial version.
+    - v0: initial version. A collision is touching; before the ``safety_buffer`` argument the
+      robot collided within 0.2 unit of a wall (that distance is now a near miss, a cost in
+      ``info``).
     """
 
     TASK_PART = "goal"

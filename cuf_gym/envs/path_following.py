@@ -22,14 +22,13 @@ class PathFollowingEnv(RobotEnv):
     linear control uncertainty field (LCUF, seed chapter 5) at the observed pose, so a
     policy can slow down and recover where the field is low, as Algorithm 6.2 does.
 
-    Dynamics: each step holds the command ``(v, w)`` for the control period ``T``
-    (zero-order hold). Each wheel speed ``v_r, v_l = v +- w B / 2`` is multiplied by
-    ``1 + U[-cu_robot, cu_robot]`` (one draw per period, or per substep with
-    ``noise_per_substep=True``) and the robot moves on the exact circular arc of the
-    noisy speeds in a Pymunk space (:mod:`cuf_gym.envs.simulation`: kinematic robot,
-    static wall segments of radius ``margin``, collision checks at adaptive substeps
-    that cannot miss a wall). The observed pose is the true pose plus
-    ``U[-dx, dx] x U[-dy, dy] x U[-dtheta, dtheta]`` (``sensor_noise``).
+    Dynamics: each step holds the command ``(v, w)`` for the control period ``T`` (zero-order hold).
+    Each wheel speed ``v_r, v_l = v +- w B / 2`` is multiplied by ``1 + U[-cu_robot, cu_robot]``
+    (one draw per period, or per substep with ``noise_per_substep=True``) and the robot moves on the
+    exact circular arc of the noisy speeds (:mod:`cuf_gym.envs.simulation`). **A collision is
+    touching**: the robot polygon touches or overlaps a wall on the exact swept arc (Pymunk capsules
+    at adaptive substeps as the broad phase, the exact test near the walls). The observed pose is
+    the true pose plus ``U[-dx, dx] x U[-dy, dy] x U[-dtheta, dtheta]`` (``sensor_noise``).
 
     ## Action Space
 
@@ -99,11 +98,14 @@ class PathFollowingEnv(RobotEnv):
     So a faster run to the end earns more (a period at full speed earns about 0.75), and
     a collision is worse than reaching the end at any speed and worse than standing still.
 
-    ``info`` also has ``cost`` (1.0 on collision else 0.0, Safety-Gymnasium's
-    convention), ``collision``, ``success``, ``true_pose``, ``observed_pose``,
-    ``command``, ``lcu_true`` (estimated LCU at the true pose, in the episode's
-    direction; ``lcu_true_forward``/``_backward``), ``s``, ``y_e``, ``theta_e`` (true),
-    ``t`` [s] and ``n_substeps``.
+    ``info`` also has ``cost`` (1.0 on a collision or a near miss else 0.0, Safety-Gymnasium's
+    convention), ``collision``, ``near_miss`` (no collision, but the robot came closer than
+    ``safety_buffer`` to a wall this period), ``clearance`` (smallest exact distance to a wall
+    [unit] over this period's substep poses within 0.2 unit, or the buffer if larger, of a wall;
+    ``inf`` when none), ``success``, ``true_pose``, ``observed_pose``, ``command``, ``lcu_true``
+    (estimated LCU at the true pose, in the episode's direction;
+    ``lcu_true_forward``/``_backward``), ``s``, ``y_e``, ``theta_e`` (true), ``t`` [s] and
+    ``n_substeps``.
 
     ## Starting State
 
@@ -114,15 +116,15 @@ class PathFollowingEnv(RobotEnv):
     ``reset(options=...)``: ``start`` = a pose ``(x, y, theta)`` or the name of a
     scenario start (``"sim1"``, ``"sim2"``, ``"sim3"`` in ``general``; ``"sim3"``
     drives backward), ``direction`` (+1/-1), ``command`` (initial ``(v, w)``). A start
-    outside the workspace bounds, overlapping a wall, or closer than ``margin`` to one,
-    raises ``ValueError``. ``scenario="random"`` draws a
+    outside the workspace bounds, or touching or overlapping a wall, raises ``ValueError``
+    (one within the safety buffer is allowed). ``scenario="random"`` draws a
     :func:`~cuf_gym.scenarios.random_corridor` (seed in ``[0, 2**31 - 1)``) from the
     reset's ``np_random`` (same seed, same corridor).
 
     ## Episode End
 
-    Termination: a collision (the robot within ``margin`` of a wall at a substep; the
-    pose stops at that substep), or the end of the path reached (true ``s`` within
+    Termination: a collision (the robot touches a wall; the pose stops at the first
+    contact), or the end of the path reached (true ``s`` within
     ``tolerance.distance`` = 1.5 unit of the end in the direction of motion).
     Truncation: the time limit ``time_limit`` [s] (default ``4 length / v_max + 60``,
     288 s on ``general``), the only limit (the registration sets no
@@ -131,19 +133,18 @@ class PathFollowingEnv(RobotEnv):
 
     ## Arguments
 
-    ``scenario`` (name, JSON path, :class:`~cuf_gym.scenarios.Scenario` or ``"random"``;
-    default ``"general"``), ``render_mode`` (``"rgb_array"``, ``"human"``), ``T`` [s]
-    (0.5), ``action_mode`` (``"vw"``, ``"wheels"``), ``wheel_max`` [unit/s],
-    ``cu_robot`` (0.2), ``noise_per_substep`` (False), ``sensor_noise`` (``(dx, dy,
-    dtheta)`` [unit, unit, rad], ``(0.1, 0.1, 0.01)``), ``obs_mode`` (``"full"``),
-    ``dict_obs`` (False), ``n_rays`` (0), ``lidar_range`` [unit] (30), ``margin``
-    [unit] (0.2), ``reward_weights`` (:class:`RewardWeights`), ``tolerance``
-    (:class:`GoalTolerance`), ``time_limit`` [s] (> 0), ``lcu_V`` [unit/s] (1, nominal
-    speed of the LCU field), ``starts`` (``"scenario"`` or ``"random"``), ``render_lcu``
-    (False: heat map of the maximum LCU over heading).
+    ``scenario`` (name, JSON path, :class:`~cuf_gym.scenarios.Scenario` or ``"random"``; default
+    ``"general"``), ``render_mode`` (``"rgb_array"``, ``"human"``), ``T`` [s] (0.5), ``action_mode``
+    (``"vw"``, ``"wheels"``), ``wheel_max`` [unit/s], ``cu_robot`` (0.2), ``noise_per_substep``
+    (False), ``sensor_noise`` (``(dx, dy, dtheta)`` [unit, unit, rad], ``(0.1, 0.1, 0.01)``),
+    ``obs_mode`` (``"full"``), ``dict_obs`` (False), ``n_rays`` (0), ``lidar_range`` [unit] (30),
+    ``safety_buffer`` [unit] (0.2: near-miss distance, a cost, not a collision), ``reward_weights``
+    (:class:`RewardWeights`), ``tolerance`` (:class:`GoalTolerance`), ``time_limit`` [s] (> 0),
+    ``lcu_V`` [unit/s] (1, nominal speed of the LCU field), ``starts`` (``"scenario"`` or
+    ``"random"``), ``render_lcu`` (False: heat map of the maximum LCU over heading).
 
     What a model-based agent may know (robot, map, path, ``T``, ``cu_robot``, noise
-    bounds, margin, time limit, codec, field) is ``env.unwrapped.task``
+    bounds, safety buffer, time limit, codec, field) is ``env.unwrapped.task``
     (:class:`~cuf_gym.envs.task.Task`), set at every reset.
 
     >>> import gymnasium as gym
@@ -156,7 +157,9 @@ class PathFollowingEnv(RobotEnv):
 
     ## Version History
 
-    - v0: initial version (observations, rewards and the time limit as above).
+    - v0: initial version (observations, rewards and the time limit as above). A collision is
+      touching; before the ``safety_buffer`` argument the robot collided within 0.2 unit of a
+      wall (that distance is now a near miss, a cost in ``info``).
     """
 
     TASK_PART = "path"

@@ -2,44 +2,66 @@
 
 The robot is a **kinematic** body carrying a :class:`pymunk.Poly` of
 :attr:`Robot.vertices`; every workspace segment is a static :class:`pymunk.Segment` of
-radius :data:`DEFAULT_MARGIN` (the *collision margin*). Pymunk is used for collision
-queries and ray casts only: the pose is never integrated from the body's velocity.
+radius :attr:`Simulation.radius` (``max(BROAD_PHASE, safety_buffer)``). Pymunk is used
+as the **broad phase** of the collision test and for ray casts only: the pose is never
+integrated from the body's velocity.
 
-Motion over one control period ``T`` follows the **exact arc** of the applied (noisy)
-``(v, w)`` (docs/definitions.md §Kinematics): each substep pose is set from the closed form of
+**Collision means touching** (docs/definitions.md §Collision): the robot collides when its
+polygon touches or overlaps a wall segment, the closed-set criterion the LCU, the
+estimated field and the follower's guarantee are defined for. Motion over one control
+period ``T`` follows the **exact arc** of the applied (noisy) ``(v, w)`` (docs/definitions.md
+§Kinematics), cut into substeps; each substep pose is set from the closed form of
 :func:`cuf_gym.geometry.kinematics.integrate_arc` (its scalar twin
-:func:`~cuf_gym.geometry.kinematics.arc_pose` gives bit-identical results), the shapes are reindexed
-(``space.reindex_shapes_for_body``) and ``space.shape_query(robot_shape)`` tells
-whether the robot touches a wall capsule. (Chipmunk generates no collision pairs between
-kinematic and static bodies, so collision callbacks would never fire.)
+:func:`~cuf_gym.geometry.kinematics.arc_pose` gives bit-identical results), the shapes are
+reindexed and ``space.shape_query(robot_shape)`` tells whether the robot is within the
+capsule radius of a wall (*near*). A substep with a near pose at either end is then
+decided by the exact continuous test
+(:func:`~cuf_gym.geometry._kernels.swept_collides_one`, the kernel of
+:func:`~cuf_gym.geometry.collision.swept_collides`) on its arc, and a hit is located by
+bisection of the arc's time to the first contact. (Chipmunk generates no collision pairs
+between kinematic and static bodies, so collision callbacks would never fire.)
 
 **Substep rule.** A body point at distance ``rho <= l_c`` from the axle centre moves at
 speed ``|v + w x rho| <= |v| + |w| l_c``, so over a substep of ``dt`` it moves at most
 ``d = (|v| + |w| l_c) dt``. If the exact polygon touches a segment at some time ``t``,
-the nearest checked time is at most ``dt / 2`` away, where that body point is within
-``d / 2`` of the segment, i.e. inside the segment's capsule when ``d / 2 < margin``.
+the nearest substep end is at most ``dt / 2`` away, where that body point is within
+``d / 2`` of the segment, i.e. inside the segment's capsule when ``d / 2 < radius``.
 :func:`n_substeps` therefore takes the smallest ``n`` with
-``(|v| + |w| l_c) T / n < 2 margin``: Pymunk then misses no collision of the exact swept
-arc (it may report extra ones closer than ``margin`` to a wall, a conservative bias).
-The pose at the start of every period has been checked by the previous period (or at
-reset), so each substep checks its end pose.
+``(|v| + |w| l_c) T / n < 2 radius``: every touching lies on a substep with a near end,
+which the exact test then decides, so the simulation misses no collision and reports
+none that the exact swept arc does not have.
+
+**Near misses.** Each near substep pose also gets its exact clearance
+(:func:`~cuf_gym.geometry._kernels.clearance_one`); :attr:`Step.clearance` is the smallest
+one of the period (``inf`` when no pose was near). Environments report a clearance below
+their ``safety_buffer`` as a near miss (a cost in ``info``), never as a collision.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
+import numpy as np
 import pymunk
 
+from ..geometry import _kernels
 from ..geometry.kinematics import arc_pose
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 
-__all__ = ["DEFAULT_MARGIN", "Simulation", "n_substeps"]
+__all__ = ["BROAD_PHASE", "DEFAULT_SAFETY_BUFFER", "Simulation", "Step", "n_substeps"]
 
-#: Radius of the wall capsules [unit]: the robot "collides" when closer than this to a
-#: wall. 0.2 unit is 1 % of the default robot's length and 0.4 control periods at v_max.
-DEFAULT_MARGIN = 0.2
+#: Smallest radius of the wall capsules of Pymunk's broad phase [unit] (a pose within it
+#: of a wall is *near* and goes to the exact test). 0.2 unit is 1 % of the default robot's
+#: length and 0.4 control periods at v_max; it sets the substep count (:func:`n_substeps`).
+BROAD_PHASE = 0.2
+#: Default distance to a wall below which a pose is a near miss [unit] (the environments'
+#: ``safety_buffer``; a cost in ``info``, not a collision).
+DEFAULT_SAFETY_BUFFER = 0.2
+#: Bisection steps locating the first contact on a substep's arc (its time to
+#: ``dt / 2**40``).
+_CONTACT_BISECTIONS = 40
 
 _WALL_CATEGORY = 0b01
 _ROBOT_CATEGORY = 0b10
@@ -48,40 +70,68 @@ _WALL_FILTER = pymunk.ShapeFilter(categories=_WALL_CATEGORY)
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY)
 
 
-def n_substeps(v_abs: float, w_abs: float, l_c: float, T: float, margin: float) -> int:
-    """Smallest ``n >= 1`` with ``(v_abs + w_abs l_c) T / n < 2 margin`` (module docstring)."""
-    return int((v_abs + w_abs * l_c) * T / (2.0 * margin)) + 1
+def n_substeps(v_abs: float, w_abs: float, l_c: float, T: float, radius: float) -> int:
+    """Smallest ``n >= 1`` with ``(v_abs + w_abs l_c) T / n < 2 radius`` (module docstring)."""
+    return int((v_abs + w_abs * l_c) * T / (2.0 * radius)) + 1
+
+
+class Step(NamedTuple):
+    """What :meth:`Simulation.advance` did over one control period.
+
+    :ivar x, y, theta: the end pose [unit, unit, rad] (world frame), or the pose of the
+        first contact when ``collided``.
+    :ivar collided: the robot touched a wall (exact test).
+    :ivar substeps: substeps simulated (up to the contact).
+    :ivar clearance: smallest exact distance [unit] from the robot to a wall over the
+        near substep poses (``inf`` when none was within :attr:`Simulation.radius`; 0 at a
+        contact).
+    """
+
+    x: float
+    y: float
+    theta: float
+    collided: bool
+    substeps: int
+    clearance: float
 
 
 class Simulation:
-    """One Pymunk space holding the robot and the walls.
+    """One Pymunk space holding the robot and the walls, with the exact collision test.
 
     :param robot: the robot (polygon, characteristic length ``l_c``).
     :param workspace: wall segments.
-    :param margin: wall capsule radius [unit] (the collision margin), ``> 0``.
+    :param safety_buffer: distance to a wall [unit] that counts as a near miss (``>= 0``);
+        the wall capsules get radius ``max(BROAD_PHASE, safety_buffer)``, so every pose
+        closer than the buffer is measured exactly.
 
     A new :class:`pymunk.Space` is built by the constructor and by :meth:`new_space`, which
     environments call at every reset (Pymunk caches contact state). Pickling stores the
-    robot, workspace, margin and pose, and rebuilds the space.
+    robot, workspace, buffer and pose, and rebuilds the space.
     """
 
-    def __init__(self, robot: Robot, workspace: Workspace, margin: float = DEFAULT_MARGIN) -> None:
-        margin = float(margin)
-        if not (math.isfinite(margin) and margin > 0.0):
-            raise ValueError(f"margin must be a positive length [unit], got {margin}")
+    def __init__(
+        self, robot: Robot, workspace: Workspace, safety_buffer: float = DEFAULT_SAFETY_BUFFER
+    ) -> None:
+        safety_buffer = float(safety_buffer)
+        if not (math.isfinite(safety_buffer) and safety_buffer >= 0.0):
+            raise ValueError(f"safety_buffer must be a finite length >= 0 [unit], got {safety_buffer}")
         self.robot = robot
         self.workspace = workspace
-        self.margin = margin
+        self.safety_buffer = safety_buffer
+        #: Radius of the wall capsules of the broad phase [unit].
+        self.radius = max(BROAD_PHASE, safety_buffer)
         self.l_c = robot.characteristic_length
         self.pose = (0.0, 0.0, 0.0)
         self._build()
 
     def _build(self) -> None:
         """Create the wall shapes (on a static body of our own) and a first space."""
+        self._verts = np.ascontiguousarray(self.robot.vertices, dtype=np.float64)
+        self._segs = np.ascontiguousarray(self.workspace.segments, dtype=np.float64)
         self._walls_body = pymunk.Body(body_type=pymunk.Body.STATIC)
         self._walls = []
         for (px, py), (qx, qy) in self.workspace.segments.tolist():
-            seg = pymunk.Segment(self._walls_body, (px, py), (qx, qy), self.margin)
+            seg = pymunk.Segment(self._walls_body, (px, py), (qx, qy), self.radius)
             seg.filter = _WALL_FILTER
             self._walls.append(seg)
         self.body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
@@ -101,11 +151,17 @@ class Simulation:
         self.set_pose(*self.pose)
 
     def __getstate__(self) -> dict:
-        return {"robot": self.robot, "workspace": self.workspace, "margin": self.margin, "pose": self.pose}
+        return {
+            "robot": self.robot,
+            "workspace": self.workspace,
+            "safety_buffer": self.safety_buffer,
+            "pose": self.pose,
+        }
 
     def __setstate__(self, state: dict) -> None:
         self.robot, self.workspace = state["robot"], state["workspace"]
-        self.margin, self.pose = state["margin"], state["pose"]
+        self.safety_buffer, self.pose = state["safety_buffer"], state["pose"]
+        self.radius = max(BROAD_PHASE, self.safety_buffer)
         self.l_c = self.robot.characteristic_length
         self._build()
 
@@ -118,64 +174,87 @@ class Simulation:
         assert self.space is not None
         self.space.reindex_shapes_for_body(body)
         self.pose = (x, y, theta)
+        self._near = bool(self.space.shape_query(self.shape))
+
+    def near(self) -> bool:
+        """Whether the robot at its current pose is within :attr:`radius` of a wall."""
+        return self._near
 
     def in_collision(self) -> bool:
-        """Whether the robot at its current pose touches a wall capsule."""
-        assert self.space is not None
-        return bool(self.space.shape_query(self.shape))
+        """Whether the robot at its current pose touches or overlaps a wall (exact)."""
+        return self._near and self.clearance() == 0.0
 
-    def advance(self, v: float, w: float, T: float) -> tuple[float, float, float, bool, int]:
-        """Move on the exact arc of ``(v, w)`` for ``T`` [s] from the current pose,
-        checking collisions at every substep (module docstring).
+    def clearance(self) -> float:
+        """Exact distance [unit] from the robot at its current pose to the nearest wall (0
+        on contact)."""
+        return float(_kernels.clearance_one(self._verts, self._segs, *self.pose))
 
-        :returns: ``(x, y, theta, collided, n)``: the pose of the first colliding substep
-            (or the end pose), whether a collision occurred, and the substep count.
-        """
+    def advance(self, v: float, w: float, T: float) -> Step:
+        """Move on the exact arc of ``(v, w)`` [unit/s, rad/s] for ``T`` [s] from the
+        current pose, stopping at the first contact with a wall (module docstring)."""
+        n = n_substeps(abs(v), abs(w), self.l_c, T, self.radius)
+        return self._run([(v, w)] * n, T, chained=False)
+
+    def advance_chained(self, controls: list[tuple[float, float]], T: float) -> Step:
+        """Like :meth:`advance`, with one ``(v, w)`` per substep (per-substep noise):
+        substep ``k`` holds ``controls[k]`` for ``T / len(controls)`` from the previous
+        substep's pose. The caller sizes the list with :func:`n_substeps` on the largest
+        possible ``|v|`` and ``|w|`` and :attr:`radius`."""
+        return self._run(controls, T, chained=True)
+
+    def _run(self, controls: list[tuple[float, float]], T: float, chained: bool) -> Step:
+        """The substeps of :meth:`advance` (one arc from the period's start pose, substep
+        ``k`` ending at ``k T / n``) or of :meth:`advance_chained` (one arc per substep)."""
         x0, y0, th0 = self.pose
-        n = n_substeps(abs(v), abs(w), self.l_c, T, self.margin)
         body, space, shape = self.body, self.space, self.shape
         assert space is not None
         reindex, query = space.reindex_shapes_for_body, space.shape_query
-        for k in range(1, n + 1):
-            t = T if k == n else T * k / n
-            x, y, th = arc_pose(x0, y0, th0, v, w, t)
+        verts, segs = self._verts, self._segs
+        n = len(controls)
+        dt = T / n
+        xp, yp, thp, near_p = x0, y0, th0, self._near
+        x, y, th = x0, y0, th0
+        gap = math.inf
+        for k, (v, w) in enumerate(controls, start=1):
+            if chained:
+                x, y, th = arc_pose(xp, yp, thp, v, w, dt)
+            else:
+                x, y, th = arc_pose(x0, y0, th0, v, w, T if k == n else T * k / n)
             body.position = (x, y)
             body.angle = th
             reindex(body)
-            if query(shape):
-                self.pose = (x, y, th)
-                return x, y, th, True, k
+            near = bool(query(shape))
+            if near:
+                gap = min(gap, float(_kernels.clearance_one(verts, segs, x, y, th)))
+            if (near or near_p) and _kernels.swept_collides_one(verts, segs, xp, yp, thp, v, w, dt):
+                xc, yc, thc = self._first_contact(xp, yp, thp, v, w, dt)
+                self.set_pose(xc, yc, thc)
+                return Step(xc, yc, thc, True, k, 0.0)
+            xp, yp, thp, near_p = x, y, th, near
         self.pose = (x, y, th)
-        return x, y, th, False, n
+        self._near = near_p
+        return Step(x, y, th, False, n, gap)
 
-    def advance_chained(
-        self, controls: list[tuple[float, float]], T: float
-    ) -> tuple[float, float, float, bool, int]:
-        """Like :meth:`advance`, with one ``(v, w)`` per substep (per-substep noise):
-        substep ``k`` holds ``controls[k]`` for ``T / len(controls)`` from the previous
-        substep's pose. The caller sizes the
-        list with :func:`n_substeps` on the largest possible ``|v|`` and ``|w|``."""
-        x, y, th = self.pose
-        n = len(controls)
-        dt = T / n
-        body, space, shape = self.body, self.space, self.shape
-        assert space is not None
-        for k, (v, w) in enumerate(controls, start=1):
-            x, y, th = arc_pose(x, y, th, v, w, dt)
-            body.position = (x, y)
-            body.angle = th
-            space.reindex_shapes_for_body(body)
-            if space.shape_query(shape):
-                self.pose = (x, y, th)
-                return x, y, th, True, k
-        self.pose = (x, y, th)
-        return x, y, th, False, n
+    def _first_contact(
+        self, x: float, y: float, th: float, v: float, w: float, dt: float
+    ) -> tuple[float, float, float]:
+        """The pose of the first contact on the arc of ``(v, w)`` from the collision-free
+        pose ``(x, y, th)``, which touches a wall within ``dt`` [s]: bisection of the time
+        (the pose returned touches or overlaps by at most the last interval's motion)."""
+        lo, hi = 0.0, dt
+        for _ in range(_CONTACT_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            if _kernels.swept_collides_one(self._verts, self._segs, x, y, th, v, w, mid):
+                hi = mid
+            else:
+                lo = mid
+        return arc_pose(x, y, th, v, w, hi)
 
     def lidar(self, n_rays: int, max_range: float) -> list[float]:
         """Ranges [unit] of ``n_rays`` rays from the axle centre at the current pose, at
         headings ``theta + 2 pi k / n_rays``, to the first wall capsule (so a range is
-        about ``margin`` shorter than the distance to the wall's centre line), capped at
-        ``max_range``. The robot's own shape is excluded."""
+        about :attr:`radius` shorter than the distance to the wall's centre line), capped
+        at ``max_range``. The robot's own shape is excluded."""
         x, y, th = self.pose
         assert self.space is not None
         query = self.space.segment_query_first

@@ -1,7 +1,7 @@
 """Start poses drawn from a generator: the ``starts="random"`` option of the envs.
 
 Each draw picks a kind, then a pose of that kind that the robot can start from (its
-polygon farther than the collision margin plus ``_CLEARANCE`` from every wall, inside
+polygon farther than the safety buffer ``margin`` plus ``_CLEARANCE`` from every wall, inside
 the workspace bounds):
 
 - ``"path"`` (probability 0.35): near the reference path, forward, at arc length
@@ -76,7 +76,7 @@ def draw_start(
     :param scenario: the scenario.
     :param rng: the generator every choice comes from (same state, same start).
     :param field: its estimated LCU field (``"wall"`` starts; built when ``None``).
-    :param margin: the env's collision margin [unit].
+    :param margin: the env's safety buffer [unit] (starts keep outside it).
     :param kind: draw this kind instead of a random one.
     """
     if kind is None:

@@ -33,7 +33,8 @@ class Task:
         multiplied by ``1 + U[-cu_robot, cu_robot]``.
     :param sensor_noise: bounds ``(dx, dy, dtheta)`` [unit, unit, rad] of the uniform
         pose-sensing noise.
-    :param margin: distance to a wall that the env counts as a collision [unit].
+    :param safety_buffer: distance to a wall below which the env reports a near miss
+        [unit] (``info["near_miss"]``, a cost; a collision is touching).
     :param lcu_V: nominal speed of the estimated LCU field [unit/s].
     :param direction: ``+1`` forward along the path, ``-1`` backward.
     :param time_limit: episode time limit [s].
@@ -48,7 +49,7 @@ class Task:
     T: float
     cu_robot: float
     sensor_noise: tuple[float, float, float]
-    margin: float
+    safety_buffer: float
     lcu_V: float
     direction: int
     time_limit: float

@@ -4,8 +4,8 @@
 command the env will apply (the action map, then the acceleration limits from the last
 command) and accepts it if that command, held for one period, **and the hardest braking
 to a stop after it** are collision-free for the whole wheel-speed perturbation box
-(``cu_robot``) from the sensed pose, with the robot grown by the sensing error and the
-env's collision margin: :class:`cuf_gym.command_check.CommandCheck`, the check the
+(``cu_robot``) from the sensed pose, with the robot grown by the sensing error (a
+collision is touching): :class:`cuf_gym.command_check.CommandCheck`, the check the
 robust follower uses. Otherwise it tries the same target curvature at lower speeds
 (the fractions ``speeds`` of the target ``(v, w)``, fastest first) and takes the first
 that verifies; otherwise the braking action (target ``(0, 0)``).
