@@ -23,7 +23,7 @@ memory, a segfault in a kernel) is not an error of the item: the item runs again
 does not loop forever. Ray reruns just the dead worker's task (``max_retries``). A
 ``ProcessPoolExecutor`` cannot tell which of its processes died and fails every pending
 future (``BrokenProcessPool``): the local backend then reruns the items that were in
-flight one by one, each in a fresh one-process pool (so a crash is pinned on its item),
+flight each in a fresh one-process pool of its own (so a crash is pinned on its item),
 and goes on with the rest on a fresh pool. It keeps at most ``workers`` items in flight,
 so a crash costs at most the items that were running.
 """
@@ -170,8 +170,7 @@ class LocalExecutor(Executor):
         while todo:
             suspects: list[int] = []
             yield from self._pool_pass(fn, items, todo, suspects)
-            for i in suspects:  # in flight when a worker died: one by one, to find the culprit
-                yield self._alone(fn, items, i)
+            yield from self._apart(fn, items, suspects)  # pins a crash on its item
 
     def _pool_pass(
         self, fn: Callable[[T], R], items: Sequence[T], todo: deque[int], suspects: list[int]
@@ -203,21 +202,42 @@ class LocalExecutor(Executor):
         finally:  # an interrupt waits for the running items only
             pool.shutdown(wait=True, cancel_futures=True)
 
-    def _alone(self, fn: Callable[[T], R], items: Sequence[T], i: int) -> Outcome[T, R]:
-        """Item ``i`` rerun in a fresh one-process pool, up to ``retries`` times while its
-        worker dies (the first death was in the shared pool)."""
-        for _ in range(self.retries):
-            pool = self._pool(1)
-            try:
-                value = pool.submit(fn, items[i]).result()
-            except BrokenProcessPool:
-                continue
-            except Exception as exc:
-                return Outcome(i, items[i], None, "".join(traceback.format_exception(exc)))
-            finally:
+    def _apart(
+        self, fn: Callable[[T], R], items: Sequence[T], suspects: list[int]
+    ) -> Iterator[Outcome[T, R]]:
+        """The items that were in flight when a worker died, each in a one-process pool
+        of its own (side by side, as they ran), each rerun up to ``retries`` times while
+        its process dies (the first death was in the shared pool)."""
+        deaths = dict.fromkeys(suspects, 1)
+        pools: dict[int, ProcessPoolExecutor] = {}
+        running: dict[Future, int] = {}
+
+        def start(i: int) -> None:
+            pools[i] = self._pool(1)
+            running[pools[i].submit(fn, items[i])] = i
+
+        try:
+            for i in suspects:
+                start(i)
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    i = running.pop(future)
+                    pools.pop(i).shutdown(wait=True)
+                    exc = future.exception()
+                    if isinstance(exc, BrokenProcessPool):
+                        deaths[i] += 1
+                        if deaths[i] <= self.retries:
+                            start(i)
+                        else:
+                            yield Outcome(i, items[i], None, _died(self.retries))
+                    elif exc is not None:
+                        yield Outcome(i, items[i], None, "".join(traceback.format_exception(exc)))
+                    else:
+                        yield Outcome(i, items[i], future.result())
+        finally:
+            for pool in pools.values():
                 pool.shutdown(wait=True, cancel_futures=True)
-            return Outcome(i, items[i], value)
-        return Outcome(i, items[i], None, _died(self.retries))
 
 
 # ---------------------------------------------------------------------- Ray
