@@ -4,6 +4,14 @@ Usage::
 
     cuf-gym demo [--scenario general] [--out cuf_gym_demo.png]
     cuf-gym bench [--full] [--out bench_results] [--workers N] [--fresh] [--agents ...]
+                  [--backend local|ray [--address HOST:PORT]]
+    cuf-gym train --out DIR [--algo ppo] [--seed S | --seeds S ...] [--hp NAME=V1,V2 ...]
+                  [--backend local|ray [--address HOST:PORT]] [--workers N]
+    cuf-gym templates [--robot FILE] [--coarse] [--backend local|ray [--address HOST:PORT]]
+
+``--backend`` picks who runs the work (:mod:`cuf_gym.executor`): ``local`` (default,
+processes on this machine) or ``ray`` (a Ray cluster at ``--address``, or a local Ray
+instance; the ``distributed`` extra).
 
 Each subcommand is one ``_add_<name>(subparsers)`` function that declares its arguments
 and sets ``func`` (called with the parsed namespace, returns the exit status); adding a
@@ -33,6 +41,35 @@ DEMO_T = 0.5
 
 class UsageError(Exception):
     """A problem with the user's input, reported as ``cuf-gym: error: ...`` (status 2)."""
+
+
+def _add_backend(p: argparse.ArgumentParser, local: str) -> None:
+    """``--backend`` and ``--address`` (:mod:`cuf_gym.executor`); ``local`` says what the
+    local backend does for this command."""
+    from .executor import BACKENDS, INSTALL_HINT
+
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="local",
+        help=f"local (default: {local}) or ray (a Ray cluster; needs {INSTALL_HINT})",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        metavar="HOST:PORT",
+        help="with --backend ray: the cluster's head node (default: start a local Ray instance)",
+    )
+
+
+def _executor(args: argparse.Namespace, workers: int | None):
+    """The executor of ``--backend``/``--address``, or a :class:`UsageError`."""
+    from .executor import MissingRay, make_executor
+
+    try:
+        return make_executor(args.backend, workers=workers, address=args.address)
+    except (MissingRay, ValueError) as exc:
+        raise UsageError(str(exc)) from exc
 
 
 # ---------------------------------------------------------------------- demo
@@ -152,16 +189,21 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--full", action="store_true", help="the whole sweep (10 corridors, 10 seeds)")
     p.add_argument("--out", type=Path, default=Path("bench_results"), help="output folder (bench_results/)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument(
+        "--workers", type=int, default=None, help="processes (default: all cores), or Ray tasks at a time"
+    )
     p.add_argument("--fresh", action="store_true", help="discard DIR/results.jsonl instead of resuming")
     p.add_argument("--agents", nargs="+", metavar="NAME", help="only these agents")
     p.add_argument("--scenarios", nargs="+", metavar="NAME", help="only these (map names, corridor-<seed>)")
     p.add_argument("--seeds", type=int, default=None, help="episodes per cell")
+    _add_backend(p, "processes on this machine")
     p.set_defaults(func=_run_bench)
 
 
 def _run_bench(args: argparse.Namespace) -> int:
     from agents.bench import config, report, runner
+
+    from .executor import MissingRay
 
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
@@ -171,10 +213,12 @@ def _run_bench(args: argparse.Namespace) -> int:
     try:
         preset = config.BenchConfig.full() if args.full else config.BenchConfig.default()
         cfg = preset.select(args.agents, args.scenarios, args.seeds)
-        result = runner.run(cfg, args.out, workers=args.workers, fresh=args.fresh)
+        result = runner.run(
+            cfg, args.out, workers=args.workers, backend=args.backend, address=args.address, fresh=args.fresh
+        )
         t_run = time.perf_counter() - t0
         rep = report.write_report(result.records, args.out, result.header)
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, MissingRay) as exc:
         raise UsageError(str(exc)) from exc
     except KeyboardInterrupt:
         print(f"\ninterrupted: finished episodes are in {args.out}; rerun to resume", file=sys.stderr)
@@ -199,18 +243,28 @@ def _run_bench(args: argparse.Namespace) -> int:
 def _add_train(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "train",
-        help="train a stable-baselines3 policy on random corridors (extra rl)",
+        help="train stable-baselines3 policies on random corridors (extra rl), one or a sweep",
         description=(
             "Train PPO or SAC on scenario='random' corridors with random starts and cu_robot drawn in "
             "--cu-range at every reset (the shipped maps and the benchmark's held-out corridors are never "
             "trained on); write model.zip, normalize.json, meta.json and evaluations.npz into --out. "
-            "Hyper-parameters: agents/rl/config.py."
+            "Hyper-parameters: agents/rl/config.py. A sweep (--seeds, --hp, or --backend ray) trains one "
+            "policy per seed and hyper-parameter value into --out/seed-S[_NAME-V...], on local processes "
+            "or as Ray tasks, and skips the folders already trained (an interrupted sweep resumes)."
         ),
     )
     p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
     p.add_argument("--env", default="PathFollowing-v0", help="PathFollowing-v0 or Navigation-v0")
     p.add_argument("--steps", type=int, default=500_000, help="environment steps (default: 500000)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seeds", type=int, nargs="+", metavar="S", help="a sweep over these seeds")
+    p.add_argument(
+        "--hp",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2",
+        help="a sweep over these values of a stable-baselines3 hyper-parameter (JSON values; repeatable)",
+    )
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--n-envs", type=int, default=8, help="parallel envs (default: 8)")
     p.add_argument("--obs-mode", default="policy", help="policy (default) or policy_no_lcu")
@@ -219,7 +273,32 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-every", type=int, default=25_000, help="steps between evaluations")
     p.add_argument("--tensorboard", type=Path, default=None, help="TensorBoard log folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--workers", type=int, default=None, help="sweep: processes (default: all cores), Ray tasks in flight"
+    )
+    _add_backend(p, "one run in this process; a sweep on local processes")
     p.set_defaults(func=_run_train)
+
+
+def _hyperparameter_grid(specs: list[str]) -> dict[str, list]:
+    """``--hp NAME=V1,V2`` options as ``{NAME: [V1, V2]}`` (each value JSON, else a string)."""
+    import json
+
+    grid: dict[str, list] = {}
+    for spec in specs:
+        name, sep, values = spec.partition("=")
+        if not sep or not name or not values:
+            raise UsageError(f"--hp {spec!r}: expected NAME=V1,V2,...")
+        if name in grid:
+            raise UsageError(f"--hp {name} given twice")
+        parsed = []
+        for text in values.split(","):
+            try:
+                parsed.append(json.loads(text))
+            except ValueError:
+                parsed.append(text)
+        grid[name] = parsed
+    return grid
 
 
 def _run_train(args: argparse.Namespace) -> int:
@@ -228,6 +307,14 @@ def _run_train(args: argparse.Namespace) -> int:
         from agents.rl.train import train
     except ImportError as exc:
         raise UsageError(f'training needs the rl extra: pip install "cuf_gym[rl]" ({exc})') from exc
+    from .executor import MissingRay
+
+    grid = _hyperparameter_grid(args.hp)
+    sweep = bool(args.seeds or grid) or args.backend != "local"
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if sweep and args.tensorboard is not None:
+        raise UsageError("--tensorboard is for one run, not a sweep")
     try:
         config = TrainConfig(
             algo=args.algo,
@@ -240,12 +327,42 @@ def _run_train(args: argparse.Namespace) -> int:
             cu_range=tuple(args.cu_range),
             eval_every=args.eval_every,
         )
+        if sweep:
+            return _train_sweep(args, config, grid)
         out = train(config, args.out, progress_bar=not args.no_progress, tensorboard=args.tensorboard)
-    except ValueError as exc:
+    except (ValueError, MissingRay, ConnectionError) as exc:
         raise UsageError(str(exc)) from exc
     except OSError as exc:
         raise UsageError(f"cannot write {args.out}: {exc}") from exc
     print(f"policy written to {out} (load it with agents.load_policy({str(out)!r}))")
+    return 0
+
+
+def _train_sweep(args: argparse.Namespace, config, grid: dict[str, list]) -> int:
+    """``cuf-gym train`` with ``--seeds``, ``--hp`` or ``--backend ray``."""
+    from agents.rl.sweep import run_sweep, sweep_points
+
+    points = sweep_points(config, args.seeds or [args.seed], grid)
+    t0 = time.perf_counter()
+    result = run_sweep(
+        points,
+        args.out,
+        backend=args.backend,
+        workers=args.workers,
+        address=args.address,
+        progress=not args.no_progress,
+    )
+    print(
+        f"{len(result.trained)} policies trained, {len(result.skipped)} already in {args.out} "
+        f"({time.perf_counter() - t0:.0f} s); load one with agents.load_policy(FOLDER)"
+    )
+    for folder in sorted(result.trained + result.skipped):
+        print(f"  {folder}")
+    if result.errors:
+        print(f"{len(result.errors)} runs raised (a rerun tries them again):")
+        for name, error in result.errors.items():
+            print(f"  {name}: {error.strip().splitlines()[-1]}")
+        return 1
     return 0
 
 
@@ -257,8 +374,8 @@ def _add_templates(sub: argparse._SubParsersAction) -> None:
         description=(
             "Build the estimated field's templates (docs/definitions.md, Estimated field) for the robot "
             "in FILE (a robot mapping with 'vertices' and 'wheelbase', or a scenario file with a 'robot') "
-            "into the template cache, on all cores with a progress bar; nothing to do if they are shipped "
-            "or cached already. Prints the cache key and the file."
+            "into the template cache, on all cores (or as Ray tasks, --backend ray) with a progress bar; "
+            "nothing to do if they are shipped or cached already. Prints the cache key and the file."
         ),
     )
     p.add_argument("--robot", type=Path, help="robot or scenario .json (default robot if none)")
@@ -268,6 +385,7 @@ def _add_templates(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cache", type=Path, default=None, help="cache folder (default: the user cache)")
     p.add_argument("--coarse", action="store_true", help="the quick coarse templates only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_backend(p, "in this process, on all cores; ray: one task per chunk of rows")
     p.set_defaults(func=_run_templates)
 
 
@@ -292,8 +410,11 @@ def _run_templates(args: argparse.Namespace) -> int:
         directory = Path(args.cache) if args.cache is not None else tpl.cache_dir()
         shipped = (tpl._SHIPPED_DIR / f"{spec.key}.npz").is_file()
         start = time.perf_counter()
-        tpl.load_templates(spec, cache=directory, progress=not args.no_progress, reuse=False)
-    except ValueError as exc:
+        with _executor(args, 1 if args.backend == "local" else None) as executor:
+            tpl.load_templates(
+                spec, cache=directory, progress=not args.no_progress, reuse=False, executor=executor
+            )
+    except (ValueError, ConnectionError) as exc:
         raise UsageError(str(exc)) from exc
     where = tpl._SHIPPED_DIR if shipped else directory
     print(f"templates {spec.key}: {where / (spec.key + '.npz')} ({time.perf_counter() - start:.1f} s)")
