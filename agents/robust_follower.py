@@ -21,7 +21,11 @@ collision of the whole perturbation box (``cu_robot``) and a robot grown by the 
 error (:class:`cuf_gym.command_check.CommandCheck`); an unsafe command is replaced by the
 nearest verified slower one within the acceleration limits, or by the hardest braking.
 The seed's controller relies on the safety factor alone. A robot that the check keeps at
-rest for ``stall_periods`` starts recovery even above ``lcu_min``.
+rest for ``stall_periods`` starts recovery even above ``lcu_min``. A recovering robot that
+has stood still for ``stall_periods`` (its manoeuvre asks for what the check refuses, or
+for nothing) **escapes**: of a 5 x 5 grid of commands reachable within the acceleration
+limits, it takes the verified one whose predicted pose after one period has the highest
+estimated LCU (a verified ascent of the field), until the manoeuvre moves it again.
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ from numpy.typing import NDArray
 
 from cuf_gym.command_check import CommandCheck
 from cuf_gym.envs.task import Task
-from cuf_gym.geometry import command_bounds, wrap
+from cuf_gym.geometry import command_bounds, integrate_arc, wrap
 from cuf_gym.lcu.field import LCUField
 
 from .base import ClassicalAgent
@@ -44,6 +48,9 @@ from .control_law import commanded_curvature, k2_from_sensing, reference_curvatu
 from .params import check_fraction, check_positive, fill_from_task
 
 __all__ = ["Mode", "RobustFollower", "RobustFollowerParams"]
+
+#: Speed [unit/s] below which the robot counts as at rest (for the escape).
+_REST_SPEED = 1e-3
 
 
 class Mode(Enum):
@@ -87,7 +94,9 @@ class RobustFollowerParams:
         from the env's sensor-noise bounds (``hypot(dx, dy) + l_c dtheta``).
     :param stall_periods: periods at rest with every moving command refused by the check
         after which recovery starts although the LCU is above ``lcu_min`` (a tight corner:
-        the way on is blocked, the way out is the recovery's manoeuvre).
+        the way on is blocked, the way out is the recovery's manoeuvre); while recovering,
+        periods at rest after which the robot escapes (module docstring; only with
+        ``verify_commands``).
     """
 
     k1: float = 10.0
@@ -145,7 +154,8 @@ class RobustFollower(ClassicalAgent):
     :param params: :class:`RobustFollowerParams` (defaults: Table 6.1).
 
     State for plots: :attr:`mode`, :attr:`recovery_count`, :attr:`lcu` (estimated LCU at
-    the sensed pose last period), :attr:`target` (``R_temp`` while recovering).
+    the sensed pose last period), :attr:`target` (``R_temp`` while recovering),
+    :attr:`escapes` (periods of this episode that took the escape command).
     """
 
     name = "RobustFollower"
@@ -165,10 +175,11 @@ class RobustFollower(ClassicalAgent):
         self.mode = Mode.FOLLOWING
         self.recovery_count = 0
         self.unverified_steps = 0
+        self.escapes = 0
         self.lcu = math.nan
         self.target: NDArray[np.float64] | None = None
         self._theta_m = 0.0
-        self._periods = self._moving = self._legs = self._stalled = 0
+        self._periods = self._moving = self._legs = self._stalled = self._at_rest = 0
         self._check: CommandCheck | None = None
 
     def _checker(self) -> CommandCheck:
@@ -197,6 +208,14 @@ class RobustFollower(ClassicalAgent):
         asked = command is not None and command != (0.0, 0.0)
         stalled = self.mode is Mode.FOLLOWING and asked and v == 0.0 and w == 0.0
         self._stalled = self._stalled + 1 if stalled else 0
+        # periods the recovery's own (limited) command has kept the robot from moving
+        resting = self.mode is not Mode.FOLLOWING and abs(v) < _REST_SPEED
+        self._at_rest = self._at_rest + 1 if resting else 0
+        if self._at_rest >= self.params.stall_periods and self.params.verify_commands:
+            escape = self._escape(q)
+            if escape is not None:
+                v, w = escape
+                self.escapes += 1
         self._v, self._w = v, w
         return self.to_action(v, w)
 
@@ -304,6 +323,21 @@ class RobustFollower(ClassicalAgent):
         kappa = commanded_curvature(y_l, th_l, 0.0, sign, p.k1_recov, p.k2_recov, p.l_c)
         v = self._speed(q, kappa, sign)
         return v, kappa * v
+
+    def _escape(self, q: NDArray[np.float64]) -> tuple[float, float] | None:
+        """The verified command of a 5 x 5 grid over this period's reachable ``(v, w)``
+        whose predicted pose (nominal arc, one period) has the highest estimated LCU in the
+        direction of motion; None when none moves and verifies."""
+        v_lo, v_hi, w_lo, w_hi = command_bounds(self._v, self._w, self.robot, self.T)
+        grid = [(float(v), float(w)) for v in np.linspace(v_lo, v_hi, 5) for w in np.linspace(w_lo, w_hi, 5)]
+        check = self._checker()
+        safe = [c for c in grid if abs(c[0]) >= _REST_SPEED and check.first_safe(q, [c]) is not None]
+        if not safe:
+            return None
+        u = np.array(safe)
+        ends = integrate_arc(np.broadcast_to(q, (len(u), 3)), u[:, 0], u[:, 1], self.T)
+        lcu = np.asarray(self.field(ends, direction=self.direction), dtype=np.float64)
+        return safe[int(np.argmax(lcu))]
 
     def _keep_curvature(self, v: float, w: float) -> tuple[float, float]:
         """The fastest command along the curvature ``kappa = w / v`` that the law (6.6)

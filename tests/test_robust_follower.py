@@ -263,3 +263,27 @@ def test_bad_parameters():
         RobustFollower(env, safety_factor=1.0)
     with pytest.raises(TypeError, match="not a cuf_gym environment"):
         RobustFollower(gym.make("CartPole-v1"))
+
+
+def test_a_recovery_pinned_at_a_wall_escapes():
+    """Sim 4 (sim 2 with cu_robot = 0.4): the recovery drives the robot to within a
+    hundredth of a unit of the top wall, where its manoeuvre asks for no motion. The
+    escape (a verified ascent of the field) gets it out: it reaches the path's end
+    without a collision, and every escape command verifies against an independent check."""
+    env = make("general", cu_robot=0.4, sensor_noise=0.0)
+    agent = RobustFollower(env, cu_robot=0.4)
+    check = None
+    obs, _ = env.reset(seed=0, options={"start": "sim2"})
+    agent.reset(seed=0)
+    for _ in range(576):
+        before = agent.escapes
+        q = agent.sensed_pose(obs)
+        action = agent.act(obs)
+        if agent.escapes > before:
+            check = check or CommandCheck.for_task(agent.task, 0.4)
+            assert check.is_safe(q, agent._v, agent._w)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    assert agent.escapes > 0 and check is not None
+    assert info["success"] and not info["collision"]
