@@ -199,6 +199,9 @@ def test_train_sweep_on_ray_equals_a_local_run(ray_instance, tmp_path):
         assert all(np.array_equal(a[k], b[k]) for k in a.files)
     meta = [json.loads((tmp_path / d / "seed-0" / "meta.json").read_text()) for d in ("ray", "local")]
     assert meta[0]["config"] == meta[1]["config"] and meta[0]["steps"] == meta[1]["steps"]
+    from agents import load_policy
+
+    assert load_policy(tmp_path / "ray" / "seed-1").meta["seed"] == 1  # files written by the driver
     again = run_sweep(points, tmp_path / "ray", backend="ray", progress=False)
     assert not again.trained and len(again.skipped) == 2  # resumed: nothing to do
 

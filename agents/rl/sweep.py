@@ -3,12 +3,15 @@
 A sweep is a list of :class:`SweepPoint`: one stable-baselines3 training job each, with
 its own folder ``out/<point name>`` (``seed-0``, ``seed-1_learning_rate-0.0001``, ...)
 holding what :func:`~.train.train` writes (``model.zip``, ``normalize.json``,
-``meta.json``, ``evaluations.npz``), so every point loads with
+``meta.json``, ``evaluations.npz``, ``checkpoints/``), so every point loads with
 ``agents.load_policy(folder)``. The jobs run on an executor of :mod:`cuf_gym.executor`:
 one after another in this process or in local processes (``backend="local"``), or one
-Ray task each (``backend="ray"``) on a cluster. A point whose folder already holds its
-``meta.json`` (written last, for the same configuration) is skipped, so an interrupted
-sweep resumes; a folder that holds another configuration's run is refused. A job whose
+Ray task each (``backend="ray"``) on a cluster. A job trains in a temporary folder of
+its worker and returns the files, which this process writes (``meta.json`` last), so
+the folders land on the machine that runs the sweep, with no shared file system, and a
+folder is complete or absent. A point whose folder holds its ``meta.json`` (for the same
+configuration) is skipped, so an interrupted sweep resumes; a folder that holds another
+configuration's run is refused. A job whose
 worker dies is trained again from the start (a bounded number of times); a job that
 raises is reported in :attr:`SweepResult.errors` and the others go on.
 
@@ -28,6 +31,7 @@ import itertools
 import json
 import shlex
 import sys
+import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -102,12 +106,23 @@ def _trained(folder: Path, config: TrainConfig) -> bool:
     return True
 
 
-def _train_point(out: str, command: str, point: SweepPoint) -> str:
-    """One job (in a worker): train ``point`` into ``out/<name>``; returns the folder."""
+def _train_point(command: str, point: SweepPoint) -> dict[str, bytes]:
+    """One job (in a worker, maybe on another machine): train ``point`` in a temporary
+    folder and return its files (relative path: content) for the driver to write."""
     from .train import train
 
-    folder = Path(out) / point.name
-    return str(train(point.config, folder, progress_bar=False, command=f"{command}  # point {point.name}"))
+    note = f"{command}  # point {point.name}"
+    with tempfile.TemporaryDirectory(prefix="cuf_gym_train.") as tmp:
+        folder = train(point.config, Path(tmp), progress_bar=False, command=note)
+        return {p.relative_to(folder).as_posix(): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def _write_run(folder: Path, files: dict[str, bytes]) -> None:
+    """Write a job's files into ``folder``, ``meta.json`` last (it marks the run done)."""
+    for name in sorted(files, key=lambda n: n == "meta.json"):
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(files[name])
 
 
 def run_sweep(
@@ -149,13 +164,13 @@ def run_sweep(
     out.mkdir(parents=True, exist_ok=True)
     if command is None:
         command = " ".join([Path(sys.argv[0]).name] + [shlex.quote(a) for a in sys.argv[1:]])
-    job = functools.partial(_train_point, str(out), command)
     bar = tqdm(total=len(todo), desc="cuf-gym train", unit="run", disable=not progress)
     with executor, bar:
-        for outcome in executor.imap(job, todo):
+        for outcome in executor.imap(functools.partial(_train_point, command), todo):
             if outcome.value is None:
                 result.errors[outcome.item.name] = str(outcome.error)
             else:
-                result.trained.append(Path(outcome.value))
+                _write_run(out / outcome.item.name, outcome.value)
+                result.trained.append(out / outcome.item.name)
             bar.update()
     return result
