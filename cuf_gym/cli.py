@@ -263,7 +263,8 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="NAME=V1,V2",
-        help="a sweep over these values of a stable-baselines3 hyper-parameter (JSON values; repeatable)",
+        help="a sweep over these values of a stable-baselines3 hyper-parameter (JSON values, or one "
+        "JSON list; repeatable)",
     )
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--n-envs", type=int, default=8, help="parallel envs (default: 8)")
@@ -281,22 +282,28 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
 
 
 def _hyperparameter_grid(specs: list[str]) -> dict[str, list]:
-    """``--hp NAME=V1,V2`` options as ``{NAME: [V1, V2]}`` (each value JSON, else a string)."""
+    """``--hp NAME=V1,V2`` options as ``{NAME: [V1, V2]}``: each value JSON (else a
+    string), or the whole list one JSON list (``NAME=[{"a": 1, "b": 2}, ...]``)."""
     import json
 
     grid: dict[str, list] = {}
     for spec in specs:
         name, sep, values = spec.partition("=")
         if not sep or not name or not values:
-            raise UsageError(f"--hp {spec!r}: expected NAME=V1,V2,...")
+            raise UsageError(f"--hp {spec!r}: expected NAME=V1,V2,... or NAME=[JSON values]")
         if name in grid:
             raise UsageError(f"--hp {name} given twice")
-        parsed = []
-        for text in values.split(","):
-            try:
-                parsed.append(json.loads(text))
-            except ValueError:
-                parsed.append(text)
+        try:
+            parsed = json.loads(values) if values.startswith("[") else None
+        except ValueError as exc:
+            raise UsageError(f"--hp {spec!r}: not a JSON list ({exc})") from exc
+        if not isinstance(parsed, list):
+            parsed = []
+            for text in values.split(","):
+                try:
+                    parsed.append(json.loads(text))
+                except ValueError:
+                    parsed.append(text)
         grid[name] = parsed
     return grid
 

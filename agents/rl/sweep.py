@@ -29,6 +29,7 @@ from __future__ import annotations
 import functools
 import itertools
 import json
+import re
 import shlex
 import sys
 import tempfile
@@ -66,8 +67,10 @@ class SweepResult:
 
 
 def _label(value: Any) -> str:
-    text = json.dumps(value) if not isinstance(value, str) else value
-    return "".join(c if c.isalnum() or c in ".-+" else "-" for c in text)
+    """``value`` for a folder name: its JSON's words and numbers joined by ``-``
+    (``{"net_arch": [64, 64]}``: ``net_arch-64-64``)."""
+    text = value if isinstance(value, str) else json.dumps(value)
+    return "-".join(re.findall(r"-?[A-Za-z0-9_.+]+", text)) or "none"
 
 
 def sweep_points(
