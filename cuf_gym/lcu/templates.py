@@ -76,11 +76,10 @@ __all__ = [
 
 FORMAT_VERSION = 1
 #: Bumped whenever the exact-LCU kernel changes its results, so old caches are rebuilt.
-#: Not bumped for the ray-min build of issue 14 (:mod:`cuf_gym.lcu._build_kernels`): it
-#: computes the same LCU (within ``tol`` at 96-98 % of the nodes of the default robot, the
-#: rest where the sampled box is not monotone in ``u``; the same field accuracy), and the
-#: shipped default templates, built by ``exact_lcu``'s bisection, stay as they are because
-#: the bit-for-bit replay recordings of ``tests/test_replay.py`` depend on them.
+#: Not bumped for the ray-min build (:mod:`cuf_gym.lcu._build_kernels`): it computes the
+#: same LCU as ``exact_lcu``'s bisection within ``tol`` at 96-98 % of the nodes of the
+#: default robot (the rest where the sampled box is not monotone in ``u``), with the same
+#: field accuracy; the shipped default templates are built by it too.
 KERNEL_VERSION = 1
 _SHIPPED_DIR = Path(__file__).with_name("data")
 #: Templates already loaded in this process, by (key, cache directory); read-only arrays.
