@@ -181,11 +181,18 @@ class LocalExecutor(Executor):
         running: dict[Future, int] = {}
         try:
             while todo or running:
-                while todo and len(running) < self.workers:
-                    i = todo.popleft()
-                    running[pool.submit(fn, items[i])] = i
-                done, _ = wait(running, return_when=FIRST_COMPLETED)
                 broken = False
+                while todo and len(running) < self.workers:
+                    try:
+                        future = pool.submit(fn, items[todo[0]])
+                    except BrokenProcessPool:  # a worker died since the last wait
+                        broken = True
+                        break
+                    running[future] = todo.popleft()
+                if broken:
+                    done = {future for future in running if future.done()}
+                else:
+                    done, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in done:
                     exc = future.exception()
                     if isinstance(exc, BrokenProcessPool):
