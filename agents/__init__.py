@@ -9,6 +9,7 @@ from .rl.policies import load_policy
 from .robust_follower import Mode, RobustFollower, RobustFollowerParams
 from .rollout import Episode, run_episode
 from .sb3_policy import SB3Agent
+from .seed_follower import SeedFollower
 
 __all__ = [
     "Agent",
@@ -25,6 +26,7 @@ __all__ = [
     "RobustFollower",
     "RobustFollowerParams",
     "SB3Agent",
+    "SeedFollower",
     "load_policy",
     "run_episode",
 ]

@@ -77,7 +77,8 @@ class RobustFollowerParams:
     :param lcu_min: LCU below which recovery starts.
     :param lcu_max: LCU above which recovery ends.
     :param safety_factor: ``SF > 1`` of (6.24).
-    :param V: nominal speed magnitude [unit/s].
+    :param V: nominal speed magnitude [unit/s]: the cap of the safe speed (6.24), which
+        scales the field's LCU by the speed it was computed for (the env's ``lcu_V``).
     :param direction: ``+1`` forward along the path, ``-1`` backward (toward its start,
         heading along the tangent); ``None`` takes the env's ``direction`` (default +1).
     :param recovery_target: ``"gradient"`` (6.25) or ``"geometric"`` (6.26).
@@ -96,7 +97,7 @@ class RobustFollowerParams:
         after which recovery starts although the LCU is above ``lcu_min`` (a tight corner:
         the way on is blocked, the way out is the recovery's manoeuvre); while recovering,
         periods at rest after which the robot escapes (module docstring; only with
-        ``verify_commands``).
+        ``verify_commands``). ``None``: neither.
     """
 
     k1: float = 10.0
@@ -119,7 +120,7 @@ class RobustFollowerParams:
     recovery_cycles: int = 2
     verify_commands: bool = True
     sensing_margin: float | None = None
-    stall_periods: int = 4
+    stall_periods: int | None = 4
 
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "k1_recov", "k2_recov", "V", "l_c"):
@@ -141,6 +142,9 @@ class RobustFollowerParams:
             )
         if self.direction not in (None, 1, -1):
             raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
+        stall = self.stall_periods
+        if stall is not None and not (isinstance(stall, int) and stall >= 1):
+            raise ValueError(f"stall_periods must be an integer >= 1 or None, got {self.stall_periods!r}")
         if self.recovery_target not in ("gradient", "geometric"):
             raise ValueError(
                 f"recovery_target must be 'gradient' or 'geometric', got {self.recovery_target!r}"
@@ -211,7 +215,8 @@ class RobustFollower(ClassicalAgent):
         # periods the recovery's own (limited) command has kept the robot from moving
         resting = self.mode is not Mode.FOLLOWING and abs(v) < _REST_SPEED
         self._at_rest = self._at_rest + 1 if resting else 0
-        if self._at_rest >= self.params.stall_periods and self.params.verify_commands:
+        p = self.params
+        if p.verify_commands and p.stall_periods is not None and self._at_rest >= p.stall_periods:
             escape = self._escape(q)
             if escape is not None:
                 v, w = escape
@@ -232,19 +237,20 @@ class RobustFollower(ClassicalAgent):
         p = self.params
         lcu = self.lcu if sign == self.direction else self._lcu_at(q, sign)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        return sign * safe_speed(lcu, lcu_req, p.V, p.safety_factor)
+        return sign * safe_speed(lcu, lcu_req, self.task.lcu_V, p.safety_factor, p.V)
 
     def _follow(self, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
         """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24)."""
         p = self.params
-        if self.lcu < p.lcu_min or self._stalled >= p.stall_periods:
+        stalled = p.stall_periods is not None and self._stalled >= p.stall_periods
+        if self.lcu < p.lcu_min or stalled:
             self.mode = Mode.TURNING
             self.recovery_count += 1
             self._periods = self._stalled = 0
             return None
         kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        v = self.direction * safe_speed(self.lcu, lcu_req, p.V, p.safety_factor)
+        v = self.direction * safe_speed(self.lcu, lcu_req, self.task.lcu_V, p.safety_factor, p.V)
         w_ref = reference_curvature(kappa_r, y_e, theta_e) * v
         # heading error at which (6.6) asks for w_e = 0: what the turn must stop at
         settle = -self.direction * (p.k1 / p.k2) * math.atan(y_e / p.l_c)

@@ -26,14 +26,21 @@ def required_lcu(kappa: float, wheelbase: float, cu_robot: float) -> float:
     return (kb + 2.0 * cu_robot) / (2.0 + kb * cu_robot)
 
 
-def safe_speed(lcu: float, lcu_required: float, V: float, safety_factor: float) -> float:
-    """Speed magnitude (6.24) [unit/s]: ``V LCU_V / (SF LCU_req)``, at most ``V``.
+def safe_speed(
+    lcu: float, lcu_required: float, V: float, safety_factor: float, v_cap: float | None = None
+) -> float:
+    """Speed magnitude (6.24) [unit/s]: ``V LCU_V / (SF LCU_req)``, at most ``v_cap``.
+
+    :param lcu: ``LCU_V``, the LCU at the pose for the nominal speed ``V``.
+    :param V: the speed the LCU was computed for [unit/s] (the field's ``V``).
+    :param v_cap: the highest speed to command [unit/s]; ``None``: ``V``.
 
     LCU roughly doubles when the speed halves (docs/definitions.md §LCU and CCU:
     ``LCU(q; cV, T) = LCU(q; V, cT)``), so running at this speed gives the robot about
     ``SF`` times the required LCU."""
+    cap = V if v_cap is None else v_cap
     if lcu <= 0.0:
         return 0.0
     if lcu_required <= 0.0:  # a robot without control uncertainty
-        return V
-    return min(V, V * lcu / (safety_factor * lcu_required))
+        return cap
+    return min(cap, V * lcu / (safety_factor * lcu_required))

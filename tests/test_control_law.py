@@ -93,3 +93,6 @@ def test_safe_speed_hand_values():
     assert safe_speed(0.1, 0.63636, 0.8, 1.5) == pytest.approx(0.8 * 0.1 / (1.5 * 0.63636))
     assert safe_speed(0.0, 0.2, 1.0, 1.5) == 0.0
     assert safe_speed(0.3, 0.0, 0.8, 1.5) == 0.8  # no control uncertainty: nothing to slow for
+    # LCU computed at 1 unit/s, commanded no faster than 0.7: (6.24) scales by the field's V
+    assert safe_speed(0.3, 0.2, 1.0, 1.5, v_cap=0.7) == pytest.approx(0.7)
+    assert safe_speed(0.15, 0.2, 1.0, 1.5, v_cap=0.7) == pytest.approx(0.5)

@@ -13,10 +13,11 @@ from agents import (
     RegulatedPurePursuit,
     RobustFollower,
     SB3Agent,
+    SeedFollower,
     run_episode,
 )
 from cuf_gym.command_check import CommandCheck
-from cuf_gym.geometry import arc_pose, collides, limit_command, swept_collides
+from cuf_gym.geometry import arc_pose, collides, limit_command, swept_collides, wrap_angle
 from cuf_gym.geometry._kernels import box_offset
 from cuf_gym.lcu.exact import box_params
 
@@ -287,3 +288,28 @@ def test_a_recovery_pinned_at_a_wall_escapes():
             break
     assert agent.escapes > 0 and check is not None
     assert info["success"] and not info["collision"]
+
+
+def test_seed_follower_is_the_seed_algorithm_alone(monkeypatch: pytest.MonkeyPatch):
+    """SeedFollower: no check, no stall recovery, no turn-rate limit, theta_m over every
+    heading; with these it still follows sim 1 to the end."""
+    env = make("general")
+    seed = SeedFollower(env)
+    assert not seed.params.verify_commands and seed.params.stall_periods is None
+    assert SeedFollower(env, verify_commands=True).params.verify_commands  # a keyword still wins
+    ep = run_episode(env, SeedFollower(env), seed=0, options={"start": "sim1"})
+    assert ep.reached and not ep.collided
+    env.reset(seed=0, options={"start": "sim1"})
+    robust = RobustFollower(env)
+    for agent in (seed, robust):
+        agent.reset(seed=0)
+        agent._s_hint = 0.0
+    assert seed._stoppable(1.0, -0.01) == 1.0 and robust._stoppable(1.0, -0.01) < 1.0
+    # a field whose best heading points back along the path (tangent + pi): the seed's
+    # search finds it, the robust follower's window of +-pi/2 about the tangent cannot
+    q = np.array(env.unwrapped.scenario.starts["sim1"])
+    back = float(env.unwrapped.scenario.path.heading(0.0)) + np.pi
+    fake = lambda poses, direction=1: np.cos(np.asarray(poses)[:, 2] - back)  # noqa: E731
+    monkeypatch.setattr(RobustFollower, "field", property(lambda self: fake))
+    assert abs(wrap_angle(seed._best_heading(q) - back)) < 0.05
+    assert abs(wrap_angle(robust._best_heading(q) - back)) >= np.pi / 2 - 1e-9

@@ -26,6 +26,7 @@ from ..planning.replanning import ReplanningFollower
 from ..pure_pursuit import RegulatedPurePursuit
 from ..rl.policies import PolicyAgent
 from ..robust_follower import RobustFollower
+from ..seed_follower import SeedFollower
 
 __all__ = ["NAVIGATION", "PATH_FOLLOWING", "SHIELD_SUFFIX", "AgentSpec", "agent_specs", "shield_wrapper"]
 
@@ -93,6 +94,7 @@ def agent_specs() -> dict[str, AgentSpec]:
     shielded copies), built once per process."""
     specs = [
         AgentSpec("RobustFollower", PATH_FOLLOWING, {}, RobustFollower),
+        AgentSpec("SeedFollower", PATH_FOLLOWING, {}, SeedFollower),
         AgentSpec("ConventionalFollower", PATH_FOLLOWING, {}, ConventionalFollower),
         AgentSpec("RegulatedPurePursuit", PATH_FOLLOWING, {}, RegulatedPurePursuit),
         AgentSpec("PlanThenFollow", NAVIGATION, {}, PlanThenFollow),
