@@ -199,11 +199,13 @@ def fake_rl(monkeypatch):
 
 def test_registry_adds_policies_and_shielded_copies(fake_rl, monkeypatch):
     specs = registry.agent_specs()
-    assert list(specs)[:4] == [
+    assert list(specs)[:6] == [
         "RobustFollower",
+        "SeedFollower",
         "ConventionalFollower",
         "RegulatedPurePursuit",
         "PlanThenFollow",
+        "ReplanningFollower",
     ]
     assert {"Fake", "Fake+shield", "RobustFollower+shield"} <= set(specs)
     assert specs["Fake"].env_kwargs == {"obs_mode": "no_lcu"} and specs["Fake+shield"].shield
