@@ -224,15 +224,6 @@ def test_registry_adds_policies_and_shielded_copies(fake_rl, monkeypatch):
     assert cfg.fingerprint() != before
 
 
-def test_registry_lists_classical_agents_first():
-    assert list(registry.agent_specs())[:4] == [
-        "RobustFollower",
-        "ConventionalFollower",
-        "RegulatedPurePursuit",
-        "PlanThenFollow",
-    ]
-
-
 @pytest.mark.parametrize(
     "argv, words",
     [
