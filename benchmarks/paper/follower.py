@@ -2,18 +2,24 @@
 
 Run::
 
-    python -m benchmarks.paper.follower [--cases straight polynomial sim1 ...] [--seed 0] [--out DIR]
+    python -m benchmarks.paper.follower [--cases straight polynomial sim1 ...] [--seed 0] [--seeds 5]
+        [--out DIR]
 
-Runs :class:`agents.RobustFollower` on each case below (one episode, fixed seed), draws
-one figure per case like the seed's Fig. 6.2-6.3 and 6.8-6.12, and prints ONE table of
-the results beside the seed's reported numbers. The table has two more rows per case:
-the seed's algorithm alone (``RobustFollower(verify_commands=False)``: the safe speed
-(6.24) and recovery, no command check) and :class:`agents.ConventionalFollower` (law (6.6)
-at constant speed, same gains). Writes
+Runs three followers on each case below over ``--seeds`` noise seeds (default 5, from
+``--seed``): :class:`agents.RobustFollower` (the verified follower), :class:`agents.SeedFollower`
+(the seed's Algorithm 6.2 alone: safe speed (6.24) by the safety factor, recovery by
+Algorithm 6.1, no command check or other addition of the project) and
+:class:`agents.ConventionalFollower` (law (6.6) at constant speed ``V``, same gains). It
+draws one figure per case like the seed's Fig. 6.2-6.3 and 6.8-6.12 (the verified
+follower, first seed) and prints ONE table: per case and follower the outcomes over the
+seeds, median [min, max] of the time, recoveries and first recovery, the union of the
+steady-state error ranges, beside the seed's reported numbers, and whether issue 13's
+target holds for the verified follower (every seed reaches the end without a collision,
+in at most 1.5 x the seed's time, with recoveries within +-2 of the seed's). Writes
 ``<out>/follower_<case>.png``, ``<out>/follower_table.md`` (``--out`` defaults to
 ``benchmarks/paper/figures``) and the JSON ``benchmarks/results/paper_follower.json``
-(``--json PATH`` writes it elsewhere). Runtime: a few seconds once the LCU templates
-are cached.
+(``--json PATH`` writes it elsewhere), every episode's numbers included. Runtime: about a
+minute for the seven cases and five seeds once the LCU templates are loaded.
 
 Cases (``general`` uses the Table 6.1 defaults of :class:`agents.RobustFollowerParams`):
 
@@ -28,7 +34,9 @@ Cases (``general`` uses the Table 6.1 defaults of :class:`agents.RobustFollowerP
 * ``sim1`` ... ``sim5`` (§6.3, Fig. 6.8-6.12) in ``general``: sim1 from the named start
   ``sim1`` (near the path), sim2 from ``sim2`` ``(-17, 8, -0.2)`` (near the top wall),
   sim3 backward from ``sim3`` ``(9, -3, 0.25)``, sim4 = sim2 with ``cu_robot = 0.4`` for
-  the env and the follower, sim5 = sim2 with ``k2 = 7.5, k2_recov = 1.5``.
+  the env and the follower, sim5 = sim2 with ``k2 = 7.5, k2_recov = 1.5``; all with
+  ``V = 0.7`` unit/s (:data:`SEC63_V`: sim 1's "almost constant 0.7 unit/s"; the seed
+  never states V).
 
 Noise. §6.1 has sensing uncertainty only: the env's wheel-speed noise is off
 (``cu_robot = 0``; the follower keeps its Table 6.1 bound 0.2, which only enters the safe
@@ -79,7 +87,7 @@ import gymnasium as gym
 import numpy as np
 
 import cuf_gym  # noqa: F401  (registers the environments)
-from agents import ConventionalFollower, Episode, Mode, RobustFollower, run_episode
+from agents import ConventionalFollower, Episode, Mode, RobustFollower, SeedFollower, run_episode
 from agents.control_law import reference_curvature
 from benchmarks._common import environment, save_results
 from cuf_gym import plotting, scenarios
@@ -131,6 +139,9 @@ def offset_start(scenario: str, s: float, y_e: float, theta_e: float) -> tuple[f
 
 SEC61_NOISE = (0.7, 0.7, 0.1)
 SEC63_NOISE = (0.0, 0.0, 0.0)
+#: Nominal speed of the §6.3 cases [unit/s]: sim 1 runs at "almost constant 0.7 unit/s"
+#: (the seed never states V; the safe speed (6.24) is capped at V where the LCU is high).
+SEC63_V = 0.7
 
 
 def build_cases() -> dict[str, Case]:
@@ -151,29 +162,30 @@ def build_cases() -> dict[str, Case]:
         ),
         Case(
             "sim1", "Sec. 6.3 sim 1: near the path (Fig. 6.8)", "general", "sim1", None, 0.2, SEC63_NOISE,
+            {"V": SEC63_V},
             seed_result={"y_e": [-0.4, 0.5], "theta_e": [-0.035, 0.018], "recoveries": 0, "time": 75.0,
                          "v": 0.7},
         ),
         Case(
             "sim2", "Sec. 6.3 sim 2: near obstacles (Fig. 6.9)", "general", "sim2", None, 0.2,
-            SEC63_NOISE, settle=35.0,
+            SEC63_NOISE, {"V": SEC63_V}, settle=35.0,
             seed_result={"y_e": [-2.0, 2.0], "theta_e": [-0.12, 0.12], "recoveries": 3, "time": 75.0,
                          "recovery_starts": [4.0, 25.0, 34.0]},
         ),
         Case(
             "sim3", "Sec. 6.3 sim 3: backward (Fig. 6.10)", "general", "sim3", None, 0.2, SEC63_NOISE,
-            settle=87.0,
+            {"V": SEC63_V}, settle=87.0,
             seed_result={"y_e": [-1.0, 1.0], "theta_e": [-0.17, 0.17], "recoveries": 2, "time": 145.0,
                          "recovery_starts": [1.0, 65.0]},
         ),
         Case(
             "sim4", "Sec. 6.3 sim 4: sim 2 with CU_robot = 0.4 (Fig. 6.11)", "general", "sim2", None,
-            0.4, SEC63_NOISE, {"cu_robot": 0.4}, settle=20.0,
+            0.4, SEC63_NOISE, {"cu_robot": 0.4, "V": SEC63_V}, settle=20.0,
             seed_result={"y_e": [-2.5, 2.5], "theta_e": [-0.26, 0.26], "recoveries": 3, "time": 165.0},
         ),
         Case(
             "sim5", "Sec. 6.3 sim 5: sim 2 with k2 = 7.5, k2_recov = 1.5 (Fig. 6.12)", "general",
-            "sim2", None, 0.2, SEC63_NOISE, {"k2": 7.5, "k2_recov": 1.5}, settle=27.0,
+            "sim2", None, 0.2, SEC63_NOISE, {"k2": 7.5, "k2_recov": 1.5, "V": SEC63_V}, settle=27.0,
             seed_result={"y_e": [-2.0, 2.0], "theta_e": [-0.12, 0.12], "recoveries": 1, "time": 70.0},
         ),
     ]  # fmt: skip
@@ -198,21 +210,22 @@ def reset_options(case: Case) -> dict[str, Any]:
     return {} if case.start is None else {"start": case.start}
 
 
-SEED_ONLY = "RobustFollower, SF only"  # the seed's Algorithm 6.2 without the command check
+#: The agents of every case, by table label: the verified follower, the seed's algorithm
+#: alone (:class:`agents.SeedFollower`) and the conventional follower.
+AGENTS = ("RobustFollower", "SeedFollower", "ConventionalFollower")
 
 
-def run_robust(
-    case: Case, seed: int, max_time: float | None, verify: bool = True
+def run_follower(
+    case: Case, seed: int, max_time: float | None, cls: type[RobustFollower] = RobustFollower
 ) -> tuple[Episode, RobustFollower]:
-    """RobustFollower with the case's parameters; ``verify=False`` is the seed's algorithm
-    alone (speed by the safety factor, no command check)."""
+    """``cls`` (:class:`RobustFollower` or :class:`SeedFollower`) with the case's parameters."""
     env = make_env(case, max_time)
-    agent = RobustFollower(env, **case.follower, verify_commands=verify)
+    agent = cls(env, **case.follower)
     return run_episode(env, agent, seed=seed, options=reset_options(case), record_state=RECORD), agent
 
 
 def run_conventional(case: Case, robust: RobustFollower, seed: int, max_time: float | None) -> Episode:
-    """Law (6.6) at constant speed 1 with the robust follower's resolved gains."""
+    """Law (6.6) at the constant speed ``V`` with the robust follower's resolved gains."""
     p = robust.params
     env = make_env(case, max_time)
     agent = ConventionalFollower(env, k1=p.k1, k2=p.k2, l_c=p.l_c, V=p.V)
@@ -465,27 +478,75 @@ def seed_text(case: Case) -> str:
 
 
 HEADER = (
-    "case", "agent", "end", "time [s]", "recoveries (starts [s])", "t_ss [s]", "y_e range",
-    "theta_e range", "in seed's bounds from [s]", "mean speed", "seed reported",
+    "case", "agent", "end (of n seeds)", "time [s]", "recoveries", "first recovery [s]", "y_e range",
+    "theta_e range", "in seed's bounds from [s]", "mean speed", "seed reported", "target",
 )  # fmt: skip
+
+
+def _spread(values: list[float]) -> str:
+    """``median [min, max]`` of ``values`` ("-" when empty)."""
+    if not values:
+        return "-"
+    if len(values) == 1:
+        return f"{values[0]:g}"
+    return f"{float(np.median(values)):g} [{min(values):g}, {max(values):g}]"
+
+
+def _union(ranges: list[list[float] | None]) -> list[float] | None:
+    got = [r for r in ranges if r is not None]
+    return [min(r[0] for r in got), max(r[1] for r in got)] if got else None
+
+
+def aggregate(case: Case, runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Counts and spreads of one agent's episodes of a case (one per noise seed), and for
+    the verified follower whether issue 13's target holds: every seed reaches the end, no
+    collision, at most 1.5 times the seed's time, recoveries within 2 of the seed's."""
+    out: dict[str, Any] = {
+        "n": len(runs),
+        "reached": sum(r["reached"] for r in runs),
+        "collided": sum(r["collided"] for r in runs),
+        "time": [r["time"] for r in runs],
+        "y_e_range": _union([r["y_e_range"] for r in runs]),
+        "theta_e_range": _union([r["theta_e_range"] for r in runs]),
+        "within_seed_bounds_from": [r["within_seed_bounds_from"] for r in runs],
+        "mean_speed": [r["mean_speed"] for r in runs if r["mean_speed"] is not None],
+    }
+    if runs and "recoveries" in runs[0]:
+        out["recoveries"] = [r["recoveries"] for r in runs]
+        out["first_recovery"] = [r["recovery_spans"][0][0] for r in runs if r["recovery_spans"]]
+    seed = case.seed_result
+    if "recoveries" in out and "recoveries" in seed:
+        out["target"] = bool(
+            out["reached"] == len(runs)
+            and out["collided"] == 0
+            and max(out["time"]) <= 1.5 * seed["time"]
+            and all(abs(k - seed["recoveries"]) <= 2 for k in out["recoveries"])
+        )
+    return out
+
+
+def _ends(a: dict[str, Any]) -> str:
+    timeouts = a["n"] - a["reached"] - a["collided"]
+    parts = [f"{a['reached']} reached"]
+    parts += [f"{a['collided']} collided"] if a["collided"] else []
+    parts += [f"{timeouts} time limit"] if timeouts else []
+    return ", ".join(parts) + f" (n = {a['n']})"
 
 
 def table_rows(results: dict[str, dict[str, Any]], cases: dict[str, Case]) -> list[list[str]]:
     rows = []
     for name, res in results.items():
-        for s in (res["robust"], res["seed_only"], res["conventional"]):
-            if "recoveries" in s:
-                first = [f"{a:g}" for a, _ in s["recovery_spans"][:MAX_STARTS]]
-                starts = ", ".join(first) + (", ..." if len(s["recovery_spans"]) > MAX_STARTS else "")
-                rec = f"{s['recoveries']}" + (f" ({starts})" if starts else "")
-            else:
-                rec = "-"
+        for agent in AGENTS:
+            a = res["aggregate"][agent]
+            bounds_from = [b for b in a["within_seed_bounds_from"] if b is not None]
+            target = a.get("target")
             rows.append([
-                name, s["agent"], _end(s), f"{s['time']:g}", rec, f"{s['steady_from']:g}",
-                _fmt_range(s["y_e_range"]), _fmt_range(s["theta_e_range"]),
-                "-" if s["within_seed_bounds_from"] is None else f"{s['within_seed_bounds_from']:g}",
-                f"{s['mean_speed']}",
-                seed_text(cases[name]) if s is res["robust"] else "",
+                name, agent, _ends(a), _spread(a["time"]), _spread(a.get("recoveries", [])),
+                _spread(a.get("first_recovery", [])), _fmt_range(a["y_e_range"]),
+                _fmt_range(a["theta_e_range"]),
+                f"{_spread(bounds_from)} ({len(bounds_from)} of {a['n']})" if bounds_from else "-",
+                _spread(a["mean_speed"]), seed_text(cases[name]) if agent == AGENTS[0] else "",
+                "" if agent != AGENTS[0] or target is None else ("met" if target else "missed"),
             ])  # fmt: skip
     return rows
 
@@ -518,7 +579,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     all_cases = build_cases()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cases", nargs="+", choices=list(all_cases), default=list(all_cases))
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (env noise)")
+    parser.add_argument("--seed", type=int, default=0, help="first episode seed (env noise)")
+    parser.add_argument("--seeds", type=int, default=5, help="noise seeds per case and agent (default 5)")
     parser.add_argument("--out", type=Path, default=FIG_DIR, help="folder of the figures and the table")
     parser.add_argument("--json", type=Path, default=None,
                         help=f"JSON path (default benchmarks/results/{RESULTS_NAME}.json)")  # fmt: skip
@@ -527,20 +589,29 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     args = parser.parse_args(argv)
 
     t_start = time.perf_counter()
+    seeds = list(range(args.seed, args.seed + args.seeds))
     results: dict[str, dict[str, Any]] = {}
     figures = []
     for name in args.cases:
         case = all_cases[name]
         t0 = time.perf_counter()
-        ep, agent = run_robust(case, args.seed, args.max_time)
-        T = agent.T
-        conv = run_conventional(case, agent, args.seed, args.max_time)
-        seed_ep, seed_agent = run_robust(case, args.seed, args.max_time, verify=False)
-        robust_summary = summarize(case, ep, T, agent)
+        runs: dict[str, list[dict[str, Any]]] = {agent: [] for agent in AGENTS}
+        first: tuple[Episode, RobustFollower, dict[str, Any]] | None = None
+        for seed in seeds:
+            ep, agent = run_follower(case, seed, args.max_time)
+            summary = summarize(case, ep, agent.T, agent)
+            runs["RobustFollower"].append(summary)
+            first = first or (ep, agent, summary)
+            seed_ep, seed_agent = run_follower(case, seed, args.max_time, SeedFollower)
+            runs["SeedFollower"].append(summarize(case, seed_ep, agent.T, seed_agent))
+            conv = run_conventional(case, agent, seed, args.max_time)
+            runs["ConventionalFollower"].append(summarize(case, conv, agent.T, None))
+        assert first is not None
+        ep, agent, summary = first
         res = {
-            "robust": robust_summary,
-            "seed_only": summarize(case, seed_ep, T, seed_agent, SEED_ONLY),
-            "conventional": summarize(case, conv, T, None),
+            **runs,
+            "seeds": seeds,
+            "aggregate": {k: aggregate(case, v) for k, v in runs.items()},
             "gains": k2_note(case, agent),
             "setup": {
                 "scenario": case.scenario,
@@ -553,12 +624,12 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
             },
             "seed_reported": case.seed_result | ({"settle": case.settle} if case.settle is not None else {}),
         }
-        fig_path = figure(case, ep, agent, robust_summary, args.out / f"follower_{name}.png")
+        fig_path = figure(case, ep, agent, summary, args.out / f"follower_{name}.png")
         res["figure"] = str(fig_path)
         res["seconds"] = round(time.perf_counter() - t0, 2)
         results[name] = res
         figures.append(fig_path)
-        print(f"{name}: {res['gains']}; {res['seconds']} s")
+        print(f"{name}: {res['gains']}; {len(seeds)} seeds, {res['seconds']} s", flush=True)
 
     rows = table_rows(results, all_cases)
     print()
@@ -566,15 +637,19 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     md = args.out / "follower_table.md"
     md.parent.mkdir(parents=True, exist_ok=True)
     defs = (
-        f"Seed {args.seed}. Steady state: t >= t_ss, the seed's settling time where it states one, "
+        f"Noise seeds {seeds[0]}-{seeds[-1]} (figures: seed {seeds[0]}). Spreads are median [min, max] "
+        f"over the seeds. Steady state: t >= t_ss, the seed's settling time where it states one, "
         f"else the last {STEADY_FRACTION:.0%} of the run. Errors of the true pose. "
-        f"{SEED_ONLY}: the seed's Algorithm 6.2 alone (safe speed by the safety factor, "
-        "no command check). ConventionalFollower: law (6.6) at constant speed 1, same gains.\n\n"
+        "RobustFollower: the verified follower (the seed's Algorithm 6.2 and the project's additions, "
+        "docs/following.md). SeedFollower: the seed's Algorithm 6.2 alone (speed by the safety factor, "
+        "no command check, no escape, no turn-rate limit). ConventionalFollower: law (6.6) at constant "
+        "speed V, same gains. Target (issue 13, verified follower): every seed reaches the end, no "
+        "collision, at most 1.5 x the seed's time, recoveries within +-2 of the seed's.\n\n"
     )
     md.write_text(f"# Robust path following vs the seed (`benchmarks/paper/follower.py`)\n\n{defs}"
                   + markdown_table(rows))  # fmt: skip
     payload = {
-        "seed": args.seed,
+        "seeds": seeds,
         "steady_state": f"t >= seed's settling time, else t >= {1 - STEADY_FRACTION:g} t_end",
         "cases": results,
         "seconds": round(time.perf_counter() - t_start, 2),
