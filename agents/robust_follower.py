@@ -93,6 +93,10 @@ class RobustFollowerParams:
     :param verify_commands: check commands with the exact swept collision.
     :param sensing_margin: growth of the robot for the check [unit]; ``None`` derives it
         from the env's sensor-noise bounds (``hypot(dx, dy) + l_c dtheta``).
+    :param end_speed: the speed magnitude [unit/s] to arrive with at the path's end (the
+        seed's user-given final speed, e.g. 0 to stop there): the safe speed is capped so
+        that the deceleration limit reaches it; ``None`` (default): no cap. The start
+        speed is the env's initial command (``reset(options={"command": (v, w)})``).
     :param stall_periods: periods at rest with every moving command refused by the check
         after which recovery starts although the LCU is above ``lcu_min`` (a tight corner:
         the way on is blocked, the way out is the recovery's manoeuvre); while recovering,
@@ -121,6 +125,7 @@ class RobustFollowerParams:
     verify_commands: bool = True
     sensing_margin: float | None = None
     stall_periods: int | None = 4
+    end_speed: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "k1_recov", "k2_recov", "V", "l_c"):
@@ -142,6 +147,8 @@ class RobustFollowerParams:
             )
         if self.direction not in (None, 1, -1):
             raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
+        if self.end_speed is not None and not (math.isfinite(self.end_speed) and self.end_speed >= 0):
+            raise ValueError(f"end_speed must be a finite speed >= 0 [unit/s] or None: {self.end_speed!r}")
         stall = self.stall_periods
         if stall is not None and not (isinstance(stall, int) and stall >= 1):
             raise ValueError(f"stall_periods must be an integer >= 1 or None, got {self.stall_periods!r}")
@@ -201,7 +208,7 @@ class RobustFollower(ClassicalAgent):
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
             if self.mode is Mode.FOLLOWING:
-                command = self._follow(y_e, theta_e, kappa_r)
+                command = self._follow(s, y_e, theta_e, kappa_r)
             elif self.mode is Mode.TURNING:
                 command = self._turn(q, y_e)
             else:
@@ -239,8 +246,9 @@ class RobustFollower(ClassicalAgent):
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
         return sign * safe_speed(lcu, lcu_req, self.task.lcu_V, p.safety_factor, p.V)
 
-    def _follow(self, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
-        """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24)."""
+    def _follow(self, s: float, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
+        """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24), no
+        faster than ``end_speed`` allows at the path's end."""
         p = self.params
         stalled = p.stall_periods is not None and self._stalled >= p.stall_periods
         if self.lcu < p.lcu_min or stalled:
@@ -250,12 +258,24 @@ class RobustFollower(ClassicalAgent):
             return None
         kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
         lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        v = self.direction * safe_speed(self.lcu, lcu_req, self.task.lcu_V, p.safety_factor, p.V)
+        v = self.direction * min(
+            safe_speed(self.lcu, lcu_req, self.task.lcu_V, p.safety_factor, p.V), self._end_cap(s)
+        )
         w_ref = reference_curvature(kappa_r, y_e, theta_e) * v
         # heading error at which (6.6) asks for w_e = 0: what the turn must stop at
         settle = -self.direction * (p.k1 / p.k2) * math.atan(y_e / p.l_c)
         w_e = self._stoppable(kappa * v - w_ref, theta_e - settle)
         return v, w_ref + w_e
+
+    def _end_cap(self, s: float) -> float:
+        """Speed [unit/s] from which the deceleration limit still reaches ``end_speed`` at
+        the path's end (``inf`` without an ``end_speed``): ``sqrt(v_end^2 + 2 a_max d)``,
+        ``d`` the arc length left in the direction of motion."""
+        end = self.params.end_speed
+        if end is None:
+            return math.inf
+        left = self.scenario.path.length - s if self.direction > 0 else s
+        return math.sqrt(end * end + 2.0 * self.robot.a_max * max(left, 0.0))
 
     def _stoppable(self, rate: float, error: float) -> float:
         """Limit a turn ``rate`` [rad/s] that reduces a heading ``error`` [rad] so that the

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -313,3 +315,25 @@ def test_seed_follower_is_the_seed_algorithm_alone(monkeypatch: pytest.MonkeyPat
     monkeypatch.setattr(RobustFollower, "field", property(lambda self: fake))
     assert abs(wrap_angle(seed._best_heading(q) - back)) < 0.05
     assert abs(wrap_angle(robust._best_heading(q) - back)) >= np.pi / 2 - 1e-9
+
+
+def test_end_speed_ramps_down_to_the_path_end():
+    """end_speed = 0 (the seed's user-given final speed): on the straight path the speed
+    falls as the path's end nears, within what the deceleration limit can still stop from;
+    without it the robot arrives at full speed."""
+    env = make("straight", cu_robot=0.0, sensor_noise=0.0)
+    length = env.unwrapped.scenario.path.length
+    a_max = env.unwrapped.robot.a_max
+    x, y, th = env.unwrapped.scenario.path.pose(length - 12.0)
+    start = {"start": (float(x), float(y), float(th)), "command": (1.0, 0.0)}
+    fast = run_episode(env, RobustFollower(env), seed=0, options=start)
+    ramp = run_episode(env, RobustFollower(env, end_speed=0.0), seed=0, options=start)
+    assert fast.reached and ramp.reached
+    assert fast.infos[-1]["command"][0] >= 0.85
+    T = env.unwrapped.T
+    for info in ramp.infos:  # the command was issued up to v T = T unit before this s
+        left = length - info["s"] + T
+        assert info["command"][0] <= math.sqrt(2.0 * a_max * max(left, 0.0)) + a_max * T + 1e-9
+    assert ramp.infos[-1]["command"][0] < 0.8 and ramp.steps > fast.steps  # 1.5 unit from the end
+    with pytest.raises(ValueError, match="end_speed"):
+        RobustFollower(env, end_speed=-1.0)
