@@ -89,8 +89,35 @@ class ControlSet:
         return cls.grid([0.5, 0.75, 1.0], [-0.2, -0.1, 0.0, 0.1, 0.2])
 
     @classmethod
+    def seed(cls, search: int = 1) -> ControlSet:
+        """The seed's control sets of its two CCUF searches (chapter 4, Figs. 4.7-4.8):
+        ``v in {0.4, 0.6}`` [unit/s] with ``w in {-0.2, 0, 0.2}`` [rad/s] for the first
+        search (6 controls, preset ``"seed"``) and ``w in {-0.2, -0.1, ..., 0.2}`` for the
+        second (10 controls, preset ``"seed_fine"``).
+
+        What the seed fixes: the minimum speed, 0.4 unit/s ("as long as the optimal linear
+        velocity is at the minimum value (0.4 unit/second)", the read-off of Figs. 4.5-4.6);
+        that the second set differs by "more choices in angular velocities for a given
+        linear velocity"; and Fig. 4.8's axes, which put every speed at or below 0.6 and
+        every turn rate at or above -0.2 (first search) and -0.1 (second). The mean speeds
+        of the plans, 0.55 and 0.45 unit/s, are results, not members of the sets. A guess:
+        the top speed 0.6 (Fig. 4.8's axis limit), the two speeds only, and the turn-rate
+        steps 0.2 and 0.1; the text that defined the sets is not among our sources."""
+        if search not in (1, 2):
+            raise ValueError(f"the seed ran two CCUF searches (1 or 2), got {search!r}")
+        w = [-0.2, 0.0, 0.2] if search == 1 else [-0.2, -0.1, 0.0, 0.1, 0.2]
+        return cls.grid([0.4, 0.6], w)
+
+    @classmethod
     def preset(cls, name: str) -> ControlSet:
-        presets = {"coarse": cls.coarse, "fine": cls.fine}
+        """A named set: ``"coarse"``, ``"fine"`` (the project's) or ``"seed"``,
+        ``"seed_fine"`` (the seed's first and second search, :meth:`seed`)."""
+        presets = {
+            "coarse": cls.coarse,
+            "fine": cls.fine,
+            "seed": lambda: cls.seed(1),
+            "seed_fine": lambda: cls.seed(2),
+        }
         if name not in presets:
             raise ValueError(f"unknown control set {name!r}; presets: {sorted(presets)}")
         return presets[name]()
@@ -103,7 +130,8 @@ class ControlSet:
 class CCUFParams:
     """Parameters of :class:`CCUFPlanner` (defaults: the passage90 benchmark settings).
 
-    :param controls: the control set or a preset name (``"coarse"``, ``"fine"``).
+    :param controls: the control set or a preset name (``"coarse"``, ``"fine"``, ``"seed"``,
+        ``"seed_fine"``; :meth:`ControlSet.preset`).
     :param T: control period [s].
     :param steps_per_edge: periods per lattice edge (one control held throughout).
     :param cell: position cell of the lattice [unit].
