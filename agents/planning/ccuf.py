@@ -102,7 +102,10 @@ class ControlSet:
         every turn rate at or above -0.2 (first search) and -0.1 (second). The mean speeds
         of the plans, 0.55 and 0.45 unit/s, are results, not members of the sets. A guess:
         the top speed 0.6 (Fig. 4.8's axis limit), the two speeds only, and the turn-rate
-        steps 0.2 and 0.1; the text that defined the sets is not among our sources."""
+        steps 0.2 and 0.1; the text that defined the sets is not among our sources.
+        With the default lattice (cell 1.5 unit, 4 periods of 0.5 s per edge) an edge at
+        0.4 unit/s covers 0.8 unit and can end in its own cell: use longer edges
+        (``benchmarks/paper/readoff.py`` takes 8 periods) or a smaller cell."""
         if search not in (1, 2):
             raise ValueError(f"the seed ran two CCUF searches (1 or 2), got {search!r}")
         w = [-0.2, 0.0, 0.2] if search == 1 else [-0.2, -0.1, 0.0, 0.1, 0.2]
