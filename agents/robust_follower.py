@@ -42,6 +42,7 @@ from cuf_gym.command_check import CommandCheck
 from cuf_gym.envs.task import Task
 from cuf_gym.geometry import command_bounds, integrate_arc, wrap
 from cuf_gym.lcu.field import LCUField
+from cuf_gym.projection import warn_if_not_unique
 
 from .base import ClassicalAgent
 from .control_law import commanded_curvature, k2_from_sensing, reference_curvature, required_lcu, safe_speed
@@ -166,7 +167,10 @@ class RobustFollower(ClassicalAgent):
 
     State for plots: :attr:`mode`, :attr:`recovery_count`, :attr:`lcu` (estimated LCU at
     the sensed pose last period), :attr:`target` (``R_temp`` while recovering),
-    :attr:`escapes` (periods of this episode that took the escape command).
+    :attr:`escapes` (periods of this episode that took the escape command),
+    :attr:`projection` (the Conditions 6.1/6.2 report of the task's path and walls:
+    where the workspace's projection on the path is not unique, recovery may steer the
+    robot toward the wrong stretch, and :meth:`reset` warns).
     """
 
     name = "RobustFollower"
@@ -183,6 +187,9 @@ class RobustFollower(ClassicalAgent):
     # -- episode state ---------------------------------------------------------------
     def reset(self, seed: int | None = None, task: Task | None = None) -> None:
         super().reset(seed, task)
+        #: Conditions 6.1/6.2 for this task's path and walls (a ``UserWarning`` names the
+        #: ambiguous stretches of the path; computed once per path and workspace).
+        self.projection = warn_if_not_unique(self.task.path, self.task.workspace, self.robot, stacklevel=2)
         self.mode = Mode.FOLLOWING
         self.recovery_count = 0
         self.unverified_steps = 0

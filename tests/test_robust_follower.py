@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -337,3 +338,21 @@ def test_end_speed_ramps_down_to_the_path_end():
     assert ramp.infos[-1]["command"][0] < 0.8 and ramp.steps > fast.steps  # 1.5 unit from the end
     with pytest.raises(ValueError, match="end_speed"):
         RobustFollower(env, end_speed=-1.0)
+
+
+def test_reset_warns_where_the_projection_on_the_path_is_not_unique():
+    """Conditions 6.1/6.2 at reset: the polynomial path's bends are tighter than the
+    robot's reach (a warning names the stretches); general's projection is unique."""
+    env = make("polynomial")
+    env.reset(seed=0)
+    agent = RobustFollower(env)
+    with pytest.warns(UserWarning, match="Algorithm 6.1"):
+        agent.reset(seed=0)
+    assert not agent.projection.unique and agent.projection.intervals
+    env = make("general")
+    env.reset(seed=0)
+    agent = RobustFollower(env)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        agent.reset(seed=0)
+    assert agent.projection.unique
