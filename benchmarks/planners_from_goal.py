@@ -13,6 +13,9 @@ from training) it plans with
   margin 0.2, 10 s budget);
 * ``LCUF``: :class:`agents.LCUFPlanner`, default parameters, no ``init`` (the clearance-
   aware geodesic guess, restarts when an attempt fails);
+* ``baseline``: the clearance-unaware lattice planner, :class:`agents.CCUFPlanner` with
+  ``w_risk = 0`` and ``margin = 0`` (shortest time on the same lattice, any collision-free
+  edge allowed);
 * ``OMPL`` (where the optional ``ompl`` bindings import): :class:`agents.planning.OMPLPlanner`,
   RRT* on Reeds-Shepp curves, path length objective, ``--ompl-time`` seconds (wall clock);
 
@@ -84,9 +87,11 @@ def run_problem(sc: Scenario, ompl_time: float) -> dict[str, dict]:
     )
     ccuf = CCUFPlanner(sc.robot, sc.workspace, field=field)
     lcuf = LCUFPlanner(sc.robot, sc.workspace, field=field)
+    baseline = CCUFPlanner(sc.robot, sc.workspace, field=field, w_risk=0.0, margin=0.0)
     out = {
         "CCUF": row(*timed(lambda: ccuf.plan(sc.start, sc.goal))),
         "LCUF": row(*timed(lambda: lcuf.plan(sc.start, sc.goal))),
+        "baseline": row(*timed(lambda: baseline.plan(sc.start, sc.goal))),
     }
     if ompl_time > 0 and ompl_available():
         ompl = OMPLPlanner(sc.robot, sc.workspace, field=field, planning_time=ompl_time)
@@ -132,7 +137,9 @@ def summarize(rows: dict[str, dict[str, dict]]) -> dict:
         "lcuf_success": int(l_ok.sum()),
         "lcuf_success_where_ccuf_succeeds": int((l_ok & c_ok).sum()),
     }
-    pairs = [("CCUF", c_ok), ("LCUF", l_ok)]
+    b_ok = np.array([rows[n]["baseline"]["success"] for n in names])
+    out["baseline_success"] = int(b_ok.sum())
+    pairs = [("CCUF", c_ok), ("LCUF", l_ok), ("baseline", b_ok)]
     if all("OMPL" in rows[n] for n in names):
         o_ok = np.array([rows[n]["OMPL"]["success"] for n in names])
         out["ompl_success"] = int(o_ok.sum())
