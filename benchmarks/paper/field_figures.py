@@ -23,7 +23,13 @@ is deterministic (no random draws), for ``Robot.default()``, ``V = 1`` unit/s,
 * ``fig6_7_general_gradient.png``: unit gradient of that maximum on a ``--quiver-step``
   grid, by central differences of ``LCUField.max_over_theta`` (the fixed-heading
   ``LCUField.gradient`` at ``(x, y, theta_m)`` is compared in the JSON: on a corridor's
-  plateau the best heading balances two walls and that gradient is one wall's slope).
+  plateau the best heading balances two walls and that gradient is one wall's slope); the
+  JSON also records the share of arrows pointing toward the reference path (a positive
+  component toward the position's orthogonal projection on it; the seed: every arrow
+  points toward the optimal path).
+
+The JSON of Fig. 5.4 also records the range of the exact and estimated LCU along the path
+(the seed's Fig. 5.4(b) stays in 0.3-1.0), the path length and the duration at ``V``.
 
 Runtime: about 10 s on 2 cores once the templates are cached.
 """
@@ -126,6 +132,7 @@ def fig5_4(out_dir: Path) -> tuple[Path, dict]:
     )
     fig.suptitle(f"Fig. 5.4: exact vs estimated LCU, V = {V} unit/s, T = {T} s")
     i = int(np.nanargmax(err))
+    estimated = np.full(len(t), np.nan) if res.estimated is None else res.estimated
     stats = {
         "n_poses": len(t),
         "rel_error_mean": mean,
@@ -139,6 +146,12 @@ def fig5_4(out_dir: Path) -> tuple[Path, dict]:
         },
         "exact_min": float(res.exact.min()),
         "exact_min_t": float(t[int(np.argmin(res.exact))]),
+        "exact_max": float(res.exact.max()),
+        "exact_max_t": float(t[int(np.argmax(res.exact))]),
+        "estimated_min": float(np.nanmin(estimated)),
+        "estimated_max": float(np.nanmax(estimated)),
+        "duration_s": float(t[-1]),
+        "path_length": float(sc.path.length),
     }
     return plotting.save_figure(fig, out_dir / "fig5_4_general_path.png"), stats
 
@@ -215,6 +228,14 @@ def fig6_7(out_dir: Path, step: float, quiver_step: float) -> tuple[Path, dict]:
     env = field.gradient(np.stack([X.ravel(), Y.ravel(), ctheta.ravel()], 1)).reshape(*X.shape, 2)
     cos = (gx * env[..., 0] + gy * env[..., 1]) / (norm * np.hypot(env[..., 0], env[..., 1]))
     ok = np.isfinite(cos)
+    # The seed: "every gradient vector ... points toward the location of an optimal path".
+    # Here: the arrow has a positive component toward the position's orthogonal projection
+    # on the reference path (which is not necessarily the field's ridge).
+    arrow = np.isfinite(gx) & (norm > 0)
+    toward = []
+    for i, j in zip(*np.nonzero(arrow), strict=True):
+        to_path = sc.path.project((X[i, j], Y[i, j])).point - (X[i, j], Y[i, j])
+        toward.append(bool(gx[i, j] * to_path[0] + gy[i, j] * to_path[1] > 0.0))
 
     fig, ax = plotting.new_figure(figsize=(12.5, 6.5))
     plotting.draw_field_map(
@@ -240,7 +261,9 @@ def fig6_7(out_dir: Path, step: float, quiver_step: float) -> tuple[Path, dict]:
     )
     stats = {
         "quiver_step": quiver_step,
-        "n_arrows": int(np.sum(np.isfinite(gx) & (norm > 0))),
+        "n_arrows": int(np.sum(arrow)),
+        "toward_path_fraction": float(np.mean(toward)) if toward else None,
+        "n_zero_gradient": int(np.sum(active & (norm == 0))),
         "fd_gradient_norm_median": float(np.nanmedian(norm)),
         "fixed_heading_gradient_norm_median": float(np.median(np.hypot(env[..., 0], env[..., 1])[ok])),
         "fixed_heading_vs_fd_cos_median": float(np.median(cos[ok])) if ok.any() else None,
