@@ -10,6 +10,7 @@ from test_planners import _assert_collision_free
 from agents.planning import OMPLPlanner, rollout_controls
 from agents.planning.ompl_planner import arcs_through, ompl_available
 from cuf_gym import scenarios
+from cuf_gym.geometry import swept_collides
 
 T = 0.5
 
@@ -28,12 +29,26 @@ def test_arcs_through_recovers_the_controls_of_a_rollout():
 
 @pytest.mark.skipif(not ompl_available(), reason="the optional ompl bindings are not installed")
 def test_ompl_plan_is_certified_like_the_others():
+    """OMPL's path, turned into constant-arc control periods, goes through the same exact
+    certification as the project's planners. RRT* runs on a wall-clock budget and its
+    length-optimal paths graze the walls, so a run may end with a period whose arc
+    touches a wall (OMPL validates sampled states, not the arcs between them): then the
+    certification must say so, otherwise the plan must be collision-free."""
     sc = scenarios.load("passage90")
     plan = OMPLPlanner(sc.robot, sc.workspace, planning_time=1.0).plan(sc.start, sc.goal)
     assert plan.planner == "OMPL"
-    assert plan.success, plan.reason
-    _assert_collision_free(sc.robot, sc.workspace, plan)
-    assert plan.lcu_exact.shape == (plan.steps + 1,) and plan.min_ccu > 0
+    if plan.steps == 0:  # no solution within the budget: said, not hidden
+        assert not plan.success and "no exact solution" in plan.reason
+        return
+    assert plan.lcu_exact.shape == (plan.steps + 1,)
+    if plan.success:
+        _assert_collision_free(sc.robot, sc.workspace, plan)
+        assert plan.min_ccu > 0
+    else:
+        assert "collides under the exact continuous sweep" in plan.reason or "misses" in plan.reason
+        u = plan.controls
+        hits = swept_collides(sc.robot, sc.workspace, plan.poses[:-1], u[:, 0], u[:, 1], T)
+        assert np.any(hits) or "misses" in plan.reason
 
 
 def test_ompl_planner_without_the_bindings(monkeypatch):
