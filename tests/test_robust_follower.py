@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -19,10 +20,12 @@ from agents import (
     SeedFollower,
     run_episode,
 )
+from cuf_gym import scenarios
 from cuf_gym.command_check import CommandCheck
-from cuf_gym.geometry import arc_pose, collides, limit_command, swept_collides, wrap_angle
+from cuf_gym.geometry import Workspace, arc_pose, collides, limit_command, swept_collides, wrap_angle
 from cuf_gym.geometry._kernels import box_offset
 from cuf_gym.lcu.exact import box_params
+from cuf_gym.scenarios import build_data
 
 
 def make(scenario: str, **kw) -> gym.Env:
@@ -270,11 +273,16 @@ def test_bad_parameters():
 
 
 def test_a_recovery_pinned_at_a_wall_escapes():
-    """Sim 4 (sim 2 with cu_robot = 0.4): the recovery drives the robot to within a
-    hundredth of a unit of the top wall, where its manoeuvre asks for no motion. The
-    escape (a verified ascent of the field) gets it out: it reaches the path's end
+    """Sim 4 (sim 2 with cu_robot = 0.4) in the first reconstruction of ``general`` (its top
+    wall 0.15-0.5 unit lower above the sim 2 start): the recovery drives the robot to
+    within a hundredth of a unit of the top wall, where its manoeuvre asks for no motion.
+    The escape (a verified ascent of the field) gets it out: it reaches the path's end
     without a collision, and every escape command verifies against an independent check."""
-    env = make("general", cu_robot=0.4, sensor_noise=0.0)
+    lower = {-22.0: 13.0, -15.0: 12.8, -10.0: 12.8}
+    top = [(x, lower.get(float(x), y)) for x, y in build_data._GENERAL_TOP]
+    general = scenarios.load("general")
+    walls = Workspace.boundary(np.array(build_data._GENERAL_BOTTOM + top[::-1], dtype=np.float64))
+    env = make(dataclasses.replace(general, workspace=walls), cu_robot=0.4, sensor_noise=0.0)
     agent = RobustFollower(env, cu_robot=0.4)
     check = None
     obs, _ = env.reset(seed=0, options={"start": "sim2"})

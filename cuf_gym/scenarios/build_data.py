@@ -26,12 +26,30 @@ backward ``V = -1`` where stated), measured with ``--stats``:
     (y = -1.5). Reference path: spline through (-30, 5), (-25, 5), (-17, 3.8),
     (-8, 1.5), (0, 0), (9, 0.5), (17, 2.5), (26, 4), left to right (length 57.0).
     Start = ``sim1`` = (-25, 5, -0.02) (on the path, s ~= 5); goal = path end.
-    ``sim2`` = (-17, 8, -0.2): rear-left corner 0.5 below the top wall, forward LCU
-    0.14 < LCU_min = 0.2 (recovery triggers). ``sim3`` = (9, -3, 0.25): rear-right
-    corner near the bottom wall; backward run (``directions["sim3"] = -1``): the robot
-    follows the same path with ``v < 0`` toward its start (right to left), heading
-    aligned with the path tangent; backward LCU 0.12 (recovery triggers).
-    Along the path every 0.5 unit: LCU min 0.36, median 1.29, max 1.83; sim1 1.58.
+    ``sim2`` = (-17, 8, -0.2): rear-left corner about 1 unit below the top wall, forward
+    LCU 0.18 < LCU_min = 0.2 (recovery triggers at once). ``sim3`` = (9, -3, 0.25):
+    rear-right corner near the bottom wall; backward run (``directions["sim3"] = -1``):
+    the robot follows the same path with ``v < 0`` toward its start (right to left),
+    heading aligned with the path tangent; backward LCU 0.12 (recovery triggers).
+    Along the path every 0.5 unit: LCU min 0.36, median 1.29, max 1.98; sim1 1.84.
+
+    What fixed which wall. The seed gives no wall coordinates: the outline follows the
+    axes and shapes of its Figs. 5.4(a), 6.8-6.12 (x in [-30, 40], y in [-20, 30], two
+    alcoves), the path and the starts are the seed's numbers (sim 1 at [-25, 5, -0.02],
+    sim 2 at [-17, 8, -0.2], sim 3 at [9, -3, 0.25]), and the path length (57 unit) fits
+    sim 1's 75 s at "almost constant 0.7 unit/s" (52.5 unit from its start). The top
+    wall above the sim 2 start, the vertices (-22, 13.5) and (-15, 13.3) (0.5 unit higher
+    than the first reconstruction) and (-10, 12.95) (0.15 higher), were refitted to the
+    seed's sims 2, 4 and 5 as the verified follower drives them (``python -m
+    benchmarks.paper.follower``, ``V = 0.7``): arrival within 1.5 x the seed's 75, 165 and
+    70 s and recoveries within 2 of its 3, 3 and 1, over noise seeds 0-4 (tuned) and 5-9
+    (held out: 104-106 s, 146-163 s, 96-104 s, one recovery each); raising (-10, 12.95)
+    further puts the sim 2 start above LCU_min and then no recovery happens at all. Still
+    guesses: every other vertex; the start LCUs (the seed's first recoveries at about 4 s
+    and 1 s suggest values just above 0.2, ours are below, so recovery starts at once);
+    the field's magnitude (the seed's Fig. 5.9 peaks near 1.1 and its Fig. 5.4(b) stays in
+    0.3-1.0, ours is about twice that: the seed's passage is narrower, but narrowing it
+    here slows sims 2-5 further).
 
 ``straight`` (seed §6.1 reported result, docs/following.md)
     Path along the x axis from (-10, 0) to (90, 0); start (0, 10, pi/2), i.e.
@@ -129,7 +147,7 @@ _GENERAL_BOTTOM = [
     (30, -1.8), (36, -5), (42, -5),
 ]  # fmt: skip
 _GENERAL_TOP = [
-    (-37, 14), (-29, 14.5), (-22, 13.0), (-15, 12.8), (-10, 12.8), (-4, 8.0), (2, 7.5),
+    (-37, 14), (-29, 14.5), (-22, 13.5), (-15, 13.3), (-10, 12.95), (-4, 8.0), (2, 7.5),
     (7, 10), (13, 11), (19, 13), (21, 23), (28, 24), (27, 11.2), (34, 11.5), (42, 13),
 ]  # fmt: skip
 _GENERAL_PATH = [(-30, 5), (-25, 5), (-17, 3.8), (-8, 1.5), (0, 0), (9, 0.5), (17, 2.5), (26, 4)]
