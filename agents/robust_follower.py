@@ -360,7 +360,8 @@ class RobustFollower(ClassicalAgent):
     def _escape(self, q: NDArray[np.float64]) -> tuple[float, float] | None:
         """The verified command of a 5 x 5 grid over this period's reachable ``(v, w)``
         whose predicted pose (nominal arc, one period) has the highest estimated LCU in the
-        direction of motion; None when none moves and verifies."""
+        episode's direction of motion (the LCU the recovery must raise); None when none
+        moves and verifies."""
         v_lo, v_hi, w_lo, w_hi = command_bounds(self._v, self._w, self.robot, self.T)
         grid = [(float(v), float(w)) for v in np.linspace(v_lo, v_hi, 5) for w in np.linspace(w_lo, w_hi, 5)]
         check = self._checker()
