@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import sys
 import types
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -21,6 +22,7 @@ from agents.bench.episode import TIMING_FIELDS, EpisodeKey, barn_score, run_reco
 from agents.bench.report import bootstrap_ci, wilson_ci, write_report
 from agents.bench.runner import ResultsMismatch, read_results, run
 from cuf_gym.cli import main
+from cuf_gym.geometry import Workspace
 
 TINY = BenchConfig(
     agents=("ConventionalFollower",),
@@ -251,3 +253,19 @@ def test_cli_runs_resumes_and_refuses(tmp_path, capsys):
     assert main([*argv, "--seeds", "2", "--workers", "1"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("cuf-gym: error: ") and "--fresh" in err and err.count("\n") == 1
+
+
+def test_fingerprint_follows_the_maps_content(tmp_path):
+    """An edited map (same name, other walls) gets another fingerprint, so its results
+    file is not resumed with the old map's episodes."""
+    from cuf_gym import scenarios
+
+    sc = scenarios.load("straight")
+    path = tmp_path / "room.json"
+    scenarios.save(sc, path)
+    cfg = replace(TINY, maps=(str(path),), corridor_seeds=())
+    before = cfg.fingerprint()
+    moved = sc.workspace.segments.copy()
+    moved[0] += 1.0
+    scenarios.save(replace(sc, workspace=Workspace(moved)), path)
+    assert cfg.fingerprint() != before

@@ -163,13 +163,20 @@ class BenchConfig:
         return json.loads(json.dumps(asdict(self)))
 
     def fingerprint(self) -> str:
-        """A stable 16-hex-digit hash of :meth:`to_dict`, the ``cuf_gym`` version and the
-        agents' :attr:`~.registry.AgentSpec.identity` (a policy's training metadata): a
-        results file is only resumed by a run with the same fingerprint."""
+        """A stable 16-hex-digit hash of :meth:`to_dict`, the ``cuf_gym`` version, the
+        agents' :attr:`~.registry.AgentSpec.identity` (a policy's training metadata) and
+        the content of every shipped or file scenario (so an edited map does not resume
+        the old map's results): a results file is only resumed by a run with the same
+        fingerprint. Corridors are fixed by their seed and the version."""
         specs = agent_specs()
         identities = {a: specs[a].identity for a in self.agents if a in specs}
+        maps = {
+            label: cuf_scenarios.load(label).to_dict()
+            for label in self.scenarios
+            if not label.startswith(CORRIDOR_PREFIX)
+        }
         blob = json.dumps(
-            {"config": self.to_dict(), "cuf_gym": __version__, "agents": identities},
+            {"config": self.to_dict(), "cuf_gym": __version__, "agents": identities, "maps": maps},
             sort_keys=True,
             default=str,
         )
