@@ -309,14 +309,19 @@ class RobustFollower(ClassicalAgent):
         return None
 
     def _best_heading(self, q: NDArray[np.float64]) -> float:
-        """``theta_m``: the heading of maximum estimated LCU at the current position, among
-        headings within ``pi/2`` of the path tangent (the seed searches all headings; the
-        window keeps recovery from turning a long robot around)."""
+        """``theta_m``: the heading of :meth:`_headings` with the maximum estimated LCU at
+        the current position."""
+        headings = self._headings()
+        poses = np.column_stack([np.full(len(headings), q[0]), np.full(len(headings), q[1]), headings])
+        return wrap(float(headings[np.argmax(self.field(poses, direction=self.direction))]))
+
+    def _headings(self) -> NDArray[np.float64]:
+        """The headings searched for ``theta_m`` [rad]: 65 within ``pi/2`` of the path
+        tangent (the seed searches all headings; the window keeps recovery from turning a
+        long robot around)."""
         assert self._s_hint is not None  # set by act()
         theta_r = float(self.scenario.path.heading(self._s_hint))
-        headings = theta_r + np.linspace(-0.5 * np.pi, 0.5 * np.pi, 65)
-        poses = np.column_stack([np.full(65, q[0]), np.full(65, q[1]), headings])
-        return wrap(float(headings[np.argmax(self.field(poses, direction=self.direction))]))
+        return theta_r + np.linspace(-0.5 * np.pi, 0.5 * np.pi, 65)
 
     def _temporary_target(self, q: NDArray[np.float64], y_e: float) -> NDArray[np.float64]:
         """``R_temp`` by the gradient (6.25) or geometrically (6.26)."""

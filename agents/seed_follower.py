@@ -27,8 +27,6 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from cuf_gym.geometry import wrap
-
 from .robust_follower import RobustFollower, RobustFollowerParams
 
 __all__ = ["SeedFollower"]
@@ -56,8 +54,6 @@ class SeedFollower(RobustFollower):
         """The turn rate as the law asks for it (no stopping-distance limit)."""
         return rate
 
-    def _best_heading(self, q: NDArray[np.float64]) -> float:
-        """``theta_m``: the heading of maximum estimated LCU at the position, all headings."""
-        headings = np.linspace(-np.pi, np.pi, _HEADINGS, endpoint=False)
-        poses = np.column_stack([np.full(_HEADINGS, q[0]), np.full(_HEADINGS, q[1]), headings])
-        return wrap(float(headings[np.argmax(self.field(poses, direction=self.direction))]))
+    def _headings(self) -> NDArray[np.float64]:
+        """Every heading, ``2 pi / 128`` apart [rad] (Algorithm 6.1 step 2)."""
+        return np.linspace(-np.pi, np.pi, _HEADINGS, endpoint=False)
