@@ -4,6 +4,8 @@ for bit (issue 16), on many more inputs than the recorded trajectories of
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -22,6 +24,50 @@ def _poses(sc: scenarios.Scenario, rng: np.random.Generator, n: int) -> np.ndarr
     x0, y0, x1, y1 = sc.workspace.bounds
     box = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), rng.uniform(-4.0, 4.0, n)])
     return np.concatenate([near, box])
+
+
+def _plain_max_over_heading(
+    field: LCUField, x: float, y: float, n_scan: int, n_refine: int
+) -> tuple[float, float]:
+    """The search of ``LCUField.max_over_theta`` written out plainly: every heading
+    evaluated in full by ``LCUField._value``, no cuts."""
+    step = 2.0 * math.pi / n_scan
+    invphi = (math.sqrt(5.0) - 1.0) / 2.0
+    best, best_t = -1.0, 0.0
+    for s in range(n_scan):
+        t = -math.pi + s * step
+        v = field._value(x, y, t)
+        if v > best:
+            best, best_t = v, t
+    a, b = best_t - step, best_t + step
+    for _ in range(n_refine):
+        c = b - invphi * (b - a)
+        d = a + invphi * (b - a)
+        vc, vd = field._value(x, y, c), field._value(x, y, d)
+        if vc >= vd:
+            b = d
+            if vc > best:
+                best, best_t = vc, c
+        else:
+            a = c
+            if vd > best:
+                best, best_t = vd, d
+    return best, math.atan2(math.sin(best_t), math.cos(best_t))
+
+
+@pytest.mark.parametrize("name", ["general", "passage90", "random-7"])
+def test_max_over_heading_equals_the_plain_search(name: str) -> None:
+    """The cut search over heading (a heading evaluated only until it cannot beat the best)
+    returns what the plain search that evaluates every heading in full returns, bit for
+    bit, for the env's (16, 8) and the default (2 n_theta, 12) search."""
+    sc = scenarios.random_corridor(int(name[7:])) if name.startswith("random") else scenarios.load(name)
+    field = LCUField(sc.robot, sc.workspace)
+    xy = _poses(sc, np.random.default_rng(7), 150)[:, :2]
+    for n_scan, n_refine in ((16, 8), (2 * field.templates.grid.n_theta, 12)):
+        m, theta_m = field.max_over_theta(xy, n_scan=n_scan, n_refine=n_refine)
+        want = np.array([_plain_max_over_heading(field, x, y, n_scan, n_refine) for x, y in xy])
+        assert np.array_equal(np.column_stack([m, theta_m]), want)
+    assert np.mean(m > 1.0) > 0.2 and np.mean(m < 0.5) > 0.05  # in the open and near walls
 
 
 @pytest.mark.parametrize("name", ["general", "passage90", "random-7", "random-8"])

@@ -20,6 +20,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .._jit import kernel
+
 TWO_PI = 2.0 * math.pi
 # |w T| [rad] below which a motion is treated as straight. The arc then deviates from its
 # chord by at most |v T| |w T| / 8, below 1e-10 unit for any motion in this project.
@@ -28,12 +30,12 @@ STRAIGHT_SWEEP = 1e-10
 GAP_SLACK = 1e-9
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _cross(ax: float, ay: float, bx: float, by: float) -> float:
     return ax * by - ay * bx
 
 
-@njit(cache=True)
+@kernel
 def seg_seg_intersect(ax, ay, bx, by, cx, cy, dx, dy) -> bool:
     """Closed segments ``AB`` and ``CD`` share a point."""
     d1 = _cross(dx - cx, dy - cy, ax - cx, ay - cy)
@@ -55,13 +57,13 @@ def seg_seg_intersect(ax, ay, bx, by, cx, cy, dx, dy) -> bool:
     return False
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _on_segment(ax, ay, bx, by, px, py) -> bool:
     """Collinear point P lies within the bounding box of AB."""
     return min(ax, bx) <= px <= max(ax, bx) and min(ay, by) <= py <= max(ay, by)
 
 
-@njit(cache=True)
+@kernel
 def arc_seg_intersect(cx, cy, px, py, sweep, ax, ay, bx, by) -> bool:
     """Point ``P`` rotated about ``C`` by every angle in ``[0, sweep]`` (signed, rad) touches
     the closed segment ``AB``."""
@@ -101,7 +103,7 @@ def arc_seg_intersect(cx, cy, px, py, sweep, ax, ay, bx, by) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def place(verts, x, y, th, out) -> None:
     """Write the world-frame polygon at pose ``(x, y, th)`` into ``out`` ``(M, 2)``."""
     c = math.cos(th)
@@ -111,7 +113,7 @@ def place(verts, x, y, th, out) -> None:
         out[i, 1] = y + s * verts[i, 0] + c * verts[i, 1]
 
 
-@njit(cache=True)
+@kernel
 def poly_seg_overlap(poly, ax, ay, bx, by) -> bool:
     """Closed convex polygon ``poly`` (world, counter-clockwise) and segment ``AB`` overlap
     (separating axis theorem, seed appendix A)."""
@@ -135,13 +137,13 @@ def poly_seg_overlap(poly, ax, ay, bx, by) -> bool:
     return lo <= ref <= hi
 
 
-@njit(cache=True)
+@kernel
 def point_seg_dist(px, py, ax, ay, bx, by) -> float:
     """Euclidean distance from ``P`` to the closed segment ``AB``."""
     return math.sqrt(point_seg_dist2(px, py, ax, ay, bx, by))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def point_seg_dist2(px, py, ax, ay, bx, by) -> float:
     """Squared distance from ``P`` to the closed segment ``AB``."""
     ex = bx - ax
@@ -153,7 +155,7 @@ def point_seg_dist2(px, py, ax, ay, bx, by) -> float:
     return dx * dx + dy * dy
 
 
-@njit(cache=True)
+@kernel
 def sweep_hits_segment(poly, x, y, th, v, w, T, ax, ay, bx, by) -> bool:
     """The polygon ``poly`` (world, at pose ``(x, y, th)``) moving with ``(v, w)`` for
     ``T`` seconds touches segment ``AB`` at some ``t in (0, T]`` through a boundary event.
@@ -189,7 +191,7 @@ def sweep_hits_segment(poly, x, y, th, v, w, T, ax, ay, bx, by) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def poly_seg_gap(poly, ax, ay, bx, by) -> float:
     """Distance between the convex polygon ``poly`` (world) and segment ``AB``, 0 when they
     overlap: for disjoint convex sets it is attained between a vertex of one and an edge of
@@ -206,7 +208,7 @@ def poly_seg_gap(poly, ax, ay, bx, by) -> float:
     return math.sqrt(best)
 
 
-@njit(cache=True)
+@kernel
 def point_speed(poly, x, y, th, v, w) -> float:
     """Largest speed [unit/s] of a point of the robot (world polygon ``poly`` at pose
     ``(x, y, th)``) moving with ``(v, w)``: a body point at ``r`` from the axle centre moves
@@ -222,7 +224,7 @@ def point_speed(poly, x, y, th, v, w) -> float:
     return math.sqrt(best)
 
 
-@njit(cache=True)
+@kernel
 def _radius(verts) -> float:
     """Largest distance of a polygon vertex from the body origin (the axle centre) [unit]."""
     r2 = 0.0
@@ -257,7 +259,7 @@ def _prepare(verts, segs, x, y, th, v_max, w_max, T):
     return poly, _gaps(poly, segs, x, y, lc, (v_max + lc * w_max) * T)
 
 
-@njit(cache=True)
+@kernel
 def _static_hit(gaps) -> bool:
     for k in range(gaps.shape[0]):
         if gaps[k] == 0.0:
@@ -265,7 +267,7 @@ def _static_hit(gaps) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def _sweep_hit(poly, segs, gaps, x, y, th, v, w, T) -> bool:
     """Boundary-event collision of one control against the segments that it can reach
     (``gaps`` from :func:`_prepare` with a ``reach`` at least this control's)."""
@@ -324,7 +326,7 @@ def box_params(n_side: int) -> np.ndarray:
     return np.array([side + t for t in ts[:n_side] for side in range(4)], dtype=np.float64)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def box_offset(p):
     """Point ``(a, b)`` on the boundary of ``[-1, 1]^2`` at perimeter parameter ``p``
     (one unit per side, counter-clockwise from the corner ``(-1, -1)``)."""
@@ -340,7 +342,7 @@ def box_offset(p):
     return -1.0, -s
 
 
-@njit(cache=True)
+@kernel
 def _box_speeds(vr, vl, u, B):
     """Largest ``|v|`` [unit/s] and ``|w|`` [rad/s] of the wheel speeds in the box of size
     ``u`` around ``(vr, vl)``."""
@@ -348,7 +350,7 @@ def _box_speeds(vr, vl, u, B):
     return 0.5 * scale, scale / B
 
 
-@njit(cache=True)
+@kernel
 def _control_hits(poly, segs, gaps, x, y, th, vr, vl, p, u, T, B) -> bool:
     """The box-boundary control at perimeter parameter ``p`` and size ``u`` collides."""
     a, b = box_offset(p)
@@ -357,7 +359,7 @@ def _control_hits(poly, segs, gaps, x, y, th, vr, vl, p, u, T, B) -> bool:
     return _sweep_hit(poly, segs, gaps, x, y, th, 0.5 * (r + lft), (r - lft) / B, T)
 
 
-@njit(cache=True)
+@kernel
 def _box_safe(poly, segs, gaps, x, y, th, vr, vl, u, T, B, params, first):
     """All sampled controls on the boundary of the box at ``u`` are collision-free.
 
@@ -372,7 +374,7 @@ def _box_safe(poly, segs, gaps, x, y, th, vr, vl, u, T, B, params, first):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _ray_first_hit(poly, segs, gaps, x, y, th, vr, vl, p, hi, T, B, tol) -> float:
     """Bisection for the smallest ``u <= hi`` at which the control on the ray of ``p``
     collides (``hi`` if it is free there)."""
@@ -483,7 +485,7 @@ def arc_delta(theta, v, w, t):
 _arc_delta = njit(cache=True, inline="always")(arc_delta)
 
 
-@njit(cache=True)
+@kernel
 def arc_step(x, y, th, v, w, t):
     """Pose after ``(v, w)`` held for ``t`` from ``(x, y, th)`` (:func:`arc_delta`, compiled;
     heading not wrapped)."""
@@ -491,7 +493,7 @@ def arc_step(x, y, th, v, w, t):
     return x + dx, y + dy, th + dth
 
 
-@njit(cache=True)
+@kernel
 def error_hull(verts, dirs, e_p, e_th, out) -> None:
     """Write into ``out`` the vertices (body frame) of a convex polygon that contains the
     robot ``verts`` at every pose within ``e_p`` [unit] in position and ``e_th`` [rad] in

@@ -23,6 +23,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .._jit import kernel
 from ..geometry._kernels import (
     GAP_SLACK,
     STRAIGHT_SWEEP,
@@ -37,7 +38,7 @@ from ..geometry._kernels import (
 )
 
 
-@njit(cache=True, inline="always")
+@kernel(inline=True)
 def _in_arc(rx, ry, ix, iy, sweep, r1x, r1y) -> bool:
     """The direction ``I`` lies on the arc of directions swept from ``R`` by the signed
     angle ``sweep`` (``0 < |sweep| < 2 pi``), whose end direction is ``R1``: the test of
@@ -55,7 +56,7 @@ def _in_arc(rx, ry, ix, iy, sweep, r1x, r1y) -> bool:
     return not (c2 > 0.0 and c0 < 0.0)
 
 
-@njit(cache=True)
+@kernel
 def _sweep_hit(poly, edges, xa, xb, near, x, y, th, v, w, T) -> bool:
     """``_kernels.sweep_hits_segment`` for the segment from ``(xa, 0)`` to ``(xb, 0)``
     (``xa < xb``; every template's obstacle lies on the x axis of its frame), with the
@@ -133,7 +134,7 @@ def _sweep_hit(poly, edges, xa, xb, near, x, y, th, v, w, T) -> bool:
     return False
 
 
-@njit(cache=True)
+@kernel
 def _hit(poly, sx, geo, x, y, th, V, p, u, T, B) -> bool:
     """The sampled control at perimeter parameter ``p`` of the box of size ``u`` around the
     straight nominal ``V`` sweeps into the segment (as ``_kernels._control_hits``).
@@ -155,7 +156,7 @@ def _hit(poly, sx, geo, x, y, th, V, p, u, T, B) -> bool:
     return _sweep_hit(poly, sx[2], sx[0], sx[1], near, x, y, th, v, w, T)
 
 
-@njit(cache=True)
+@kernel
 def _search(poly, sx, geo, x, y, th, V, p, T, B, hi, guess, tol) -> float:
     """Last safe ``u`` (within ``tol``) of ray ``p``, which collides at ``hi``: galloping
     from ``guess`` (``guess >= hi``: from ``hi``) to a bracket, then bisection (directly

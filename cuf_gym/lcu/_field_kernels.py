@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .._jit import kernel
 from ..geometry._kernels import poly_seg_overlap
 
 TWO_PI = 2.0 * math.pi
@@ -44,7 +45,10 @@ G_LINE_Y0 = 8  #: first grid y of the Line template [unit]
 G_REACH = 9  #: distance beyond which a segment cannot matter [unit]
 G_LB_STEP = 10  #: distance bin of the lower bounds [unit]
 G_LC = 11  #: the robot's characteristic length [unit]
-GRID_SIZE = 12
+G_CX = 12  #: centre x of the robot's bounding circle (body frame) [unit]
+G_CY = 13  #: centre y of the robot's bounding circle (body frame) [unit]
+G_CR = 14  #: radius of the robot's bounding circle [unit]
+GRID_SIZE = 15
 
 
 def grid_vector(
@@ -61,17 +65,31 @@ def grid_vector(
     reach: float,
     lb_step: float,
     lc: float,
+    circle: tuple[float, float, float],
 ) -> np.ndarray:
-    """The ``grid`` vector of the kernels, each entry at its ``G_*`` index."""
+    """The ``grid`` vector of the kernels, each entry at its ``G_*`` index; ``circle`` is
+    :func:`bounding_circle`."""
     out = np.empty(GRID_SIZE)
     out[G_Y0], out[G_DX], out[G_DY], out[G_N_THETA] = y0, dx, dy, n_theta
     out[G_LINE_DY], out[G_LINE_N_THETA], out[G_U_MAX] = line_dy, line_n_theta, u_max
     out[G_CONSERVATIVE], out[G_LINE_Y0], out[G_REACH] = float(conservative), line_y0, reach
     out[G_LB_STEP], out[G_LC] = lb_step, lc
+    out[G_CX], out[G_CY], out[G_CR] = circle
     return out
 
 
-@njit(cache=True, inline="always")
+def bounding_circle(verts: np.ndarray) -> tuple[float, float, float]:
+    """Centre (body frame) and radius of a circle that holds the robot polygon ``verts``
+    ``(M, 2)``, 1e-3 unit wider: the centre of its bounding box and the farthest vertex from
+    it [unit]."""
+    v = np.asarray(verts, dtype=np.float64)
+    cx = 0.5 * (v[:, 0].max() + v[:, 0].min())
+    cy = 0.5 * (v[:, 1].max() + v[:, 1].min())
+    r = max(math.hypot(px - cx, py - cy) for px, py in v.tolist())
+    return float(cx), float(cy), r + 1e-3
+
+
+@kernel(inline=True)
 def _theta_index(th, n):
     f = (th + math.pi) / TWO_PI * n
     f = f - n * math.floor(f / n)
@@ -84,49 +102,48 @@ def _theta_index(th, n):
     return i0, i1, f - i0
 
 
-@njit(cache=True)
-def _interp_line(line, grid, y, th):
-    """Line template at ``(y, th)``: value, d/dy."""
-    dy = grid[G_LINE_DY]
-    nt = int(grid[G_LINE_N_THETA])
-    u_max = grid[G_U_MAX]
-    ny = line.shape[0]
-    fy = (y - grid[G_LINE_Y0]) / dy
-    if fy < 0.0 or fy > ny - 1:
-        return u_max, 0.0
-    j0 = min(int(fy), ny - 2)
-    wy = fy - j0
-    i0, i1, wt = _theta_index(th, nt)
-    a = line[j0, i0] * (1 - wt) + line[j0, i1] * wt
-    b = line[j0 + 1, i0] * (1 - wt) + line[j0 + 1, i1] * wt
-    if grid[G_CONSERVATIVE] > 0.0:
-        v = min(min(line[j0, i0], line[j0, i1]), min(line[j0 + 1, i0], line[j0 + 1, i1]))
-    else:
-        v = a * (1 - wy) + b * wy
-    return v, (b - a) / dy
+# ------------------------------------------------------------------ template cells
+# A *cell* is what one template lookup of a segment needs at one position (segment frame),
+# for any heading: its kind, ``base`` (3-D: flat index of the cell's corner (i, j) at
+# heading index 0; Line: the row j0) and the weights ``wx, wy`` within the cell. Computed
+# once per position, it serves every heading of a search.
+CELL_OUT = 0  #: outside the template: the value is u_max
+CELL_3D = 1  #: a cell of a 3-D template
+CELL_LINE = 2  #: a row pair of the Line template
 
 
-@njit(cache=True)
-def _interp3(tpl3, meta3, t, grid, ny, x, y, th):
-    """3-D template ``t`` at ``(x, y, th)`` in its own frame: value, d/dx, d/dy."""
-    dx = grid[G_DX]
-    dy = grid[G_DY]
+@kernel(inline=True)
+def _cell3(meta3, t, grid, ny, x, y):
+    """Cell of 3-D template ``t`` at ``(x, y)`` in its own frame: ``(kind, base, wx, wy)``."""
     nt = int(grid[G_N_THETA])
-    u_max = grid[G_U_MAX]
     off = int(meta3[t, 0])
     nx = int(meta3[t, 1])
-    x0 = meta3[t, 2]
-    fx = (x - x0) / dx
-    fy = (y - grid[G_Y0]) / dy
+    fx = (x - meta3[t, 2]) / grid[G_DX]
+    fy = (y - grid[G_Y0]) / grid[G_DY]
     if fx < 0.0 or fx > nx - 1 or fy < 0.0 or fy > ny - 1:
-        return u_max, 0.0, 0.0
+        return CELL_OUT, 0, 0.0, 0.0
     i = min(int(fx), nx - 2)
     j = min(int(fy), ny - 2)
-    wx = fx - i
-    wy = fy - j
+    return CELL_3D, off + i * (ny * nt) + j * nt, fx - i, fy - j
+
+
+@kernel(inline=True)
+def _cell_line(n_line, grid, y):
+    """Cell of the Line template (``n_line`` rows) at ``y``: ``(kind, j0, 0, wy)``."""
+    fy = (y - grid[G_LINE_Y0]) / grid[G_LINE_DY]
+    if fy < 0.0 or fy > n_line - 1:
+        return CELL_OUT, 0, 0.0, 0.0
+    j0 = min(int(fy), n_line - 2)
+    return CELL_LINE, j0, 0.0, fy - j0
+
+
+@kernel(inline=True)
+def _value3(tpl3, grid, ny, base, wx, wy, th):
+    """3-D template value at a :func:`_cell3` cell and heading ``th`` (template frame):
+    value, d/dx, d/dy (linear in heading first, then bilinear in ``(x, y)``)."""
+    nt = int(grid[G_N_THETA])
     k0, k1, wt = _theta_index(th, nt)
     sx = ny * nt
-    base = off + i * sx + j * nt
     c000 = tpl3[base + k0]
     c001 = tpl3[base + k1]
     c010 = tpl3[base + nt + k0]
@@ -135,13 +152,12 @@ def _interp3(tpl3, meta3, t, grid, ny, x, y, th):
     c101 = tpl3[base + sx + k1]
     c110 = tpl3[base + sx + nt + k0]
     c111 = tpl3[base + sx + nt + k1]
-    # interpolate in theta first, then bilinear in (x, y)
     a00 = c000 + (c001 - c000) * wt
     a01 = c010 + (c011 - c010) * wt
     a10 = c100 + (c101 - c100) * wt
     a11 = c110 + (c111 - c110) * wt
-    ddx = ((a10 - a00) * (1 - wy) + (a11 - a01) * wy) / dx
-    ddy = ((a01 - a00) * (1 - wx) + (a11 - a10) * wx) / dy
+    ddx = ((a10 - a00) * (1 - wy) + (a11 - a01) * wy) / grid[G_DX]
+    ddy = ((a01 - a00) * (1 - wx) + (a11 - a10) * wx) / grid[G_DY]
     if grid[G_CONSERVATIVE] > 0.0:
         v = min(min(min(c000, c001), min(c010, c011)), min(min(c100, c101), min(c110, c111)))
     else:
@@ -149,7 +165,34 @@ def _interp3(tpl3, meta3, t, grid, ny, x, y, th):
     return v, ddx, ddy
 
 
-@njit(cache=True)
+@kernel(inline=True)
+def _value_line(line, grid, j0, wy, th):
+    """Line template value at a :func:`_cell_line` cell and heading ``th``: value, d/dy."""
+    i0, i1, wt = _theta_index(th, int(grid[G_LINE_N_THETA]))
+    a = line[j0, i0] * (1 - wt) + line[j0, i1] * wt
+    b = line[j0 + 1, i0] * (1 - wt) + line[j0 + 1, i1] * wt
+    if grid[G_CONSERVATIVE] > 0.0:
+        v = min(min(line[j0, i0], line[j0, i1]), min(line[j0 + 1, i0], line[j0 + 1, i1]))
+    else:
+        v = a * (1 - wy) + b * wy
+    return v, (b - a) / grid[G_LINE_DY]
+
+
+@kernel(inline=True)
+def _cell_value(tpl3, line, grid, ny, ci, cf, c, th):
+    """Value and gradient (template frame) of cell ``c`` of the scratch ``ci, cf`` at
+    heading ``th``."""
+    kind = ci[c, 0]
+    if kind == CELL_3D:
+        return _value3(tpl3, grid, ny, ci[c, 1], cf[c, 0], cf[c, 1], th)
+    if kind == CELL_LINE:
+        v, gy = _value_line(line, grid, ci[c, 1], cf[c, 1], th)
+        return v, 0.0, gy
+    return grid[G_U_MAX], 0.0, 0.0
+
+
+# ------------------------------------------------------------------ one position
+@kernel
 def near_segments(seg, grid, x, y, idx, xs, ys, ds):
     """Segments within reach of ``(x, y)``: their indices, the position in each segment's
     frame and the distance to it, sorted by distance (insertion sort: a few tens at most)
@@ -183,56 +226,118 @@ def near_segments(seg, grid, x, y, idx, xs, ys, ds):
 
 
 @njit(cache=True)
-def _scratch(seg, verts):
-    """Scratch arrays of :func:`near_segments` and :func:`min_over_near` for one query."""
+def _scratch(seg, centres, verts):
+    """Scratch of one position: near segments ``idx, xs, ys, ds`` (:func:`near_segments`),
+    per near segment its first cell and cell count ``si``, the cells ``ci`` (kind, base)
+    and ``cf`` (wx, wy), and ``poly`` for the overlap test."""
     n_seg = seg.shape[0]
+    n_cells = centres.shape[0] + 2 * n_seg
     return (np.empty(n_seg, dtype=np.int64), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg),
-            np.empty_like(verts))  # fmt: skip
+            np.empty((n_seg, 2), dtype=np.int64), np.empty((n_cells, 2), dtype=np.int64),
+            np.empty((n_cells, 2)), np.empty_like(verts))  # fmt: skip
 
 
-@njit(cache=True)
-def _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths):
-    """Estimated LCU from segment ``k`` at ``(xs, ys, ths)`` in its frame, and its gradient
-    in that frame."""
-    u_max = grid[G_U_MAX]
-    half = 0.5 * seg[k, 4]
-    kind = int(seg[k, 6])
-    if kind < 0:  # long segment: max of the Left and Right End sub-templates (5.1)
-        window = -meta3[0, 2]  # End templates span [-window, window] >= [-reach, reach]
-        xl = xs + half
-        if xl < -window:
-            vl, gxl, gyl = u_max, 0.0, 0.0
-        elif xl > window:
-            vl, gyl = _interp_line(line, grid, ys, ths)
-            gxl = 0.0
+@kernel(inline=True)
+def _put(ci, cf, c, cell):
+    ci[c, 0] = cell[0]
+    ci[c, 1] = cell[1]
+    cf[c, 0] = cell[2]
+    cf[c, 1] = cell[3]
+
+
+@kernel
+def _position(seg, starts, centres, meta3, n_line, grid, ny, x, y, sc):
+    """Fill the scratch ``sc`` (:func:`_scratch`) for position ``(x, y)``: the near
+    segments in distance order and their cells: a long segment has its Left and Right End
+    cells, each continued by the Line template (``n_line`` rows) beyond the End templates'
+    window (5.1); a short one a cell per piece. Returns the number of near segments."""
+    idx, xs, ys, ds, si, ci, cf, _ = sc
+    n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
+    window = -meta3[0, 2]  # End templates span [-window, window] >= [-reach, reach]
+    c = 0
+    for i in range(n):
+        k = idx[i]
+        si[i, 0] = c
+        kind = int(seg[k, 6])
+        if kind < 0:
+            half = 0.5 * seg[k, 4]
+            xl = xs[i] + half
+            if xl < -window:
+                _put(ci, cf, c, (CELL_OUT, 0, 0.0, 0.0))
+            elif xl > window:
+                _put(ci, cf, c, _cell_line(n_line, grid, ys[i]))
+            else:
+                _put(ci, cf, c, _cell3(meta3, 0, grid, ny, xl, ys[i]))
+            xr = xs[i] - half
+            if xr > window:
+                _put(ci, cf, c + 1, (CELL_OUT, 0, 0.0, 0.0))
+            elif xr < -window:
+                _put(ci, cf, c + 1, _cell_line(n_line, grid, ys[i]))
+            else:
+                _put(ci, cf, c + 1, _cell3(meta3, 1, grid, ny, xr, ys[i]))
+            c += 2
         else:
-            vl, gxl, gyl = _interp3(tpl3, meta3, 0, grid, ny, xl, ys, ths)
-        xr = xs - half
-        if xr > window:
-            vr, gxr, gyr = u_max, 0.0, 0.0
-        elif xr < -window:
-            vr, gyr = _interp_line(line, grid, ys, ths)
-            gxr = 0.0
-        else:
-            vr, gxr, gyr = _interp3(tpl3, meta3, 1, grid, ny, xr, ys, ths)
-        if vl >= vr:
-            return vl, gxl, gyl
-        return vr, gxr, gyr
-    # short segment: exact union of overlapping pieces -> minimum over them
-    best = u_max
+            s0 = starts[k]
+            for p in range(int(seg[k, 7])):
+                _put(ci, cf, c, _cell3(meta3, 2 + kind, grid, ny, xs[i] - centres[s0 + p], ys[i]))
+                c += 1
+        si[i, 1] = c - si[i, 0]
+    return n
+
+
+@kernel
+def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut):
+    """Minimum over the near segments (5.3) at heading ``th`` (no overlap test) and the
+    world-frame gradient of the first minimizing segment by distance. Segments are visited
+    by increasing distance and the loop stops once the lower bound ``lb`` of the template
+    values at that distance cannot beat the running minimum; it also stops as soon as the
+    running minimum is ``<= cut`` and returns it (the value is then ``<= cut`` too: a search
+    over heading only needs to know that a heading does not beat ``cut``). With
+    ``cut = -inf``, the exact minimum."""
+    idx, _, _, ds, si, ci, cf, _ = sc
+    best = grid[G_U_MAX]
     gx = 0.0
     gy = 0.0
-    s0 = starts[k]
-    for p in range(int(seg[k, 7])):
-        v, px, py = _interp3(tpl3, meta3, 2 + kind, grid, ny, xs - centres[s0 + p], ys, ths)
+    if best <= cut:
+        return best, gx, gy
+    step = grid[G_LB_STEP]
+    nb = lb.shape[0]
+    for i in range(n):
+        b = int(ds[i] / step)
+        if lb[b if b < nb else nb - 1] >= best:
+            break
+        k = idx[i]
+        ths = th - seg[k, 5]
+        first = si[i, 0]
+        if seg[k, 6] < 0:  # long segment: max of the Left and Right End cells (5.1)
+            vl, xl, yl = _cell_value(tpl3, line, grid, ny, ci, cf, first, ths)
+            vr, xr, yr = _cell_value(tpl3, line, grid, ny, ci, cf, first + 1, ths)
+            if vl >= vr:
+                v, sx, sy = vl, xl, yl
+            else:
+                v, sx, sy = vr, xr, yr
+        else:  # short segment: exact union of overlapping pieces -> minimum over them
+            v = grid[G_U_MAX]
+            sx = 0.0
+            sy = 0.0
+            for c in range(first, first + si[i, 1]):
+                vc, px, py = _cell_value(tpl3, line, grid, ny, ci, cf, c, ths)
+                if vc < v:
+                    v = vc
+                    sx = px
+                    sy = py
+                    if v <= cut:
+                        break
         if v < best:
             best = v
-            gx = px
-            gy = py
+            gx = sx * seg[k, 2] - sy * seg[k, 3]
+            gy = sx * seg[k, 3] + sy * seg[k, 2]
+            if best <= cut:
+                return best, gx, gy
     return best, gx, gy
 
 
-@njit(cache=True)
+@kernel
 def _overlaps_segment(seg, k, verts, x, y, poly, th):
     """The robot at ``(x, y)`` in segment ``k``'s frame and world heading ``th`` overlaps
     the segment (exact static test; ``poly`` is scratch)."""
@@ -245,64 +350,18 @@ def _overlaps_segment(seg, k, verts, x, y, poly, th):
     return poly_seg_overlap(poly, -half, 0.0, half, 0.0)
 
 
-@njit(cache=True)
-def _overlaps(seg, verts, lc, n, idx, xs, ys, ds, poly, th):
-    """The robot at heading ``th`` overlaps one of the near segments (exact static test in
-    each segment's frame, only for segments closer than ``l_c``; ``poly`` is scratch)."""
-    for i in range(n):
-        if ds[i] > lc:
-            break
-        k = idx[i]
-        if _overlaps_segment(seg, k, verts, xs[i], ys[i], poly, th):
-            return True
-    return False
-
-
-@njit(cache=True)
-def min_over_near(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, th):
-    """Minimum over the near segments (5.3) at heading ``th`` and the world-frame gradient
-    of the minimizing one. Segments are visited by increasing distance and the loop stops
-    once the lower bound ``lb`` of the template values at that distance cannot beat the
-    best value so far."""
-    best = grid[G_U_MAX]
-    gx = 0.0
-    gy = 0.0
-    if _overlaps(seg, verts, grid[G_LC], n, idx, xs, ys, ds, poly, th):
-        return 0.0, 0.0, 0.0
-    step = grid[G_LB_STEP]
-    nb = lb.shape[0]
-    for i in range(n):
-        b = int(ds[i] / step)
-        if lb[b if b < nb else nb - 1] >= best:
-            break
-        k = idx[i]
-        v, sx, sy = _segment_value(
-            seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs[i], ys[i], th - seg[k, 5]
-        )
-        if v < best:
-            best = v
-            gx = sx * seg[k, 2] - sy * seg[k, 3]
-            gy = sx * seg[k, 3] + sy * seg[k, 2]
-    return best, gx, gy
-
-
-@njit(cache=True)
-def _bounding_circle(verts):
-    """Centre (body frame) and radius of a circle that holds the robot polygon, 1e-3 unit
-    wider: the centre of its bounding box and the farthest vertex from it."""
-    cx = 0.5 * (verts[:, 0].max() + verts[:, 0].min())
-    cy = 0.5 * (verts[:, 1].max() + verts[:, 1].min())
-    r = 0.0
-    for j in range(verts.shape[0]):
-        r = max(r, math.hypot(verts[j, 0] - cx, verts[j, 1] - cy))
-    return cx, cy, r + 1e-3
-
-
-@njit(cache=True)
-def _overlaps_circle(seg, verts, lc, n, idx, xs, ys, ds, poly, th, ox, oy, r):
-    """:func:`_overlaps` (the same answer): a segment farther than ``r`` from the world
-    centre ``(ox, oy)`` of the robot's bounding circle (:func:`_bounding_circle`, 1e-3 unit
-    wider, far more than round-off) cannot overlap, and skips the exact test."""
+@kernel
+def _overlaps(seg, verts, grid, n, sc, x, y, th):
+    """The robot at ``(x, y, th)`` overlaps one of the near segments: the exact static test
+    in each segment's frame, for segments closer than ``l_c`` whose distance to the robot's
+    bounding circle (:func:`bounding_circle`, 1e-3 unit wider, far more than round-off)
+    leaves an overlap possible."""
+    idx, xs, ys, ds, _, _, _, poly = sc
+    c = math.cos(th)
+    s = math.sin(th)
+    ox = x + c * grid[G_CX] - s * grid[G_CY]
+    oy = y + s * grid[G_CX] + c * grid[G_CY]
+    lc = grid[G_LC]
     for i in range(n):
         if ds[i] > lc:
             break
@@ -311,90 +370,48 @@ def _overlaps_circle(seg, verts, lc, n, idx, xs, ys, ds, poly, th, ox, oy, r):
         ey = oy - seg[k, 1]
         a = abs(ex * seg[k, 2] + ey * seg[k, 3]) - 0.5 * seg[k, 4]
         b = -ex * seg[k, 3] + ey * seg[k, 2]
-        if (abs(b) if a <= 0.0 else math.sqrt(a * a + b * b)) > r:
+        if (abs(b) if a <= 0.0 else math.sqrt(a * a + b * b)) > grid[G_CR]:
             continue
         if _overlaps_segment(seg, k, verts, xs[i], ys[i], poly, th):
             return True
     return False
 
 
-@njit(cache=True)
-def _segment_value_or_cut(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths, cut):
-    """:func:`_segment_value`'s value (no gradient), or, for a short segment, the first
-    piece value ``<= cut`` (then the segment's value is ``<= cut`` too)."""
-    if seg[k, 6] < 0:
-        v, _, _ = _segment_value(seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs, ys, ths)
-        return v
-    best = grid[G_U_MAX]
-    kind = int(seg[k, 6])
-    s0 = starts[k]
-    for p in range(int(seg[k, 7])):
-        v, _, _ = _interp3(tpl3, meta3, 2 + kind, grid, ny, xs - centres[s0 + p], ys, ths)
-        if v < best:
-            best = v
-            if best <= cut:
-                return best
-    return best
+@kernel
+def _value_at(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th):
+    """Estimated LCU at pose ``(x, y, th)`` (``sc`` filled for ``(x, y)``) and its
+    world-frame gradient: 0 where the robot overlaps a segment, as the exact LCU."""
+    if _overlaps(seg, verts, grid, n, sc, x, y, th):
+        return 0.0, 0.0, 0.0
+    return _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, -math.inf)
 
 
-@njit(cache=True)
-def _min_or_cut(
-    seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, th, cut,
-    x, y, circle,
-):  # fmt: skip
-    """:func:`min_over_near`'s value at heading ``th`` (no gradient), or, as soon as the
-    running minimum is ``<= cut``, that running minimum (then the value is ``<= cut`` too):
-    a maximum over heading only needs to know that a heading does not beat ``cut``. The
-    same operations in the same order as :func:`min_over_near`, so an uncut value is
-    bit-identical to it; the overlap test (value 0) comes after the segments, with the
-    robot's :func:`_bounding_circle` ``circle`` at position ``(x, y)``."""
-    best = grid[G_U_MAX]
-    if best <= cut:
-        return best
-    step = grid[G_LB_STEP]
-    nb = lb.shape[0]
-    for i in range(n):
-        b = int(ds[i] / step)
-        if lb[b if b < nb else nb - 1] >= best:
-            break
-        k = idx[i]
-        v = _segment_value_or_cut(
-            seg, starts, centres, tpl3, meta3, line, grid, ny, k, xs[i], ys[i], th - seg[k, 5], cut
-        )
-        if v < best:
-            best = v
-            if best <= cut:
-                return best
-    c = math.cos(th)
-    s = math.sin(th)
-    ox = x + c * circle[0] - s * circle[1]
-    oy = y + s * circle[0] + c * circle[1]
-    if _overlaps_circle(seg, verts, grid[G_LC], n, idx, xs, ys, ds, poly, th, ox, oy, circle[2]):
+@kernel
+def _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th, cut):
+    """:func:`_value_at`'s value, or a value ``<= cut`` once it is known not to exceed
+    ``cut`` (:func:`_min_at`); the overlap test runs only for a value above ``cut``."""
+    v, _, _ = _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut)
+    if v > cut and _overlaps(seg, verts, grid, n, sc, x, y, th):
         return 0.0
-    return best
+    return v
 
 
-@njit(cache=True)
-def _max_theta_cut(
-    seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, n_scan, n_refine,
-    x, y,
-):  # fmt: skip
-    """:func:`_max_theta` at position ``(x, y)`` with the same result, bit for bit, at a
-    fraction of the cost: a scanned heading is evaluated only until it cannot beat the best
-    so far, and of each golden-section pair the second only until it cannot beat the first
-    (the branch taken and every value compared or returned are those of
-    :func:`_max_theta`)."""
-    circle = _bounding_circle(verts)
+@kernel
+def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan, n_refine):
+    """Maximum over heading of the estimated LCU at position ``(x, y)`` (``sc`` filled by
+    :func:`_position`) and the heading that attains it: scan ``n_scan`` headings, then
+    refine the best by ``n_refine`` golden-section steps within one scan step on either
+    side. A scanned heading is evaluated only until it cannot beat the best so far, and of
+    each golden-section pair the second only until it cannot beat the first: every branch
+    taken and every value compared or returned is that of the plain search, which
+    evaluates every heading fully."""
     step = TWO_PI / n_scan
     invphi = (math.sqrt(5.0) - 1.0) / 2.0
     best = -1.0
     best_t = 0.0
     for s in range(n_scan):
         t = -math.pi + s * step
-        v = _min_or_cut(
-            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, t, best,
-            x, y, circle,
-        )  # fmt: skip
+        v = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, best)
         if v > best:
             best = v
             best_t = t
@@ -403,15 +420,9 @@ def _max_theta_cut(
     for _ in range(n_refine):
         c = b - invphi * (b - a)
         d = a + invphi * (b - a)
-        vc = _min_or_cut(
-            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, c,
-            -math.inf, x, y, circle,
-        )  # fmt: skip
+        vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, -math.inf)
         # cut at vc: a cut vd is <= vc, so vc >= vd holds as it would for the exact vd
-        vd = _min_or_cut(
-            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, d, vc,
-            x, y, circle,
-        )  # fmt: skip
+        vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
         if vc >= vd:
             b = d
             if vc > best:
@@ -423,62 +434,46 @@ def _max_theta_cut(
                 best = vd
                 best_t = d
     return best, math.atan2(math.sin(best_t), math.cos(best_t))
+
+
+@kernel
+def _pose_values(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, sc):
+    """Forward and backward estimated LCU at one pose and the forward world-frame gradient,
+    with one overlap test for both; leaves ``sc`` filled for ``(x, y)``. Returns ``(n,
+    forward, d/dx, d/dy, backward)``."""
+    n = _position(seg, starts, centres, meta3, line.shape[1], grid, ny, x, y, sc)
+    if _overlaps(seg, verts, grid, n, sc, x, y, th):
+        return n, 0.0, 0.0, 0.0, 0.0
+    f, gx, gy = _min_at(seg, tpl_f, line[0], grid, ny, lb_f, n, sc, th, -math.inf)
+    b, _, _ = _min_at(seg, tpl_b, line[1], grid, ny, lb_b, n, sc, th, -math.inf)
+    return n, f, gx, gy, b
+
+
+# ------------------------------------------------------------------ entry points
+# One direction: ``(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb)`` with the
+# direction's 3-D templates, Line template (2-D) and bounds. Both directions: ``(seg,
+# starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b)`` with ``line``
+# ``(2, ny_line, n_theta)``. The workers above run without reference counting
+# (:func:`cuf_gym._jit.kernel`); the entry points allocate their scratch.
 
 
 @njit(cache=True)
 def field_batch(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, qs, out, grad):
     """Estimated LCU and its world-frame gradient ``(d/dx, d/dy)`` at every row of ``qs``."""
-    idx, xs, ys, ds, poly = _scratch(seg, verts)
+    sc = _scratch(seg, centres, verts)
     for i in range(qs.shape[0]):
-        n = near_segments(seg, grid, qs[i, 0], qs[i, 1], idx, xs, ys, ds)
-        v, gx, gy = min_over_near(
-            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, qs[i, 2]
-        )
-        out[i] = v
-        grad[i, 0] = gx
-        grad[i, 1] = gy
+        x, y, th = qs[i, 0], qs[i, 1], qs[i, 2]
+        n = _position(seg, starts, centres, meta3, line.shape[0], grid, ny, x, y, sc)
+        out[i], grad[i, 0], grad[i, 1] = _value_at(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th)
 
 
 @njit(cache=True)
-def _max_theta(
-    seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, n_scan, n_refine
-):
-    """Maximum over heading of :func:`min_over_near`: scan ``n_scan`` headings, then refine
-    the best by ``n_refine`` golden-section steps within one scan step on either side."""
-    step = TWO_PI / n_scan
-    invphi = (math.sqrt(5.0) - 1.0) / 2.0
-    best = -1.0
-    best_t = 0.0
-    for s in range(n_scan):
-        t = -math.pi + s * step
-        v, _, _ = min_over_near(
-            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, t
-        )
-        if v > best:
-            best = v
-            best_t = t
-    a = best_t - step
-    b = best_t + step
-    for _ in range(n_refine):
-        c = b - invphi * (b - a)
-        d = a + invphi * (b - a)
-        vc, _, _ = min_over_near(
-            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, c
-        )
-        vd, _, _ = min_over_near(
-            seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, d
-        )
-        if vc >= vd:
-            b = d
-            if vc > best:
-                best = vc
-                best_t = c
-        else:
-            a = c
-            if vd > best:
-                best = vd
-                best_t = d
-    return best, math.atan2(math.sin(best_t), math.cos(best_t))
+def value_point(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, x, y, th):
+    """Estimated LCU at one pose: :func:`field_batch`'s value for one row."""
+    sc = _scratch(seg, centres, verts)
+    n = _position(seg, starts, centres, meta3, line.shape[0], grid, ny, x, y, sc)
+    v, _, _ = _value_at(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th)
+    return v
 
 
 @njit(cache=True)
@@ -486,28 +481,11 @@ def max_theta_batch(
     seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, xy, n_scan, n_refine, out, theta_m
 ):
     """Maximum over heading at each ``xy[i]`` and the heading that attains it."""
-    idx, xs, ys, ds, poly = _scratch(seg, verts)
+    sc = _scratch(seg, centres, verts)
     for i in range(xy.shape[0]):
-        n = near_segments(seg, grid, xy[i, 0], xy[i, 1], idx, xs, ys, ds)
-        out[i], theta_m[i] = _max_theta(
-            seg,
-            starts,
-            centres,
-            verts,
-            tpl3,
-            meta3,
-            line,
-            grid,
-            ny,
-            lb,
-            n,
-            idx,
-            xs,
-            ys,
-            ds,
-            poly,
-            n_scan,
-            n_refine,
+        n = _position(seg, starts, centres, meta3, line.shape[0], grid, ny, xy[i, 0], xy[i, 1], sc)
+        out[i], theta_m[i] = _max_over_heading(
+            seg, verts, tpl3, line, grid, ny, lb, n, sc, xy[i, 0], xy[i, 1], n_scan, n_refine
         )
 
 
@@ -520,11 +498,10 @@ def features_point(
     line,
     grid,
     ny,
+    meta3,
     tpl_f,
-    meta_f,
     lb_f,
     tpl_b,
-    meta_b,
     lb_b,
     x,
     y,
@@ -535,59 +512,53 @@ def features_point(
 ):
     """Observation features at one pose into ``out`` ``(6,)``: forward LCU, backward LCU,
     forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading."""
-    idx, xs, ys, ds, poly = _scratch(seg, verts)
-    n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
-    out[0], out[2], out[3] = min_over_near(
-        seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, th
+    sc = _scratch(seg, centres, verts)
+    n, out[0], out[2], out[3], out[1] = _pose_values(
+        seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, sc
     )
-    out[1], _, _ = min_over_near(
-        seg, starts, centres, verts, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, poly, th
+    out[4], out[5] = _max_over_heading(
+        seg, verts, tpl_f, line[0], grid, ny, lb_f, n, sc, x, y, n_scan, n_refine
     )
-    out[4], out[5] = _max_theta_cut(
-        seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, n_scan,
-        n_refine, x, y,
-    )  # fmt: skip
 
 
 @njit(cache=True)
-def pair_point(
-    seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, x, y, th
-):
+def pair_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th):
     """Forward and backward estimated LCU at one pose."""
-    idx, xs, ys, ds, poly = _scratch(seg, verts)
-    n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
-    f, _, _ = min_over_near(
-        seg, starts, centres, verts, tpl_f, meta_f, line[0], grid, ny, lb_f, n, idx, xs, ys, ds, poly, th
-    )
-    b, _, _ = min_over_near(
-        seg, starts, centres, verts, tpl_b, meta_b, line[1], grid, ny, lb_b, n, idx, xs, ys, ds, poly, th
+    sc = _scratch(seg, centres, verts)
+    _, f, _, _, b = _pose_values(
+        seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, sc
     )
     return f, b
 
 
 @njit(cache=True)
 def observe_point(
-    seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b,
-    x, y, th, xt, yt, tht, n_scan, n_refine, out,
+    seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, xt, yt, tht,
+    n_scan, n_refine, out,
 ):  # fmt: skip
     """What an env step needs in one call, into ``out`` ``(8,)``: :func:`features_point` at
     the sensed pose ``(x, y, th)`` (``out[:6]``), then :func:`pair_point` at the true pose
     ``(xt, yt, tht)`` (``out[6:]``), with the same values."""
     features_point(
-        seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b,
-        x, y, th, n_scan, n_refine, out,
-    )  # fmt: skip
+        seg,
+        starts,
+        centres,
+        verts,
+        line,
+        grid,
+        ny,
+        meta3,
+        tpl_f,
+        lb_f,
+        tpl_b,
+        lb_b,
+        x,
+        y,
+        th,
+        n_scan,
+        n_refine,
+        out,
+    )
     out[6], out[7] = pair_point(
-        seg, starts, centres, verts, line, grid, ny, tpl_f, meta_f, lb_f, tpl_b, meta_b, lb_b, xt, yt, tht
+        seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, xt, yt, tht
     )
-
-
-@njit(cache=True)
-def value_point(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, x, y, th):
-    """Estimated LCU at one pose: :func:`field_batch`'s value for one row."""
-    idx, xs, ys, ds, poly = _scratch(seg, verts)
-    n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
-    v, _, _ = min_over_near(
-        seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, n, idx, xs, ys, ds, poly, th
-    )
-    return v

@@ -127,7 +127,7 @@ class LCUField:
             y0=ax["y"][0], dx=g.dx, dy=g.dy, n_theta=g.n_theta, line_dy=g.line_dy,
             line_n_theta=g.line_n_theta, u_max=templates.u_max, conservative=self.conservative,
             line_y0=ax["line_y"][0], reach=templates.reach, lb_step=LOWER_BOUND_STEP,
-            lc=robot.characteristic_length,
+            lc=robot.characteristic_length, circle=fk.bounding_circle(robot.vertices),
         )  # fmt: skip
         self._ny = len(ax["y"])
         self._seg, self._starts, self._centres = _segment_table(workspace.segments, templates)
@@ -194,9 +194,9 @@ class LCUField:
     FEATURES = ("lcu_forward", "lcu_backward", "grad_x", "grad_y", "max_over_theta", "theta_m")
 
     def _both(self):
-        t, meta, lb = self.templates, self.templates.packed_meta, self.templates.lower_bound
+        t, lb = self.templates, self.templates.lower_bound
         return (self._seg, self._starts, self._centres, self._verts, t.line, self._grid, self._ny,
-                t.packed[0], meta, lb[0], t.packed[1], meta, lb[1])  # fmt: skip
+                t.packed_meta, t.packed[0], lb[0], t.packed[1], lb[1])  # fmt: skip
 
     def pair(self, x: float, y: float, theta: float) -> tuple[float, float]:
         """Forward and backward estimated LCU at one pose, as floats, in one compiled call."""
