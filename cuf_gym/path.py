@@ -29,9 +29,9 @@ from collections.abc import Callable
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from ._jit import kernel
 from .geometry.kinematics import wrap, wrap_angle
 
 __all__ = ["DEFAULT_SPACING", "DEFAULT_WINDOW", "Projection", "ReferencePath"]
@@ -66,7 +66,7 @@ class Projection(NamedTuple):
     point: NDArray[np.float64]
 
 
-@njit(cache=True)
+@kernel
 def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no cover - numba
     """Nearest point of the polyline pieces overlapping ``[s_lo, s_hi]`` to ``(px, py)``.
 
@@ -123,7 +123,7 @@ def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no co
     return s_r, y_e, th, ka, xr, yr
 
 
-@njit(cache=True)
+@kernel
 def _project_two_kernel(s, x, y, theta, kappa, pa, lo_a, hi_a, pb, lo_b, hi_b):  # pragma: no cover - numba
     """:func:`_project_kernel` of two positions ``pa``, ``pb`` (2-tuples) in one call."""
     return (

@@ -31,6 +31,13 @@ the nearest substep end is at most ``dt / 2`` away, where that body point is wit
 which the exact test then decides, so the simulation misses no collision and reports
 none that the exact swept arc does not have.
 
+**Far substeps.** At the start of a period that is not near, the exact clearance ``c0``
+(:func:`~cuf_gym.geometry._kernels.clearance_one`) bounds every later one: after substeps
+that move body points at most ``d`` (the sum of their ``(|v| + |w| l_c) dt``) the robot is
+at least ``c0 - d`` from every wall. Substeps with ``c0 - d`` above the capsule radius (and
+a small slack) are therefore not near, and skip the broad phase: the same poses and
+outcomes without the Pymunk query.
+
 **Near misses.** Each near substep pose also gets its exact clearance
 (:func:`~cuf_gym.geometry._kernels.clearance_one`); :attr:`Step.clearance` is the smallest
 one of the period (``inf`` when no pose was near). Environments report a clearance below
@@ -56,6 +63,9 @@ __all__ = ["BROAD_PHASE", "DEFAULT_SAFETY_BUFFER", "Simulation", "Step", "n_subs
 #: of a wall is *near* and goes to the exact test). 0.2 unit is 1 % of the default robot's
 #: length and 0.4 control periods at v_max; it sets the substep count (:func:`n_substeps`).
 BROAD_PHASE = 0.2
+#: Slack [unit] of the broad-phase skip (module docstring, "Far substeps"): far more than
+#: Chipmunk's round-off in its capsule distance.
+_FAR_MARGIN = 1e-3
 #: Default distance to a wall below which a pose is a near miss [unit] (the environments'
 #: ``safety_buffer``; a cost in ``info``, not a collision).
 DEFAULT_SAFETY_BUFFER = 0.2
@@ -215,11 +225,18 @@ class Simulation:
         xp, yp, thp, near_p = x0, y0, th0, self._near
         x, y, th = x0, y0, th0
         gap = math.inf
+        # far: how much farther than the capsule radius the robot may still move
+        far = -1.0 if near_p else _kernels.clearance_one(verts, segs, x0, y0, th0) - self.radius - _FAR_MARGIN
+        l_c = self.l_c
         for k, (v, w) in enumerate(controls, start=1):
             if chained:
                 x, y, th = arc_pose(xp, yp, thp, v, w, dt)
             else:
                 x, y, th = arc_pose(x0, y0, th0, v, w, T if k == n else T * k / n)
+            far -= (abs(v) + abs(w) * l_c) * dt  # no body point moves faster (module docstring)
+            if far > 0.0:  # provably not near: the broad phase would say so
+                xp, yp, thp, near_p = x, y, th, False
+                continue
             body.position = (x, y)
             body.angle = th
             reindex(body)
@@ -231,6 +248,10 @@ class Simulation:
                 self.set_pose(xc, yc, thc)
                 return Step(xc, yc, thc, True, k, 0.0)
             xp, yp, thp, near_p = x, y, th, near
+        if far > 0.0:  # the broad phase skipped the last substeps: the body follows
+            body.position = (x, y)
+            body.angle = th
+            reindex(body)
         self.pose = (x, y, th)
         self._near = near_p
         return Step(x, y, th, False, n, gap)

@@ -402,9 +402,10 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
     :func:`_position`) and the heading that attains it: scan ``n_scan`` headings, then
     refine the best by ``n_refine`` golden-section steps within one scan step on either
     side. A scanned heading is evaluated only until it cannot beat the best so far, and of
-    each golden-section pair the second only until it cannot beat the first: every branch
-    taken and every value compared or returned is that of the plain search, which
-    evaluates every heading fully."""
+    each golden-section pair the second only until it cannot beat the first, and a
+    golden-section heading equal to one of the previous pair's reuses its exact value:
+    every branch taken and every value compared or returned is that of the plain search,
+    which evaluates every heading fully."""
     step = TWO_PI / n_scan
     invphi = (math.sqrt(5.0) - 1.0) / 2.0
     best = -1.0
@@ -417,12 +418,30 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
             best_t = t
     a = best_t - step
     b = best_t + step
+    # the previous pair's headings and values (a golden-section point is often, bit for bit,
+    # one of them again: its exact value is reused); prev_d_exact: vd was not cut
+    prev_c = prev_d = math.nan
+    prev_vc = prev_vd = 0.0
+    prev_d_exact = False
     for _ in range(n_refine):
         c = b - invphi * (b - a)
         d = a + invphi * (b - a)
-        vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, -math.inf)
+        if c == prev_c:
+            vc = prev_vc
+        elif c == prev_d and prev_d_exact:
+            vc = prev_vd
+        else:
+            vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, -math.inf)
         # cut at vc: a cut vd is <= vc, so vc >= vd holds as it would for the exact vd
-        vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
+        d_exact = True
+        if d == prev_c:
+            vd = prev_vc
+        elif d == prev_d and prev_d_exact:
+            vd = prev_vd
+        else:
+            vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
+            d_exact = vd > vc
+        prev_c, prev_vc, prev_d, prev_vd, prev_d_exact = c, vc, d, vd, d_exact
         if vc >= vd:
             b = d
             if vc > best:

@@ -134,6 +134,7 @@ class LCUField:
         self._verts = np.ascontiguousarray(robot.vertices)
         self._features_out = np.empty(6)
         self._observe_out = np.empty(8)
+        self._both_args: tuple | None = None
 
     def _args(self, direction: int):
         if direction not in (1, -1):
@@ -194,9 +195,12 @@ class LCUField:
     FEATURES = ("lcu_forward", "lcu_backward", "grad_x", "grad_y", "max_over_theta", "theta_m")
 
     def _both(self):
-        t, lb = self.templates, self.templates.lower_bound
-        return (self._seg, self._starts, self._centres, self._verts, t.line, self._grid, self._ny,
-                t.packed_meta, t.packed[0], lb[0], t.packed[1], lb[1])  # fmt: skip
+        """The kernels' arguments for both directions (built once)."""
+        if self._both_args is None:
+            t, lb = self.templates, self.templates.lower_bound
+            self._both_args = (self._seg, self._starts, self._centres, self._verts, t.line, self._grid,
+                               self._ny, t.packed_meta, t.packed[0], lb[0], t.packed[1], lb[1])  # fmt: skip
+        return self._both_args
 
     def pair(self, x: float, y: float, theta: float) -> tuple[float, float]:
         """Forward and backward estimated LCU at one pose, as floats, in one compiled call."""
