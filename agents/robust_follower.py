@@ -52,6 +52,9 @@ __all__ = ["Mode", "RobustFollower", "RobustFollowerParams"]
 
 #: Speed [unit/s] below which the robot counts as at rest (for the escape).
 _REST_SPEED = 1e-3
+#: |y_e| [unit] within which recovery searches theta_m on both sides of the path tangent
+#: (the seed's sensing bound Dy = 1: nearer, the side of the path is not known).
+_NEAR_PATH = 1.0
 
 
 class Mode(Enum):
@@ -196,7 +199,7 @@ class RobustFollower(ClassicalAgent):
         self.escapes = 0
         self.lcu = math.nan
         self.target: NDArray[np.float64] | None = None
-        self._theta_m = 0.0
+        self._theta_m = self._y_e = 0.0
         self._periods = self._moving = self._legs = self._stalled = self._at_rest = 0
         self._check: CommandCheck | None = None
 
@@ -210,7 +213,7 @@ class RobustFollower(ClassicalAgent):
     def act(self, observation: Any) -> NDArray[np.float32]:
         q = self.sensed_pose(observation)
         s, y_e, theta_e, kappa_r = self.scenario.path.errors(q, self._s_hint)
-        self._s_hint = s
+        self._s_hint, self._y_e = s, y_e
         self.lcu = self._lcu_at(q, self.direction)
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
@@ -316,12 +319,21 @@ class RobustFollower(ClassicalAgent):
         return wrap(float(headings[np.argmax(self.field(poses, direction=self.direction))]))
 
     def _headings(self) -> NDArray[np.float64]:
-        """The headings searched for ``theta_m`` [rad]: 65 within ``pi/2`` of the path
-        tangent (the seed searches all headings; the window keeps recovery from turning a
-        long robot around)."""
+        """The headings searched for ``theta_m`` [rad]: 33 from the path tangent to
+        ``pi/2`` on the side whose motion in the episode's direction approaches the path
+        (``direction * sin(theta_e)`` of the opposite sign to ``y_e``); within
+        ``_NEAR_PATH`` of the path, 65 within ``pi/2`` on both sides. The seed searches all
+        headings; the window keeps recovery from turning a long robot around, and its side
+        keeps the turn from undoing the approach: a heading on the other side takes the
+        robot away from the path whenever it moves the episode's way (seed sim 3, backward
+        from a bottom alcove, where the LCU peaks nose-up and recovery would otherwise
+        turn the robot away from the path every time it is entered)."""
         assert self._s_hint is not None  # set by act()
         theta_r = float(self.scenario.path.heading(self._s_hint))
-        return theta_r + np.linspace(-0.5 * np.pi, 0.5 * np.pi, 65)
+        if abs(self._y_e) <= _NEAR_PATH:  # near the path: either side
+            return theta_r + np.linspace(-0.5 * np.pi, 0.5 * np.pi, 65)
+        side = -math.copysign(1.0, self._y_e) * self.direction
+        return theta_r + side * np.linspace(0.0, 0.5 * np.pi, 33)
 
     def _temporary_target(self, q: NDArray[np.float64], y_e: float) -> NDArray[np.float64]:
         """``R_temp`` by the gradient (6.25) or geometrically (6.26)."""

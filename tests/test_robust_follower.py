@@ -164,12 +164,13 @@ def test_robust_follower_never_collides_from_a_start_near_the_walls(cu):
 
 
 def test_conventional_follower_collides_where_the_robust_one_does_not():
-    """sim3 (backward, from a corner): the conventional follower touches a wall, the
-    robust one does not (same seed, same noise draws up to its first different command)."""
-    env = make("general")
-    ep = run_episode(env, ConventionalFollower(env), seed=0, options={"start": "sim3"})
+    """sim4 (sim2's start near the top wall, wheel-speed noise 0.4): the conventional
+    follower touches a wall, the robust one does not (same seed, same noise draws up to
+    its first different command)."""
+    env = make("general", cu_robot=0.4)
+    ep = run_episode(env, ConventionalFollower(env), seed=0, options={"start": "sim2"})
     assert ep.collided  # the seed's point: a conventional follower hits the wall
-    ep = run_episode(env, RobustFollower(env), seed=0, options={"start": "sim3"}, max_steps=200)
+    ep = run_episode(env, RobustFollower(env), seed=0, options={"start": "sim2"}, max_steps=200)
     assert not ep.collided
 
 

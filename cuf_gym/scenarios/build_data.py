@@ -44,7 +44,14 @@ backward ``V = -1`` where stated), measured with ``--stats``:
     benchmarks.paper.follower``, ``V = 0.7``): arrival within 1.5 x the seed's 75, 165 and
     70 s and recoveries within 2 of its 3, 3 and 1, over noise seeds 0-4 (tuned) and 5-9
     (held out: 104-106 s, 146-163 s, 96-104 s, one recovery each); raising (-10, 12.95)
-    further puts the sim 2 start above LCU_min and then no recovery happens at all. Still
+    further puts the sim 2 start above LCU_min and then no recovery happens at all. The
+    bottom alcove's floor under the sim 3 start, the vertices (10, -11), (14, -10) and
+    (19, -8) (2.1, 2.5 and 1 unit lower than the first reconstruction), was refitted to
+    the seed's sim 3: with the first floor the robot's right side lay 0.3-0.8 unit above
+    it along its whole length, no heading that approaches the path backward (nose down)
+    was reachable, and no follower left the alcove (0 of 5 seeds; the seed: 145 s, 2
+    recoveries); now sim 3 reaches the end in 101-128 s with 1-3 recoveries over seeds
+    0-9. The bump (5, -8.38) is kept: it sets the start's backward LCU 0.12. Still
     guesses: every other vertex; the start LCUs (the seed's first recoveries at about 4 s
     and 1 s suggest values just above 0.2, ours are below, so recovery starts at once);
     the field's magnitude (the seed's Fig. 5.9 peaks near 1.1 and its Fig. 5.4(b) stays in
@@ -143,7 +150,7 @@ def passage90() -> Scenario:
 
 _GENERAL_BOTTOM = [
     (-37, -3), (-30, -2.5), (-25, -4), (-24, -17), (-17, -20), (-16, -5), (-12, -6.5),
-    (-5, -9), (0, -9.2), (5, -8.38), (10, -8.9), (14, -7.5), (19, -7), (24, -1.5),
+    (-5, -9), (0, -9.2), (5, -8.38), (10, -11), (14, -10), (19, -8), (24, -1.5),
     (30, -1.8), (36, -5), (42, -5),
 ]  # fmt: skip
 _GENERAL_TOP = [
