@@ -9,13 +9,18 @@ Run::
 
 Measures, in one process with fixed seeds, the steps per second of ``PathFollowing-v0``
 on ``general`` with the default (LCU) observations, default noise and uniformly random
-actions (reset on termination or truncation), three ways:
+actions (reset on termination or truncation), four ways:
 
 * ``gym.make`` with its default wrappers (TimeLimit, OrderEnforcing, PassiveEnvChecker);
 * the unwrapped env (``env.unwrapped``), the same dynamics without wrapper overhead;
 * a *bare Pymunk loop* of the same scene: the same rate-limited noisy commands, the same
-  substep rule, pose updates and ``shape_query`` calls and the same resets (a new
-  Space), but no observation, path projection, LCU, reward or info.
+  substep rule, a pose update and ``shape_query`` at every substep (the env skips those
+  that provably stay clear of the walls) and a reset to the start on a collision or the
+  time limit, but no observation, path projection, LCU, reward or info. Each reset
+  builds a new Space, as the env did when issue 16 set its target (the issue's floor,
+  ``bare_pymunk``); ``bare_pymunk_one_space`` keeps one Space and only moves the robot
+  back, as the env does now (a reset costs about 0.5 ms of Space building, most of the
+  first floor's time). Both ratios are printed.
 
 The ratio env / bare is the cost of everything the env adds over the physics floor. Each
 variant is timed by wall clock and by the process's CPU time (``time.process_time``); on a
@@ -80,9 +85,10 @@ def env_loop(env: gym.Env, actions: np.ndarray, seed: int) -> tuple[float, int, 
 
 
 def bare_loop(
-    actions: np.ndarray, seed: int, cu: float = 0.2, T: float = 0.5
+    actions: np.ndarray, seed: int, cu: float = 0.2, T: float = 0.5, one_space: bool = False
 ) -> tuple[float, int, float, float]:
-    """The physics floor of :func:`env_loop` (module docstring), same return values."""
+    """The physics floor of :func:`env_loop` (module docstring), same return values; a new
+    Space at every reset unless ``one_space``."""
     sc = scenarios.load("general")
     robot, segs = sc.robot, sc.workspace.segments.tolist()
     verts = [tuple(v) for v in robot.vertices.tolist()]
@@ -91,7 +97,12 @@ def bare_loop(
     limit = int(round((4.0 * sc.path.length / robot.v_max + 60.0) / T))
     rand = np.random.default_rng(seed).random
 
-    def new_space():
+    def new_space(old=None):
+        if one_space and old is not None:
+            space, body, shape = old
+            body.position, body.angle = sc.start[:2], sc.start[2]
+            space.reindex_shapes_for_body(body)
+            return space, body, shape, sc.start, 0.0, 0.0, 0
         space = pymunk.Space()
         for p, q in segs:
             space.add(pymunk.Segment(space.static_body, tuple(p), tuple(q), BROAD_PHASE))
@@ -130,7 +141,7 @@ def bare_loop(
         th = body.angle
         k_ep += 1
         if hit or k_ep >= limit:
-            space, body, shape, (x, y, th), v_c, w_c, k_ep = new_space()
+            space, body, shape, (x, y, th), v_c, w_c, k_ep = new_space((space, body, shape))
             resets += 1
     dt, dc = time.perf_counter() - t0, time.process_time() - c0
     return len(actions) / dt, resets, substeps / len(actions), len(actions) / max(dc, 1e-9)
@@ -246,12 +257,13 @@ def main(argv: list[str] | None = None) -> dict:
     unwrapped = gym.make(ENV_ID, scenario="general").unwrapped
     env_loop(unwrapped, actions[:2000], args.seed)  # warm-up: templates, JIT caches
     runs: dict[str, list[tuple[float, int, float, float]]] = {
-        k: [] for k in ("gym_make", "unwrapped", "bare_pymunk")
+        k: [] for k in ("gym_make", "unwrapped", "bare_pymunk", "bare_pymunk_one_space")
     }
     for _ in range(args.repeats):  # interleaved, so that load changes hit all variants
         runs["gym_make"].append(env_loop(wrapped, actions, args.seed))
         runs["unwrapped"].append(env_loop(unwrapped, actions, args.seed))
         runs["bare_pymunk"].append(bare_loop(actions, args.seed))
+        runs["bare_pymunk_one_space"].append(bare_loop(actions, args.seed, one_space=True))
     speed = {k: statistics.median(r[0] for r in v) for k, v in runs.items()}
     cpu = {k: statistics.median(r[3] for r in v) for k, v in runs.items()}
     result: dict = {
@@ -268,6 +280,7 @@ def main(argv: list[str] | None = None) -> dict:
         "steps_per_cpu_s": cpu,
         "ratio_unwrapped_to_bare_cpu": cpu["unwrapped"] / cpu["bare_pymunk"],
         "ratio_gym_make_to_bare_cpu": cpu["gym_make"] / cpu["bare_pymunk"],
+        "ratio_unwrapped_to_one_space_bare_cpu": cpu["unwrapped"] / cpu["bare_pymunk_one_space"],
         "resets_per_run": runs["unwrapped"][0][1],
         "substeps_per_step": runs["unwrapped"][0][2],
         "bare_substeps_per_step": runs["bare_pymunk"][0][2],
@@ -276,7 +289,7 @@ def main(argv: list[str] | None = None) -> dict:
     }
     for k, v in speed.items():
         print(
-            f"{k:>12}: {v:9.0f} steps/s  (runs: {', '.join(f'{r[0]:.0f}' for r in runs[k])}); "
+            f"{k:>21}: {v:9.0f} steps/s  (runs: {', '.join(f'{r[0]:.0f}' for r in runs[k])}); "
             f"{cpu[k]:.0f} steps per CPU s"
         )
     print(
@@ -286,6 +299,10 @@ def main(argv: list[str] | None = None) -> dict:
     print(
         f"ratio by CPU time: unwrapped / bare {result['ratio_unwrapped_to_bare_cpu']:.3f}; "
         f"gym.make / bare {result['ratio_gym_make_to_bare_cpu']:.3f} (target >= 0.5)"
+    )
+    print(
+        f"ratio by CPU time to the one-Space bare loop: unwrapped / bare "
+        f"{result['ratio_unwrapped_to_one_space_bare_cpu']:.3f}"
     )
     print(f"resets per run: {result['resets_per_run']}, substeps per step: {result['substeps_per_step']:.2f}")
 

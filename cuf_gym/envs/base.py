@@ -245,9 +245,7 @@ class RobotEnv(gym.Env):
             raise ValueError(f"initial command {(v0, w0)} exceeds |v| <= {r.v_max}, |w| <= {r.w_max}")
         self._v_cmd, self._w_cmd = v0, w0
 
-        if self._sim is not None and self._sim.workspace is sc.workspace:
-            self._sim.new_space()
-        else:
+        if self._sim is None or self._sim.workspace is not sc.workspace:
             self._sim = Simulation(r, sc.workspace, self.safety_buffer)
         self._check_start(start)
         self._q = (start[0], start[1], wrap(start[2]))
@@ -262,7 +260,14 @@ class RobotEnv(gym.Env):
         self._s: float | None = None
         self._update_true_path()
         self._task_reset(options)
-        self._task = self._make_task()
+        goal = self._episode_goal()
+        task = self._task
+        if not (  # a task is immutable: the last one serves while nothing it holds changed
+            task is not None
+            and task.scenario is sc
+            and (task.direction, task.time_limit, task.goal) == (direction, self._time_limit, goal)
+        ):
+            self._task = self._make_task()
         obs = self._observe()
         info = self._info(dict.fromkeys(self.REWARD_TERMS, 0.0), False)
         if self.render_mode == "human":

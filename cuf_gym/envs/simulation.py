@@ -114,9 +114,11 @@ class Simulation:
         the wall capsules get radius ``max(BROAD_PHASE, safety_buffer)``, so every pose
         closer than the buffer is measured exactly.
 
-    A new :class:`pymunk.Space` is built by the constructor and by :meth:`new_space`, which
-    environments call at every reset (Pymunk caches contact state). Pickling stores the
-    robot, workspace, buffer and pose, and rebuilds the space.
+    The constructor builds the one :class:`pymunk.Space` of the simulation's life: it is
+    only queried (``shape_query``, ``segment_query_first``), never stepped, so no contact
+    state builds up in it and a query's answer depends on the current pose alone; an
+    environment's reset only moves the robot. Pickling stores the robot, workspace, buffer
+    and pose, and rebuilds the space.
     """
 
     def __init__(
@@ -147,15 +149,6 @@ class Simulation:
         self.body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         self.shape = pymunk.Poly(self.body, [tuple(p) for p in self.robot.vertices.tolist()], radius=0.0)
         self.shape.filter = _ROBOT_FILTER
-        self.space: pymunk.Space | None = None
-        self.new_space()
-
-    def new_space(self) -> None:
-        """Move the walls and the robot into a fresh :class:`pymunk.Space` (environments
-        call this at every reset: no state of an earlier episode survives). The shapes
-        themselves are immutable here and are reused, which saves most of a reset."""
-        if self.space is not None:
-            self.space.remove(self._walls_body, *self._walls, self.body, self.shape)
         self.space = pymunk.Space()
         self.space.add(self._walls_body, *self._walls, self.body, self.shape)
         self.set_pose(*self.pose)
@@ -181,7 +174,6 @@ class Simulation:
         body = self.body
         body.position = (x, y)
         body.angle = theta
-        assert self.space is not None
         self.space.reindex_shapes_for_body(body)
         self.pose = (x, y, theta)
         self._near = bool(self.space.shape_query(self.shape))
@@ -217,7 +209,6 @@ class Simulation:
         ``k`` ending at ``k T / n``) or of :meth:`advance_chained` (one arc per substep)."""
         x0, y0, th0 = self.pose
         body, space, shape = self.body, self.space, self.shape
-        assert space is not None
         reindex, query = space.reindex_shapes_for_body, space.shape_query
         verts, segs = self._verts, self._segs
         n = len(controls)
@@ -277,7 +268,6 @@ class Simulation:
         about :attr:`radius` shorter than the distance to the wall's centre line), capped
         at ``max_range``. The robot's own shape is excluded."""
         x, y, th = self.pose
-        assert self.space is not None
         query = self.space.segment_query_first
         out = []
         step = 2.0 * math.pi / n_rays
