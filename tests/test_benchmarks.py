@@ -27,5 +27,5 @@ def test_perf_env_runs_without_stable_baselines3(monkeypatch, tmp_path, capsys):
     assert "steps/s" in text and f"wrote {out}" in text
     saved = json.loads(out.read_text())
     assert saved["environment"]["versions"]["stable_baselines3"] is None
-    assert set(saved["steps_per_s"]) == {"gym_make", "unwrapped", "bare_pymunk"}
+    assert set(saved["steps_per_s"]) == {"gym_make", "unwrapped", "bare_pymunk", "bare_pymunk_one_space"}
     assert saved == json.loads(json.dumps(result))
