@@ -130,5 +130,5 @@ def test_shipped_scenarios(name: str) -> None:
     if name in ("general", "passage90", "straight"):
         # the seed's Figs. 5.8 and 6.7 rely on Condition 6.2 for the general workspace
         assert report.unique, report.describe()
-    else:  # the cubic's bends (radius ~17) are nearer than the reach 19.3: beyond their centres
-        assert not report.unique and report.fraction < 0.01
+    else:  # the parabola's vertex (radius 4.5) is nearer than the reach 19.3: beyond its centre
+        assert not report.unique and report.fraction < 0.03

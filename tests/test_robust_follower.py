@@ -350,7 +350,7 @@ def test_end_speed_ramps_down_to_the_path_end():
 
 
 def test_reset_warns_where_the_projection_on_the_path_is_not_unique():
-    """Conditions 6.1/6.2 at reset: the polynomial path's bends are tighter than the
+    """Conditions 6.1/6.2 at reset: the polynomial path's vertex is tighter than the
     robot's reach (a warning names the stretches); general's projection is unique."""
     env = make("polynomial")
     env.reset(seed=0)

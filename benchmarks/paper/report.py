@@ -153,8 +153,9 @@ def reasons(rows: list[Row], sources: dict[str, Source]) -> list[str]:
         out.append("`field_figures.json` lacks entries the summary reads; see the chapter-5 rows.")
     out.append(
         "**Choices:** V = 0.7 unit/s for the §6.3 runs is chosen to give sim 1's \"almost constant 0.7 "
-        'unit/s" (the seed never states V); the §6.1 polynomial path is invented (seed Fig. 6.3(a) spans '
-        "x in [-15, 15]); the CCUF lattice step of the seed's control sets (8 periods) is a guess."
+        'unit/s" (the seed never states V); the §6.1 polynomial path is a guess (y = x^2 / 9, fitted to '
+        "seed Fig. 6.3(a)'s axes x in [-15, 15], y in [0, 25] and its 60-s run); the CCUF lattice "
+        "step of the seed's control sets (8 periods) is a guess."
     )
     timing = [r for r in rows if r.kind == "timing"]
     out.append(

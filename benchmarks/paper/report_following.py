@@ -379,7 +379,8 @@ def section61(b: Builder) -> None:
         return (
             f"x in {interval((min(xs), max(xs)))}, y in {interval((min(ys), max(ys)))}",
             verdict(ok),
-            "the polynomial is not given in the seed; ours is invented (scenario description)",
+            "the seed names no polynomial; ours, y = x^2 / 9, is the simplest one that fills these axes "
+            "with a 60-s run (scenario description)",
         )
 
     b.measure(

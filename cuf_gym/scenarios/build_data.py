@@ -31,7 +31,7 @@ backward ``V = -1`` where stated), measured with ``--stats``:
     rear-right corner near the bottom wall; backward run (``directions["sim3"] = -1``):
     the robot follows the same path with ``v < 0`` toward its start (right to left),
     heading aligned with the path tangent; backward LCU 0.12 (recovery triggers).
-    Along the path every 0.5 unit: LCU min 0.36, median 1.29, max 1.98; sim1 1.84.
+    Along the path every 0.5 unit: LCU min 0.36, median 1.37, max 2.23; sim1 1.84.
 
     What fixed which wall. The seed gives no wall coordinates: the outline follows the
     axes and shapes of its Figs. 5.4(a), 6.8-6.12 (x in [-30, 40], y in [-20, 30], two
@@ -66,11 +66,16 @@ backward ``V = -1`` where stated), measured with ``--stats``:
     the seed ramps ``v`` at 0.1 unit/s^2 and states no angular acceleration limit).
 
 ``polynomial`` (seed §6.1 reported result, docs/following.md)
-    Path y = 6 x (x - 30)(x - 60) / 10392.3 for x in [0, 60] (an S: +6 at x = 12.7,
-    -6 at x = 47.3, |curvature| up to 0.067), spline through points every 2 units of x.
-    Start (0, -2, 0.6), 2 units to the right of the path start, heading 0.2 below the
-    path's; goal = path end. Walls: a rectangle [-60, 120] x [-60, 60]. Robot as for
-    ``straight``.
+    Path y = x^2 / 9 for x in [-15, 15] (length 60.8, curvature up to 0.22 at the
+    vertex), spline through points every unit of x. The seed names only "a polynomial
+    path" and gives its Fig. 6.3(a) axes, x in [-15, 15] and y in [0, 25], which hold the
+    whole 60-s run at up to 1 unit/s (about 50 units of travel); this parabola is the
+    simplest polynomial that fills them with a path that long (the form stays a guess).
+    Its 60-s run from the seed's start (``(y_e, theta_e) = (10, pi/2)``, built by
+    ``benchmarks.paper.follower``) reaches the end in 59-59.5 s inside the seed's steady-
+    state bounds. The scenario's own start is 2 units to the right of the path start,
+    heading 0.2 below the path's; goal = path end. Walls: a rectangle [-75, 75] x
+    [-60, 85] (60 units from the path). Robot as for ``straight``.
 """
 
 from __future__ import annotations
@@ -210,23 +215,23 @@ def straight() -> Scenario:
 
 
 def polynomial() -> Scenario:
-    scale = 6.0 / (12.679492 * 17.320508 * 47.320508)
-    x = np.arange(0.0, 60.0 + 1e-9, 2.0)
-    pts = _r(np.stack([x, scale * x * (x - 30.0) * (x - 60.0)], axis=1))
+    x = np.arange(-15.0, 15.0 + 1e-9, 1.0)
+    pts = _r(np.stack([x, x * x / 9.0], axis=1))
     path = ReferencePath.from_waypoints(pts)
-    box = np.array([[-60.0, -60.0], [120.0, -60.0], [120.0, 60.0], [-60.0, 60.0]])
-    start_heading = float(_r(path.heading(0.0) - 0.2))
+    box = np.array([[-75.0, -60.0], [75.0, -60.0], [75.0, 85.0], [-75.0, 85.0]])
+    x0, y0, th0 = path.pose(0.0)
+    start = tuple(float(v) for v in _r(np.array([x0 + 2.0 * np.sin(th0), y0 - 2.0 * np.cos(th0), th0 - 0.2])))
     goal = tuple(float(v) for v in _r(path.pose(path.length)))
     return Scenario(
         name="polynomial",
         robot=_sec61_robot(),
         workspace=Workspace.boundary(box),
         path=path,
-        start=(0.0, -2.0, start_heading),
+        start=start,  # type: ignore[arg-type]
         goal=goal,  # type: ignore[arg-type]
         description=(
-            "Seed sec. 6.1: cubic path y = 6 x (x - 30)(x - 60) / 10392.3, x in [0, 60]; start 2 "
-            "units right of the path start, heading 0.2 rad below it; walls far away."
+            "Seed sec. 6.1: parabolic path y = x^2 / 9, x in [-15, 15] (seed Fig. 6.3(a)'s axes); "
+            "start 2 units right of the path start, heading 0.2 rad below it; walls far away."
         ),
     )
 
