@@ -260,14 +260,7 @@ class RobotEnv(gym.Env):
         self._s: float | None = None
         self._update_true_path()
         self._task_reset(options)
-        goal = self._episode_goal()
-        task = self._task
-        if not (  # a task is immutable: the last one serves while nothing it holds changed
-            task is not None
-            and task.scenario is sc
-            and (task.direction, task.time_limit, task.goal) == (direction, self._time_limit, goal)
-        ):
-            self._task = self._make_task()
+        self._task = self._make_task()
         obs = self._observe()
         info = self._info(dict.fromkeys(self.REWARD_TERMS, 0.0), False)
         if self.render_mode == "human":
