@@ -508,36 +508,26 @@ def max_theta_batch(
         )
 
 
-@njit(cache=True)
-def features_point(
-    seg,
-    starts,
-    centres,
-    verts,
-    line,
-    grid,
-    ny,
-    meta3,
-    tpl_f,
-    lb_f,
-    tpl_b,
-    lb_b,
-    x,
-    y,
-    th,
-    n_scan,
-    n_refine,
-    out,
-):
-    """Observation features at one pose into ``out`` ``(6,)``: forward LCU, backward LCU,
-    forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading."""
-    sc = _scratch(seg, centres, verts)
+@kernel
+def _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
+              n_scan, n_refine, sc, out):  # fmt: skip
+    """:func:`features_point` with the caller's scratch ``sc``."""
     n, out[0], out[2], out[3], out[1] = _pose_values(
         seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, sc
     )
     out[4], out[5] = _max_over_heading(
         seg, verts, tpl_f, line[0], grid, ny, lb_f, n, sc, x, y, n_scan, n_refine
     )
+
+
+@njit(cache=True)
+def features_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
+                   n_scan, n_refine, out):  # fmt: skip
+    """Observation features at one pose into ``out`` ``(6,)``: forward LCU, backward LCU,
+    forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading."""
+    sc = _scratch(seg, centres, verts)
+    _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
+              n_scan, n_refine, sc, out)  # fmt: skip
 
 
 @njit(cache=True)
@@ -551,33 +541,14 @@ def pair_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, 
 
 
 @njit(cache=True)
-def observe_point(
-    seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, xt, yt, tht,
-    n_scan, n_refine, out,
-):  # fmt: skip
+def observe_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
+                  xt, yt, tht, n_scan, n_refine, out):  # fmt: skip
     """What an env step needs in one call, into ``out`` ``(8,)``: :func:`features_point` at
     the sensed pose ``(x, y, th)`` (``out[:6]``), then :func:`pair_point` at the true pose
-    ``(xt, yt, tht)`` (``out[6:]``), with the same values."""
-    features_point(
-        seg,
-        starts,
-        centres,
-        verts,
-        line,
-        grid,
-        ny,
-        meta3,
-        tpl_f,
-        lb_f,
-        tpl_b,
-        lb_b,
-        x,
-        y,
-        th,
-        n_scan,
-        n_refine,
-        out,
-    )
-    out[6], out[7] = pair_point(
-        seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, xt, yt, tht
+    ``(xt, yt, tht)`` (``out[6:]``), the same values from one scratch."""
+    sc = _scratch(seg, centres, verts)
+    _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
+              n_scan, n_refine, sc, out)  # fmt: skip
+    _, out[6], _, _, out[7] = _pose_values(
+        seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, xt, yt, tht, sc
     )
