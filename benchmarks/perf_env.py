@@ -97,23 +97,22 @@ def bare_loop(
     limit = int(round((4.0 * sc.path.length / robot.v_max + 60.0) / T))
     rand = np.random.default_rng(seed).random
 
-    def new_space(old=None):
-        if one_space and old is not None:
-            space, body, shape = old
-            body.position, body.angle = sc.start[:2], sc.start[2]
-            space.reindex_shapes_for_body(body)
-            return space, body, shape, sc.start, 0.0, 0.0, 0
+    def build():
         space = pymunk.Space()
         for p, q in segs:
             space.add(pymunk.Segment(space.static_body, tuple(p), tuple(q), BROAD_PHASE))
         body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         shape = pymunk.Poly(body, verts)
         space.add(body, shape)
+        return space, body, shape
+
+    def to_start(space, body):
         body.position, body.angle = sc.start[:2], sc.start[2]
         space.reindex_shapes_for_body(body)
-        return space, body, shape, sc.start, 0.0, 0.0, 0
+        return sc.start, 0.0, 0.0, 0
 
-    space, body, shape, (x, y, th), v_c, w_c, k_ep = new_space()
+    space, body, shape = build()
+    (x, y, th), v_c, w_c, k_ep = to_start(space, body)
     resets = substeps = 0
     t0, c0 = time.perf_counter(), time.process_time()
     for a0, a1 in actions.tolist():
@@ -141,7 +140,9 @@ def bare_loop(
         th = body.angle
         k_ep += 1
         if hit or k_ep >= limit:
-            space, body, shape, (x, y, th), v_c, w_c, k_ep = new_space((space, body, shape))
+            if not one_space:
+                space, body, shape = build()
+            (x, y, th), v_c, w_c, k_ep = to_start(space, body)
             resets += 1
     dt, dc = time.perf_counter() - t0, time.process_time() - c0
     return len(actions) / dt, resets, substeps / len(actions), len(actions) / max(dc, 1e-9)
