@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import replace
 
@@ -10,6 +11,7 @@ import pytest
 
 from cuf_gym import Robot, Workspace
 from cuf_gym.lcu import LCUField, exact_lcu
+from cuf_gym.lcu import _field_kernels as fk
 from cuf_gym.lcu import templates as tpl
 from cuf_gym.lcu.exact import exact_lcu_rays
 from cuf_gym.lcu.templates import TemplateGrid, TemplateSpec, load_templates
@@ -106,9 +108,37 @@ def test_small_grid_accuracy_in_a_corridor(robot, templates):
     mask = (ex >= 0.05) & (ex < U_MAX)
     assert mask.sum() > 100
     rel = np.abs(est[mask] - ex[mask]) / ex[mask]
-    assert rel.mean() < 0.15
-    # in collision the estimate stays small: only cells that straddle contact interpolate up
-    assert np.mean(est[ex == 0]) < 0.1
+    assert rel.mean() < 0.08  # plain linear interpolation: 0.14
+    # in collision the estimate stays at 0: zero-aware interpolation does not interpolate
+    # up from a 0 node next to a positive one (plain linear interpolation: 5e-3)
+    assert np.mean(est[ex == 0]) < 1e-4
+
+
+def test_zero_aware_rule():
+    """A 0 node next to a positive node ``b`` takes the extrapolation ``2 b - c`` of the
+    positive side (``c`` the node beyond ``b``) only where that is negative."""
+    assert fk._zero_aware(0.0, 1.0, math.nan, 3.0) == (-1.0, 1.0)
+    assert fk._zero_aware(1.0, 0.0, 3.0, math.nan) == (1.0, -1.0)
+    assert fk._zero_aware(0.0, 1.0, math.nan, 1.5) == (0.0, 1.0)  # 2b - c > 0: kept
+    assert fk._zero_aware(0.0, 1.0, math.nan, math.nan) == (0.0, 1.0)  # no node beyond
+    assert fk._zero_aware(0.5, 1.0, 7.0, 9.0) == (0.5, 1.0)  # no 0 node
+
+
+def test_segment_shorter_than_every_piece(robot, templates):
+    """A segment shorter than the smallest piece (1.0) takes the larger of the two values
+    of the pieces flush with its ends, each of which holds it (a lower bound each)."""
+    half = 0.3
+    rng = np.random.default_rng(12)
+    q = rng.uniform([-5, -5, -np.pi], [5, 5, np.pi], (1000, 3))
+    est = field_for(robot, templates, [[[-half, 0.0], [half, 0.0]]])(q)
+    left = field_for(robot, templates, [[[-half, 0.0], [1.0 - half, 0.0]]])(q)
+    right = field_for(robot, templates, [[[half - 1.0, 0.0], [half, 0.0]]])(q)
+    # neither piece overlaps the robot, both are within reach
+    free = (left > 0) & (right > 0) & (left < U_MAX) & (right < U_MAX)
+    assert free.sum() > 300 and np.any(left[free] != right[free])
+    np.testing.assert_allclose(est[free], np.maximum(left, right)[free], rtol=0, atol=1e-9)
+    ex = exact(robot, [[[-half, 0.0], [half, 0.0]]], q)
+    assert np.mean(np.abs(est - ex) / np.maximum(ex, 0.05)) < 0.05
 
 
 def test_conservative_never_above_interpolated(robot, templates):

@@ -2,15 +2,18 @@
 
 Layout of the arrays (built by :class:`cuf_gym.lcu.field.LCUField`):
 
-* ``seg`` ``(N, 8)``: per segment ``mid_x, mid_y, t_x, t_y, length, phi, kind, n_pieces``
-  with ``t`` the unit direction ``P -> Q`` and ``phi`` its angle; ``kind`` is ``-1`` for a
-  long segment (Line/End rule (5.1)) or the index ``j`` of the Piece template used to
-  cover a short one; ``n_pieces`` pieces of length ``L_j`` centred at ``centres[start:]``.
+* ``seg`` ``(N, 9)``: per segment ``mid_x, mid_y, t_x, t_y, length, phi, kind, n_pieces,
+  covered`` with ``t`` the unit direction ``P -> Q`` and ``phi`` its angle; ``kind`` is
+  ``-1`` for a long segment (Line/End rule (5.1)) or the index ``j`` of the Piece template
+  used to cover a short one; ``n_pieces`` pieces of length ``L_j`` centred at
+  ``centres[start:]`` whose minimum is the value, or ``-2``: two pieces that each hold the
+  segment, whose maximum is the value; ``covered`` the length of the interval the pieces
+  cover (centred on the segment), from which distances to the templates' obstacle count.
 * ``starts`` ``(N,)`` index of the segment's first piece centre in ``centres``.
 * ``tpl3`` flat float32 array of all 3-D templates for one direction, ``meta3`` ``(P, 4)``
   rows ``offset, nx, x0`` (and unused) per 3-D template: row 0 Left End, row 1 Right End,
   rows 2.. Pieces; all 3-D templates share ``ny, y0 = -R, dy, n_theta``.
-* ``line`` ``(ny_line, n_theta_line)`` float32.
+* ``line`` the Line template ``(ny_line, n_theta_line)`` float32, flattened (C order).
 * ``grid`` float64 ``(GRID_SIZE,)`` built by :func:`grid_vector`, read through the named
   indices ``G_*`` below: ``y0`` and ``line_y0`` are the first grid ``y`` of the 3-D and
   Line templates, ``reach`` the distance beyond which a segment cannot matter.
@@ -48,7 +51,8 @@ G_LC = 11  #: the robot's characteristic length [unit]
 G_CX = 12  #: centre x of the robot's bounding circle (body frame) [unit]
 G_CY = 13  #: centre y of the robot's bounding circle (body frame) [unit]
 G_CR = 14  #: radius of the robot's bounding circle [unit]
-GRID_SIZE = 15
+G_LINE_NY = 15  #: rows (y) of the Line template
+GRID_SIZE = 16
 
 
 def grid_vector(
@@ -66,6 +70,7 @@ def grid_vector(
     lb_step: float,
     lc: float,
     circle: tuple[float, float, float],
+    line_ny: int,
 ) -> np.ndarray:
     """The ``grid`` vector of the kernels, each entry at its ``G_*`` index; ``circle`` is
     :func:`bounding_circle`."""
@@ -75,6 +80,7 @@ def grid_vector(
     out[G_CONSERVATIVE], out[G_LINE_Y0], out[G_REACH] = float(conservative), line_y0, reach
     out[G_LB_STEP], out[G_LC] = lb_step, lc
     out[G_CX], out[G_CY], out[G_CR] = circle
+    out[G_LINE_NY] = line_ny
     return out
 
 
@@ -105,7 +111,7 @@ def _theta_index(th, n):
 # ------------------------------------------------------------------ template cells
 # A *cell* is what one template lookup of a segment needs at one position (segment frame),
 # for any heading: its kind, ``base`` (3-D: flat index of the cell's corner (i, j) at
-# heading index 0; Line: the row j0) and the weights ``wx, wy`` within the cell. Computed
+# heading index 0; Line: the row j0), its row ``j`` and the weights ``wx, wy`` within it. Computed
 # once per position, it serves every heading of a search.
 CELL_OUT = 0  #: outside the template: the value is u_max
 CELL_3D = 1  #: a cell of a 3-D template
@@ -114,67 +120,135 @@ CELL_LINE = 2  #: a row pair of the Line template
 
 @kernel(inline=True)
 def _cell3(meta3, t, grid, ny, x, y):
-    """Cell of 3-D template ``t`` at ``(x, y)`` in its own frame: ``(kind, base, wx, wy)``."""
+    """Cell of 3-D template ``t`` at ``(x, y)`` in its own frame: ``(kind, base, j, wx, wy)``."""
     nt = int(grid[G_N_THETA])
     off = int(meta3[t, 0])
     nx = int(meta3[t, 1])
     fx = (x - meta3[t, 2]) / grid[G_DX]
     fy = (y - grid[G_Y0]) / grid[G_DY]
     if fx < 0.0 or fx > nx - 1 or fy < 0.0 or fy > ny - 1:
-        return CELL_OUT, 0, 0.0, 0.0
+        return CELL_OUT, 0, 0, 0.0, 0.0
     i = min(int(fx), nx - 2)
     j = min(int(fy), ny - 2)
-    return CELL_3D, off + i * (ny * nt) + j * nt, fx - i, fy - j
+    return CELL_3D, off + i * (ny * nt) + j * nt, j, fx - i, fy - j
 
 
 @kernel(inline=True)
-def _cell_line(n_line, grid, y):
-    """Cell of the Line template (``n_line`` rows) at ``y``: ``(kind, j0, 0, wy)``."""
+def _cell_line(grid, y):
+    """Cell of the Line template at ``y``: ``(kind, j0, j0, 0, wy)``."""
+    n_line = int(grid[G_LINE_NY])
     fy = (y - grid[G_LINE_Y0]) / grid[G_LINE_DY]
     if fy < 0.0 or fy > n_line - 1:
-        return CELL_OUT, 0, 0.0, 0.0
+        return CELL_OUT, 0, 0, 0.0, 0.0
     j0 = min(int(fy), n_line - 2)
-    return CELL_LINE, j0, 0.0, fy - j0
+    return CELL_LINE, j0, j0, 0.0, fy - j0
+
+
+# Zero-aware interpolation. The LCU is clamped at 0 where the nominal motion itself
+# collides, so linear interpolation between a 0 node and a positive one over-estimates
+# the LCU near its zero level (the worst errors of the field, benchmarks/perf_templates.py).
+# Along heading and y, a 0 node next to a positive node ``b`` is replaced by the linear
+# extrapolation ``2 b - c`` of the positive side (``c`` the node beyond ``b``) where that
+# is negative, and the interpolated value is clamped at 0: it only ever lowers a value.
+@kernel(inline=True)
+def _zero_aware(v0, v1, before, after):
+    """Nodes ``v0, v1`` of a linear interpolation with a 0 node replaced by the negative
+    extrapolation of its positive neighbour; ``before`` is the node ahead of ``v0``,
+    ``after`` the node past ``v1`` (``nan`` where there is none)."""
+    if v0 == 0.0 and v1 > 0.0:
+        e = 2.0 * v1 - after
+        if e < 0.0:
+            v0 = e
+    elif v1 == 0.0 and v0 > 0.0:
+        e = 2.0 * v0 - before
+        if e < 0.0:
+            v1 = e
+    return v0, v1
 
 
 @kernel(inline=True)
-def _value3(tpl3, grid, ny, base, wx, wy, th):
-    """3-D template value at a :func:`_cell3` cell and heading ``th`` (template frame):
-    value, d/dx, d/dy (linear in heading first, then bilinear in ``(x, y)``)."""
+def _heading_lerp(tpl, col, k0, k1, wt, km, kp):
+    """Zero-aware linear interpolation in heading of the flat template ``tpl`` at ``col +
+    k0`` and ``col + k1`` (weight ``wt`` on ``k1``); ``km, kp`` the heading indices ahead
+    of ``k0`` and past ``k1``."""
+    v0 = tpl[col + k0]
+    v1 = tpl[col + k1]
+    if v0 == 0.0 or v1 == 0.0:
+        v0, v1 = _zero_aware(v0, v1, tpl[col + km], tpl[col + kp])
+    return v0 + (v1 - v0) * wt
+
+
+@kernel(inline=True)
+def _plain_lerp(tpl, col, k0, k1, wt):
+    """Linear interpolation in heading of ``tpl`` at ``col + k0`` and ``col + k1``."""
+    v0 = tpl[col + k0]
+    return v0 + (tpl[col + k1] - v0) * wt
+
+
+@kernel(inline=True)
+def _y_nodes(tpl, col, stride, j, ny, a0, a1, k0, k1, wt):
+    """Rows ``j, j + 1`` (heading-interpolated ``a0, a1``) of a column starting at flat
+    index ``col`` (row ``j``) with row ``stride``, zero-aware in y."""
+    if a0 == 0.0 or a1 == 0.0:
+        before = _plain_lerp(tpl, col - stride, k0, k1, wt) if j >= 1 else math.nan
+        after = _plain_lerp(tpl, col + 2 * stride, k0, k1, wt) if j + 2 < ny else math.nan
+        a0, a1 = _zero_aware(a0, a1, before, after)
+    return a0, a1
+
+
+@kernel(inline=True)
+def _value3(tpl3, grid, ny, base, j, wx, wy, th):
+    """3-D template value at a :func:`_cell3` cell (row ``j``) and heading ``th`` (template
+    frame): value, d/dx, d/dy (zero-aware linear in heading, then in y, then linear in x)."""
     nt = int(grid[G_N_THETA])
     k0, k1, wt = _theta_index(th, nt)
     sx = ny * nt
-    c000 = tpl3[base + k0]
-    c001 = tpl3[base + k1]
-    c010 = tpl3[base + nt + k0]
-    c011 = tpl3[base + nt + k1]
-    c100 = tpl3[base + sx + k0]
-    c101 = tpl3[base + sx + k1]
-    c110 = tpl3[base + sx + nt + k0]
-    c111 = tpl3[base + sx + nt + k1]
-    a00 = c000 + (c001 - c000) * wt
-    a01 = c010 + (c011 - c010) * wt
-    a10 = c100 + (c101 - c100) * wt
-    a11 = c110 + (c111 - c110) * wt
+    if grid[G_CONSERVATIVE] > 0.0:
+        v = math.inf
+        for c in (base, base + nt, base + sx, base + sx + nt):
+            v = min(v, min(tpl3[c + k0], tpl3[c + k1]))
+        a00 = _plain_lerp(tpl3, base, k0, k1, wt)
+        a01 = _plain_lerp(tpl3, base + nt, k0, k1, wt)
+        a10 = _plain_lerp(tpl3, base + sx, k0, k1, wt)
+        a11 = _plain_lerp(tpl3, base + sx + nt, k0, k1, wt)
+    else:
+        km = k0 - 1 if k0 > 0 else nt - 1
+        kp = k1 + 1 if k1 < nt - 1 else 0
+        a00 = _heading_lerp(tpl3, base, k0, k1, wt, km, kp)
+        a01 = _heading_lerp(tpl3, base + nt, k0, k1, wt, km, kp)
+        a10 = _heading_lerp(tpl3, base + sx, k0, k1, wt, km, kp)
+        a11 = _heading_lerp(tpl3, base + sx + nt, k0, k1, wt, km, kp)
+        a00, a01 = _y_nodes(tpl3, base, nt, j, ny, a00, a01, k0, k1, wt)
+        a10, a11 = _y_nodes(tpl3, base + sx, nt, j, ny, a10, a11, k0, k1, wt)
+        v = (a00 * (1 - wy) + a01 * wy) * (1 - wx) + (a10 * (1 - wy) + a11 * wy) * wx
+        if v <= 0.0:  # clamped: flat
+            return 0.0, 0.0, 0.0
     ddx = ((a10 - a00) * (1 - wy) + (a11 - a01) * wy) / grid[G_DX]
     ddy = ((a01 - a00) * (1 - wx) + (a11 - a10) * wx) / grid[G_DY]
-    if grid[G_CONSERVATIVE] > 0.0:
-        v = min(min(min(c000, c001), min(c010, c011)), min(min(c100, c101), min(c110, c111)))
-    else:
-        v = (a00 * (1 - wy) + a01 * wy) * (1 - wx) + (a10 * (1 - wy) + a11 * wy) * wx
     return v, ddx, ddy
 
 
 @kernel(inline=True)
 def _value_line(line, grid, j0, wy, th):
-    """Line template value at a :func:`_cell_line` cell and heading ``th``: value, d/dy."""
-    i0, i1, wt = _theta_index(th, int(grid[G_LINE_N_THETA]))
-    a = line[j0, i0] * (1 - wt) + line[j0, i1] * wt
-    b = line[j0 + 1, i0] * (1 - wt) + line[j0 + 1, i1] * wt
+    """Line template value at a :func:`_cell_line` cell and heading ``th``: value, d/dy
+    (zero-aware linear in heading, then in y)."""
+    nt = int(grid[G_LINE_N_THETA])
+    ny = int(grid[G_LINE_NY])
+    i0, i1, wt = _theta_index(th, nt)
+    col = j0 * nt
     if grid[G_CONSERVATIVE] > 0.0:
-        v = min(min(line[j0, i0], line[j0, i1]), min(line[j0 + 1, i0], line[j0 + 1, i1]))
+        a = _plain_lerp(line, col, i0, i1, wt)
+        b = _plain_lerp(line, col + nt, i0, i1, wt)
+        v = min(min(line[col + i0], line[col + i1]), min(line[col + nt + i0], line[col + nt + i1]))
     else:
+        im = i0 - 1 if i0 > 0 else nt - 1
+        ip = i1 + 1 if i1 < nt - 1 else 0
+        a = _heading_lerp(line, col, i0, i1, wt, im, ip)
+        b = _heading_lerp(line, col + nt, i0, i1, wt, im, ip)
+        a, b = _y_nodes(line, col, nt, j0, ny, a, b, i0, i1, wt)
         v = a * (1 - wy) + b * wy
+        if v <= 0.0:  # clamped: flat
+            return 0.0, 0.0
     return v, (b - a) / grid[G_LINE_DY]
 
 
@@ -184,7 +258,7 @@ def _cell_value(tpl3, line, grid, ny, ci, cf, c, th):
     heading ``th``."""
     kind = ci[c, 0]
     if kind == CELL_3D:
-        return _value3(tpl3, grid, ny, ci[c, 1], cf[c, 0], cf[c, 1], th)
+        return _value3(tpl3, grid, ny, ci[c, 1], ci[c, 2], cf[c, 0], cf[c, 1], th)
     if kind == CELL_LINE:
         v, gy = _value_line(line, grid, ci[c, 1], cf[c, 1], th)
         return v, 0.0, gy
@@ -195,7 +269,8 @@ def _cell_value(tpl3, line, grid, ny, ci, cf, c, th):
 @kernel
 def near_segments(seg, grid, x, y, idx, xs, ys, ds):
     """Segments within reach of ``(x, y)``: their indices, the position in each segment's
-    frame and the distance to it, sorted by distance (insertion sort: a few tens at most)
+    frame and the distance to its templates' obstacle (``covered``, at most the distance to
+    the segment), sorted by distance (insertion sort: a few tens at most)
     into the scratch arrays; returns their number."""
     reach = grid[G_REACH]
     n = 0
@@ -206,7 +281,7 @@ def near_segments(seg, grid, x, y, idx, xs, ys, ds):
         ty = seg[k, 3]
         a = ex * tx + ey * ty
         b = -ex * ty + ey * tx
-        ax = abs(a) - 0.5 * seg[k, 4]
+        ax = abs(a) - 0.5 * seg[k, 8]
         d = abs(b) if ax <= 0.0 else math.sqrt(ax * ax + b * b)
         if d > reach:
             continue
@@ -228,12 +303,12 @@ def near_segments(seg, grid, x, y, idx, xs, ys, ds):
 @njit(cache=True)
 def _scratch(seg, centres, verts):
     """Scratch of one position: near segments ``idx, xs, ys, ds`` (:func:`near_segments`),
-    per near segment its first cell and cell count ``si``, the cells ``ci`` (kind, base)
+    per near segment its first cell and cell count ``si``, the cells ``ci`` (kind, base, row)
     and ``cf`` (wx, wy), and ``poly`` for the overlap test."""
     n_seg = seg.shape[0]
     n_cells = centres.shape[0] + 2 * n_seg
     return (np.empty(n_seg, dtype=np.int64), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg),
-            np.empty((n_seg, 2), dtype=np.int64), np.empty((n_cells, 2), dtype=np.int64),
+            np.empty((n_seg, 2), dtype=np.int64), np.empty((n_cells, 3), dtype=np.int64),
             np.empty((n_cells, 2)), np.empty_like(verts))  # fmt: skip
 
 
@@ -241,15 +316,16 @@ def _scratch(seg, centres, verts):
 def _put(ci, cf, c, cell):
     ci[c, 0] = cell[0]
     ci[c, 1] = cell[1]
-    cf[c, 0] = cell[2]
-    cf[c, 1] = cell[3]
+    ci[c, 2] = cell[2]
+    cf[c, 0] = cell[3]
+    cf[c, 1] = cell[4]
 
 
 @kernel
-def _position(seg, starts, centres, meta3, n_line, grid, ny, x, y, sc):
+def _position(seg, starts, centres, meta3, grid, ny, x, y, sc):
     """Fill the scratch ``sc`` (:func:`_scratch`) for position ``(x, y)``: the near
     segments in distance order and their cells: a long segment has its Left and Right End
-    cells, each continued by the Line template (``n_line`` rows) beyond the End templates'
+    cells, each continued by the Line template beyond the End templates'
     window (5.1); a short one a cell per piece. Returns the number of near segments."""
     idx, xs, ys, ds, si, ci, cf, _ = sc
     n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
@@ -263,22 +339,22 @@ def _position(seg, starts, centres, meta3, n_line, grid, ny, x, y, sc):
             half = 0.5 * seg[k, 4]
             xl = xs[i] + half
             if xl < -window:
-                _put(ci, cf, c, (CELL_OUT, 0, 0.0, 0.0))
+                _put(ci, cf, c, (CELL_OUT, 0, 0, 0.0, 0.0))
             elif xl > window:
-                _put(ci, cf, c, _cell_line(n_line, grid, ys[i]))
+                _put(ci, cf, c, _cell_line(grid, ys[i]))
             else:
                 _put(ci, cf, c, _cell3(meta3, 0, grid, ny, xl, ys[i]))
             xr = xs[i] - half
             if xr > window:
-                _put(ci, cf, c + 1, (CELL_OUT, 0, 0.0, 0.0))
+                _put(ci, cf, c + 1, (CELL_OUT, 0, 0, 0.0, 0.0))
             elif xr < -window:
-                _put(ci, cf, c + 1, _cell_line(n_line, grid, ys[i]))
+                _put(ci, cf, c + 1, _cell_line(grid, ys[i]))
             else:
                 _put(ci, cf, c + 1, _cell3(meta3, 1, grid, ny, xr, ys[i]))
             c += 2
         else:
             s0 = starts[k]
-            for p in range(int(seg[k, 7])):
+            for p in range(abs(int(seg[k, 7]))):
                 _put(ci, cf, c, _cell3(meta3, 2 + kind, grid, ny, xs[i] - centres[s0 + p], ys[i]))
                 c += 1
         si[i, 1] = c - si[i, 0]
@@ -309,7 +385,8 @@ def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut):
         k = idx[i]
         ths = th - seg[k, 5]
         first = si[i, 0]
-        if seg[k, 6] < 0:  # long segment: max of the Left and Right End cells (5.1)
+        if seg[k, 6] < 0 or seg[k, 7] < 0:  # long (5.1) or shorter than every piece:
+            # the maximum of two lower bounds, the Left and Right End or two pieces
             vl, xl, yl = _cell_value(tpl3, line, grid, ny, ci, cf, first, ths)
             vr, xr, yr = _cell_value(tpl3, line, grid, ny, ci, cf, first + 1, ths)
             if vl >= vr:
@@ -460,7 +537,7 @@ def _pose_values(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f
     """Forward and backward estimated LCU at one pose and the forward world-frame gradient,
     with one overlap test for both; leaves ``sc`` filled for ``(x, y)``. Returns ``(n,
     forward, d/dx, d/dy, backward)``."""
-    n = _position(seg, starts, centres, meta3, line.shape[1], grid, ny, x, y, sc)
+    n = _position(seg, starts, centres, meta3, grid, ny, x, y, sc)
     if _overlaps(seg, verts, grid, n, sc, x, y, th):
         return n, 0.0, 0.0, 0.0, 0.0
     f, gx, gy = _min_at(seg, tpl_f, line[0], grid, ny, lb_f, n, sc, th, -math.inf)
@@ -470,9 +547,9 @@ def _pose_values(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f
 
 # ------------------------------------------------------------------ entry points
 # One direction: ``(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb)`` with the
-# direction's 3-D templates, Line template (2-D) and bounds. Both directions: ``(seg,
+# direction's 3-D templates, flat Line template and bounds. Both directions: ``(seg,
 # starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b)`` with ``line``
-# ``(2, ny_line, n_theta)``. The workers above run without reference counting
+# ``(2, ny_line * n_theta)``. The workers above run without reference counting
 # (:func:`cuf_gym._jit.kernel`); the entry points allocate their scratch.
 
 
@@ -482,7 +559,7 @@ def field_batch(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, qs
     sc = _scratch(seg, centres, verts)
     for i in range(qs.shape[0]):
         x, y, th = qs[i, 0], qs[i, 1], qs[i, 2]
-        n = _position(seg, starts, centres, meta3, line.shape[0], grid, ny, x, y, sc)
+        n = _position(seg, starts, centres, meta3, grid, ny, x, y, sc)
         out[i], grad[i, 0], grad[i, 1] = _value_at(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th)
 
 
@@ -490,7 +567,7 @@ def field_batch(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, qs
 def value_point(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, x, y, th):
     """Estimated LCU at one pose: :func:`field_batch`'s value for one row."""
     sc = _scratch(seg, centres, verts)
-    n = _position(seg, starts, centres, meta3, line.shape[0], grid, ny, x, y, sc)
+    n = _position(seg, starts, centres, meta3, grid, ny, x, y, sc)
     v, _, _ = _value_at(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th)
     return v
 
@@ -502,7 +579,7 @@ def max_theta_batch(
     """Maximum over heading at each ``xy[i]`` and the heading that attains it."""
     sc = _scratch(seg, centres, verts)
     for i in range(xy.shape[0]):
-        n = _position(seg, starts, centres, meta3, line.shape[0], grid, ny, xy[i, 0], xy[i, 1], sc)
+        n = _position(seg, starts, centres, meta3, grid, ny, xy[i, 0], xy[i, 1], sc)
         out[i], theta_m[i] = _max_over_heading(
             seg, verts, tpl3, line, grid, ny, lb, n, sc, xy[i, 0], xy[i, 1], n_scan, n_refine
         )

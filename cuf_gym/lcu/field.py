@@ -9,9 +9,10 @@ templates of :mod:`cuf_gym.lcu.templates` by linear interpolation (5.2):
   segment's interior (5.1). This is exact up to interpolation, because the robot cannot
   reach both ends within one period;
 * a shorter segment is covered by ``ceil(l / L_j)`` overlapping Piece templates of the
-  largest length ``L_j <= l`` (a segment shorter than every piece takes one piece of the
-  smallest length centred on it, a conservative choice); its LCU is the minimum over the
-  pieces, exact for a union of obstacles;
+  largest length ``L_j <= l``; its LCU is the minimum over the pieces, exact for a union
+  of obstacles. A segment shorter than every piece lies inside each of the two smallest
+  pieces flush with its ends, so each gives a lower bound of its LCU: it takes their
+  maximum;
 * the field is the minimum over segments (5.3); segments farther than ``R`` from the
   axle centre cost one distance test.
 
@@ -46,18 +47,25 @@ def _segment_table(segments: NDArray[np.float64], templates: TemplateSet):
     for (px, py), (qx, qy) in segments:
         length = math.hypot(qx - px, qy - py)
         tx, ty = (qx - px) / length, (qy - py) / length
+        covered = length  # length of the templates' obstacle, centred on the segment
         if length >= long_min:
-            kind, cs = -1, []
+            kind, n, cs = -1, 0, []
+        elif length < lengths[0]:
+            # shorter than every piece: the two smallest pieces flush with either end
+            # each hold it, so each gives a lower bound (their maximum is taken)
+            kind, n, piece = 0, -2, lengths[0]
+            cs = [(piece - length) / 2, -(piece - length) / 2]
+            covered = 2 * piece - length
         else:
-            kind = int(max(np.searchsorted(lengths, length, side="right") - 1, 0))  # type: ignore[call-overload]
+            kind = int(np.searchsorted(lengths, length, side="right") - 1)
             piece = lengths[kind]
             n = max(1, math.ceil(length / piece - 1e-9))
             cs = [0.0] if n == 1 else list(np.linspace(-(length - piece) / 2, (length - piece) / 2, n))
         starts.append(len(centres))
         centres.extend(cs)
-        rows.append([(px + qx) / 2, (py + qy) / 2, tx, ty, length, math.atan2(ty, tx), kind, len(cs)])
+        rows.append([(px + qx) / 2, (py + qy) / 2, tx, ty, length, math.atan2(ty, tx), kind, n, covered])
     return (
-        np.asarray(rows, dtype=np.float64).reshape(-1, 8),
+        np.asarray(rows, dtype=np.float64).reshape(-1, 9),
         np.asarray(starts, dtype=np.int64),
         np.asarray(centres + [0.0], dtype=np.float64),
     )
@@ -128,10 +136,13 @@ class LCUField:
             line_n_theta=g.line_n_theta, u_max=templates.u_max, conservative=self.conservative,
             line_y0=ax["line_y"][0], reach=templates.reach, lb_step=LOWER_BOUND_STEP,
             lc=robot.characteristic_length, circle=fk.bounding_circle(robot.vertices),
+            line_ny=templates.line.shape[1],
         )  # fmt: skip
         self._ny = len(ax["y"])
         self._seg, self._starts, self._centres = _segment_table(workspace.segments, templates)
         self._verts = np.ascontiguousarray(robot.vertices)
+        # the kernels read the Line templates flat: (2, ny_line * n_theta_line)
+        self._line = np.ascontiguousarray(templates.line.reshape(len(templates.line), -1))
         self._features_out = np.empty(6)
         self._observe_out = np.empty(8)
         self._both_args: tuple | None = None
@@ -141,8 +152,8 @@ class LCUField:
             raise ValueError(f"direction must be +1 (forward) or -1 (backward), got {direction}")
         d = 0 if direction == 1 else 1
         t = self.templates
-        return (self._seg, self._starts, self._centres, self._verts, t.packed[d], t.packed_meta, t.line[d],
-                self._grid, self._ny, t.lower_bound[d])  # fmt: skip
+        return (self._seg, self._starts, self._centres, self._verts, t.packed[d], t.packed_meta,
+                self._line[d], self._grid, self._ny, t.lower_bound[d])  # fmt: skip
 
     def evaluate(self, q: ArrayLike, direction: int = 1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Estimated LCU ``(K,)`` and its gradient ``(K, 2)`` [1/unit] at ``q`` ``(K, 3)``."""
@@ -198,7 +209,7 @@ class LCUField:
         """The kernels' arguments for both directions (built once)."""
         if self._both_args is None:
             t, lb = self.templates, self.templates.lower_bound
-            self._both_args = (self._seg, self._starts, self._centres, self._verts, t.line, self._grid,
+            self._both_args = (self._seg, self._starts, self._centres, self._verts, self._line, self._grid,
                                self._ny, t.packed_meta, t.packed[0], lb[0], t.packed[1], lb[1])  # fmt: skip
         return self._both_args
 
