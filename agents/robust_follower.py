@@ -41,9 +41,11 @@ from numpy.typing import NDArray
 from cuf_gym.command_check import CommandCheck
 from cuf_gym.envs.task import Task
 from cuf_gym.geometry import command_bounds, integrate_arc, wrap
+from cuf_gym.geometry.limits import check_pose
 from cuf_gym.lcu.field import LCUField
 from cuf_gym.projection import warn_if_not_unique
 
+from ._follower_kernels import keep_curvature, limited_candidates, sense
 from .base import ClassicalAgent
 from .control_law import commanded_curvature, k2_from_sensing, reference_curvature, required_lcu, safe_speed
 from .params import check_fraction, check_positive, fill_from_task
@@ -202,6 +204,11 @@ class RobustFollower(ClassicalAgent):
         self._theta_m = self._y_e = 0.0
         self._periods = self._moving = self._legs = self._stalled = self._at_rest = 0
         self._check: CommandCheck | None = None
+        #: rows ``(v, w)`` of the command check's candidates, filled every period
+        self._candidates = np.empty((4, 2))
+        #: the path samples and field arrays of :func:`~agents._follower_kernels.sense`
+        #: (for an :class:`~cuf_gym.lcu.LCUField`; bound at the first period)
+        self._sense_args: tuple[Any, ...] | None = None
 
     def _checker(self) -> CommandCheck:
         if self._check is None:
@@ -212,9 +219,8 @@ class RobustFollower(ClassicalAgent):
     # -- control -----------------------------------------------------------------------
     def act(self, observation: Any) -> NDArray[np.float32]:
         q = self.sensed_pose(observation)
-        s, y_e, theta_e, kappa_r = self.scenario.path.errors(q, self._s_hint)
+        s, y_e, theta_e, kappa_r, self.lcu = self._sense(q)
         self._s_hint, self._y_e = s, y_e
-        self.lcu = self._lcu_at(q, self.direction)
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
             if self.mode is Mode.FOLLOWING:
@@ -240,6 +246,23 @@ class RobustFollower(ClassicalAgent):
                 self.escapes += 1
         self._v, self._w = v, w
         return self.to_action(v, w)
+
+    def _sense(self, q: NDArray[np.float64]) -> tuple[float, float, float, float, float]:
+        """The path errors ``(s, y_e, theta_e, kappa_R)`` of the sensed pose ``q`` (the
+        projection windowed around the last ``s``) and the estimated LCU there in the
+        direction of motion: for an :class:`~cuf_gym.lcu.LCUField`, the same values from
+        one compiled call (:func:`agents._follower_kernels.sense`)."""
+        path = self.scenario.path
+        if self._sense_args is None:
+            field = self.field
+            if type(field) is not LCUField:
+                return (*path.errors(q, self._s_hint), self._lcu_at(q, self.direction))
+            self._sense_args = (path.s, path.x, path.y, path.theta, path.kappa, *field._args(self.direction))
+        x, y, th = q.tolist()
+        check_pose(x, y, th)
+        lo, hi = path._window(self._s_hint)
+        s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *self._sense_args)
+        return s, y_e, theta_e, kappa_r, lcu
 
     def _lcu_at(self, q: NDArray[np.float64], direction: int) -> float:
         """``float(self.field(q, direction=direction))``, by the scalar fast path of an
@@ -391,42 +414,23 @@ class RobustFollower(ClassicalAgent):
         return safe[int(np.argmax(lcu))]
 
     def _keep_curvature(self, v: float, w: float) -> tuple[float, float]:
-        """The fastest command along the curvature ``kappa = w / v`` that the law (6.6)
-        prescribes, no faster than ``v``, within this period's velocity and acceleration
-        limits: clipping ``v`` and ``w`` separately would change the curvature (from rest,
-        a gentle arc becomes a tight turn), and a long robot that keeps its speed while its
-        turn rate lags overshoots. Where no speed keeps the curvature, the slowest
-        reachable speed."""
-        if abs(v) < 1e-9:
-            return v, w  # a turn in place
-        v_lo, v_hi, w_lo, w_hi = command_bounds(self._v, self._w, self.robot, self.T)
-        kappa = w / v
-        lo, hi = (max(0.0, v_lo), min(v, v_hi)) if v > 0 else (max(v, v_lo), min(0.0, v_hi))
-        if kappa != 0.0:
-            a, b = sorted((w_lo / kappa, w_hi / kappa))
-            lo, hi = max(lo, a), min(hi, b)
-        if lo <= hi:
-            v_ok = hi if v > 0 else lo
-            return v_ok, kappa * v_ok
-        v_ok = min(max(0.0, v_lo), v_hi)
-        return v_ok, min(max(kappa * v_ok, w_lo), w_hi)
+        """:func:`~agents._follower_kernels.keep_curvature` within this period's reachable
+        commands (:func:`~cuf_gym.geometry.command_bounds` from the last command)."""
+        return keep_curvature(v, w, *command_bounds(self._v, self._w, self.robot, self.T))
 
     def _limit(self, v: float, w: float, q: NDArray[np.float64]) -> tuple[float, float]:
-        """Velocity and acceleration limits, then (optionally) the command check."""
-
-        v_lo, v_hi, w_lo, w_hi = command_bounds(self._v, self._w, self.robot, self.T)
-
-        def clip(a: float, b: float) -> tuple[float, float]:  # limit_command, the bounds computed once
-            return float(min(max(a, v_lo), v_hi)), float(min(max(b, w_lo), w_hi))
-
-        command = clip(*self._keep_curvature(v, w))
-        p = self.params
-        if not p.verify_commands:
-            return command
-        brake = clip(0.0, 0.0)
-        candidates = [command, clip(0.5 * command[0], 0.5 * command[1]), clip(0.0, command[1]), brake]
-        safe = self._checker().first_safe(q, candidates)
+        """Velocity and acceleration limits (:meth:`_keep_curvature`, then clipped), then
+        (optionally) the command check of the limited command, half of it, its turn alone
+        and the hardest braking: the first verified, the braking when none is."""
+        r = self.robot
+        table = self._candidates
+        limited_candidates(
+            v, w, self._v, self._w, r.a_max * self.T, r.alpha_max * self.T, r.v_max, r.w_max, table
+        )
+        if not self.params.verify_commands:
+            return float(table[0, 0]), float(table[0, 1])
+        safe = self._checker().first_safe(q, table)
         if safe is None:
             self.unverified_steps += 1
-            return brake
+            return float(table[3, 0]), float(table[3, 1])  # the braking
         return safe

@@ -29,9 +29,10 @@ from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
-from .geometry import Robot, Workspace, _kernels, clearance
+from . import _command_kernels as _kernels
+from .geometry import Robot, Workspace, clearance
 from .lcu.exact import box_params
 
 if TYPE_CHECKING:
@@ -87,6 +88,13 @@ class CommandCheck:
         self._dirs = robot.offset_directions
         self._params = box_params(int(n_side))
         self._limits = np.array([robot.a_max, robot.alpha_max, robot.v_max, robot.w_max])
+        scratch = _kernels.BrakingScratch.for_check(
+            len(robot.vertices), len(workspace.segments), self.max_periods
+        )
+        # the kernels' arguments before the pose, between it and the margin, and after
+        self._head = (robot.vertices, self._dirs, workspace.segments)
+        self._body = (self.cu_robot, self.T, robot.wheelbase, self._params)
+        self._tail = (self._limits, self.max_periods, *scratch)
 
     @classmethod
     def for_task(
@@ -110,12 +118,8 @@ class CommandCheck:
         if margin is None:
             margin = self.first_margin((x, y, th))
         return bool(
-            _kernels.braking_safe(
-                self.robot.vertices, self._dirs, self.workspace.segments, x, y, th, float(v), float(w),
-                self.cu_robot, self.T, self.robot.wheelbase, self._params, margin, self._limits,
-                self.max_periods,
-            )
-        )  # fmt: skip
+            _kernels.braking_safe(*self._head, x, y, th, float(v), float(w), *self._body, margin, *self._tail)
+        )
 
     def first_margin(self, pose: ArrayLike) -> float:
         """Growth of the robot for the first period at the sensed ``pose`` [unit]."""
@@ -126,17 +130,16 @@ class CommandCheck:
         return margin + self.wall_margin
 
     def first_safe(
-        self, pose: ArrayLike, candidates: Iterable[tuple[float, float]]
+        self, pose: ArrayLike, candidates: Iterable[tuple[float, float]] | NDArray[np.float64]
     ) -> tuple[float, float] | None:
-        """The first ``(v, w)`` of ``candidates`` that :meth:`is_safe`, else ``None``."""
-        margin = self.first_margin(pose)
-        cands = list(candidates)
-        if not cands:
-            return None
-        x, y, th = (float(c) for c in pose)  # type: ignore[union-attr, arg-type]
-        table = np.array(cands, dtype=np.float64).reshape(-1, 2)
-        i = _kernels.first_braking_safe(
-            self.robot.vertices, self._dirs, self.workspace.segments, x, y, th, table, self.cu_robot, self.T,
-            self.robot.wheelbase, self._params, float(margin), self._limits, self.max_periods,
-        )  # fmt: skip
-        return None if i < 0 else cands[i]
+        """The first ``(v, w)`` [unit/s, rad/s] of ``candidates`` that :meth:`is_safe`, else
+        ``None``. ``candidates``: pairs, or a float64 table ``(K, 2)`` that the caller keeps
+        (used as it is: a hot loop allocates nothing)."""
+        if isinstance(candidates, np.ndarray):
+            table = candidates
+        else:
+            table = np.array(list(candidates), dtype=np.float64).reshape(-1, 2)
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])  # type: ignore[index, arg-type]
+        margin = float(self.first_margin((x, y, th)))
+        i = _kernels.first_braking_safe(*self._head, x, y, th, table, *self._body, margin, *self._tail)
+        return None if i < 0 else (float(table[i, 0]), float(table[i, 1]))

@@ -520,91 +520,13 @@ def reachable_commands(v_prev, w_prev, dv, dw, v_max, w_max):
     """``(v_lo, v_hi, w_lo, w_hi)`` [unit/s, rad/s]: the commands reachable in one period
     from ``(v_prev, w_prev)`` with steps ``dv = a_max T``, ``dw = alpha_max T`` and the
     speed limits ``|v| <= v_max``, ``|w| <= w_max``. Plain Python on floats (for
-    :func:`cuf_gym.geometry.command_bounds`) and compiled for :func:`braking_safe`: one
-    definition of the limits."""
+    :func:`cuf_gym.geometry.command_bounds`) and compiled for the command check
+    (:mod:`cuf_gym._command_kernels`): one definition of the limits."""
     v_lo, v_hi = max(v_prev - dv, -v_max), min(v_prev + dv, v_max)
     return v_lo, v_hi, max(w_prev - dw, -w_max), min(w_prev + dw, w_max)
 
 
 _reachable_commands = njit(cache=True, inline="always")(reachable_commands)
-
-
-@njit(cache=True)
-def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods) -> bool:
-    """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
-    (plus the deviation that wheel-speed errors up to ``cu`` can accumulate) free of the
-    segments: the first period with its whole perturbation box (as one step of
-    :func:`ccu_one`), the braking periods as nominal sweeps of the :func:`error_hull` of
-    all deviations, the stopped robot statically. ``limits`` = ``(a_max, alpha_max, v_max,
-    w_max)``; ``dirs`` are the polygon's offset directions. See
-    :class:`cuf_gym.command_check.CommandCheck`.
-
-    Early exit: the robot checked at period ``k`` lies within ``R_k`` (what its points can
-    travel in periods ``k, k+1, ...`` plus the later growth) of the robot at period ``k``,
-    so a robot at least ``R_k`` from every segment is safe for the rest of the sequence."""
-    lc = _radius(verts)
-    dmax = _radius(dirs)
-    vr0 = v + 0.5 * B * w  # the command's wheel speeds: the centre of the first box
-    vl0 = v - 0.5 * B * w
-    vs = np.empty(max_periods)
-    ws = np.empty(max_periods)
-    ms_p = np.empty(max_periods)  # position part of the growth, margin included [unit]
-    ms_th = np.empty(max_periods)  # heading part [rad]
-    e_p = 0.0
-    e_th = 0.0
-    n = 0
-    for k in range(max_periods):
-        vs[k] = v
-        ws[k] = w
-        vr = v + 0.5 * B * w
-        vl = v - 0.5 * B * w
-        # deviation that this period's wheel errors can add by its end
-        d_p = cu * max(abs(vr), abs(vl)) * T + e_th * abs(v) * T
-        d_th = cu * (abs(vr) + abs(vl)) * T / B
-        # first period: the exact perturbation box; later ones: the nominal sweep of a robot
-        # grown by every deviation up to the period's end (cheaper, conservative)
-        ms_p[k] = margin if k == 0 else margin + e_p + d_p
-        ms_th[k] = 0.0 if k == 0 else e_th + d_th
-        n = k + 1
-        if v == 0.0 and w == 0.0:
-            break
-        e_p += d_p
-        e_th += d_th
-        # the hardest braking: the reachable command closest to a stop
-        v_lo, v_hi, w_lo, w_hi = _reachable_commands(v, w, limits[0] * T, limits[1] * T, limits[2], limits[3])
-        v = min(max(0.0, v_lo), v_hi)
-        w = min(max(0.0, w_lo), w_hi)
-    if vs[n - 1] != 0.0 or ws[n - 1] != 0.0:
-        return False  # no stop within max_periods
-    # the largest growth of a vertex bounds its change between periods
-    m_last = ms_p[n - 1] + lc * ms_th[n - 1]
-    r_max = lc + m_last * dmax
-    # rest[k]: what the points of the robot checked at periods >= k travel
-    rest = np.empty(n + 1)
-    rest[n] = 0.0
-    for k in range(n - 1, -1, -1):
-        if k == 0:
-            v_b, w_b = _box_speeds(vr0, vl0, cu, B)
-        else:
-            v_b, w_b = abs(vs[k]), abs(ws[k])
-        rest[k] = rest[k + 1] + (v_b + r_max * w_b) * T
-    grown = np.empty_like(verts)
-    poly = np.empty_like(verts)
-    for k in range(n):
-        error_hull(verts, dirs, ms_p[k], ms_th[k], grown)
-        place(grown, x, y, th, poly)
-        reach = rest[k] + (m_last - ms_p[k]) * dmax
-        gaps = _gaps(poly, segs, x, y, _radius(grown), reach)
-        if np.min(gaps) > reach + GAP_SLACK:
-            return True
-        if _static_hit(gaps) or _sweep_hit(poly, segs, gaps, x, y, th, vs[k], ws[k], T):
-            return False
-        if k == 0:
-            first = np.zeros(1, dtype=np.int64)
-            if not _box_safe(poly, segs, gaps, x, y, th, vr0, vl0, cu, T, B, params, first):
-                return False
-        x, y, th = arc_step(x, y, th, vs[k], ws[k], T)
-    return True
 
 
 @njit(cache=True)
@@ -624,29 +546,3 @@ def static_collides_serial(verts, segs, qs):
         _, gaps = _prepare(verts, segs, qs[i, 0], qs[i, 1], qs[i, 2], 0.0, 0.0, 0.0)
         out[i] = _static_hit(gaps)
     return out
-
-
-@njit(cache=True)
-def first_braking_safe(
-    verts, dirs, segs, x, y, th, cands, cu, T, B, params, margin, limits, max_periods
-) -> int:
-    """Index of the first row ``(v, w)`` of ``cands`` that :func:`braking_safe` accepts, or
-    -1; a row equal to an earlier (rejected) one, zero signs included, is not checked again."""
-    for i in range(cands.shape[0]):
-        seen = False
-        for j in range(i):
-            a0, a1, b0, b1 = cands[j, 0], cands[j, 1], cands[i, 0], cands[i, 1]
-            if (
-                a0 == b0
-                and a1 == b1
-                and math.copysign(1.0, a0) == math.copysign(1.0, b0)
-                and (math.copysign(1.0, a1) == math.copysign(1.0, b1))
-            ):
-                seen = True
-                break
-        if seen:
-            continue
-        v, w = cands[i, 0], cands[i, 1]
-        if braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods):
-            return i
-    return -1

@@ -78,7 +78,7 @@ def command_bounds(v_prev: float, w_prev: float, robot: Robot, T: float) -> tupl
     """``(v_lo, v_hi, w_lo, w_hi)`` [unit/s, rad/s]: the commands reachable within one
     period ``T`` [s] from the previous command under the velocity and acceleration limits
     (:func:`cuf_gym.geometry._kernels.reachable_commands`, which the braking check of
-    :func:`~cuf_gym.geometry._kernels.braking_safe` compiles)."""
+    :mod:`cuf_gym._command_kernels` compiles)."""
     return _kernels.reachable_commands(
         v_prev, w_prev, robot.a_max * T, robot.alpha_max * T, robot.v_max, robot.w_max
     )
