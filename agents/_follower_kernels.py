@@ -24,12 +24,13 @@ _wrap = njit(cache=True, inline="always")(wrap)
 
 
 @njit(cache=True)
-def sense(x, y, th, lo, hi, s, px, py, theta, kappa, *field):  # pragma: no cover - numba
+def sense(x, y, th, lo, hi, s, px, py, theta, kappa, chord, *field):  # pragma: no cover - numba
     """``(s, y_e, theta_e, kappa_R, lcu)`` at the sensed pose ``(x, y, th)`` [unit, rad]:
     :meth:`~cuf_gym.path.ReferencePath.errors` for the arc-length window ``[lo, hi]``
-    [unit] of the path sampled at ``(s, px, py, theta, kappa)``, and the estimated LCU
-    (``field``: :meth:`~cuf_gym.lcu.LCUField._args` of the direction of motion)."""
-    s_r, y_e, theta_r, kappa_r, _, _ = _project_kernel(s, px, py, theta, kappa, x, y, lo, hi)
+    [unit] of the path sampled at ``(s, px, py, theta, kappa)`` with cumulative piece
+    lengths ``chord``, and the estimated LCU (``field``:
+    :meth:`~cuf_gym.lcu.LCUField._args` of the direction of motion)."""
+    s_r, y_e, theta_r, kappa_r, _, _ = _project_kernel(s, px, py, theta, kappa, chord, x, y, lo, hi)
     return s_r, y_e, _wrap(th - _wrap(theta_r)), kappa_r, value_point(*field, x, y, th)
 
 

@@ -257,7 +257,8 @@ class RobustFollower(ClassicalAgent):
             field = self.field
             if type(field) is not LCUField:
                 return (*path.errors(q, self._s_hint), self._lcu_at(q, self.direction))
-            self._sense_args = (path.s, path.x, path.y, path.theta, path.kappa, *field._args(self.direction))
+            samples = (path.s, path.x, path.y, path.theta, path.kappa, path._chord)
+            self._sense_args = (*samples, *field._args(self.direction))
         x, y, th = q.tolist()
         check_pose(x, y, th)
         lo, hi = path._window(self._s_hint)

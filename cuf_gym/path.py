@@ -66,11 +66,42 @@ class Projection(NamedTuple):
     point: NDArray[np.float64]
 
 
+@kernel(inline=True)
+def _piece_distance(x, y, i, px, py):  # pragma: no cover - numba
+    """Squared distance [unit^2] from ``(px, py)`` to polyline piece ``i`` and the piece
+    parameter ``t`` in ``[0, 1]`` of its nearest point."""
+    x0 = x[i]
+    y0 = y[i]
+    dx = x[i + 1] - x0
+    dy = y[i + 1] - y0
+    l2 = dx * dx + dy * dy
+    t = 0.0
+    if l2 > 0.0:
+        t = ((px - x0) * dx + (py - y0) * dy) / l2
+        if t < 0.0:
+            t = 0.0
+        elif t > 1.0:
+            t = 1.0
+    ex = x0 + t * dx - px
+    ey = y0 + t * dy - py
+    return ex * ex + ey * ey, t
+
+
 @kernel
-def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no cover - numba
-    """Nearest point of the polyline pieces overlapping ``[s_lo, s_hi]`` to ``(px, py)``.
+def _project_kernel(s, x, y, theta, kappa, chord, px, py, s_lo, s_hi):  # pragma: no cover - numba
+    """Nearest point of the polyline pieces overlapping ``[s_lo, s_hi]`` to ``(px, py)``
+    (the first piece of the smallest squared distance).
 
     Returns ``(s_R, y_e, theta_R (unwrapped), kappa_R, x_R, y_R)``.
+
+    The pieces are scanned forward, then backward, from the one that starts at the
+    nearest of every 16th vertex, skipping those that provably cannot come closer than the
+    best so far: a point of piece ``j`` is at most ``chord[j + 1] - chord[i]`` (``j > i``)
+    or ``chord[i + 1] - chord[j]`` (``j < i``) [unit] of polyline away from the nearest
+    point of piece ``i`` (``chord`` the cumulative piece lengths), so its distance is at
+    least piece ``i``'s minus that. The margin ``1e-6 (1 + chord[-1] + |px| + |py|)``
+    [unit] covers the round-off: a skipped piece is farther than the best, and the result
+    is that of the plain scan of every piece (ties go to the first piece).
     """
     n = s.shape[0]
     i0 = np.searchsorted(s, s_lo, side="right") - 1
@@ -81,29 +112,43 @@ def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no co
         i1 = n - 1
     if i1 <= i0:
         i1 = i0 + 1
+    ic = i0  # start at the nearest of every 16th vertex (any start gives the same result)
+    near = np.inf
+    for i in range(i0, i1, 16):
+        ex = x[i] - px
+        ey = y[i] - py
+        d2 = ex * ex + ey * ey
+        if d2 < near:
+            near = d2
+            ic = i
+    margin = 1e-6 * (1.0 + chord[n - 1] + abs(px) + abs(py))
     best = np.inf
     bi = i0
     bt = 0.0
-    for i in range(i0, i1):
-        x0 = x[i]
-        y0 = y[i]
-        dx = x[i + 1] - x0
-        dy = y[i + 1] - y0
-        l2 = dx * dx + dy * dy
-        t = 0.0
-        if l2 > 0.0:
-            t = ((px - x0) * dx + (py - y0) * dy) / l2
-            if t < 0.0:
-                t = 0.0
-            elif t > 1.0:
-                t = 1.0
-        ex = x0 + t * dx - px
-        ey = y0 + t * dy - py
-        d2 = ex * ex + ey * ey
-        if d2 < best:
+    i = ic
+    while i < i1:
+        d2, t = _piece_distance(x, y, i, px, py)
+        if d2 < best or (d2 == best and i < bi):
             best = d2
             bi = i
             bt = t
+        gap = np.sqrt(d2) - np.sqrt(best) - margin
+        nxt = i + 1
+        if gap > 0.0:  # pieces j with chord[j + 1] < chord[i] + gap are farther than the best
+            nxt = max(nxt, np.searchsorted(chord, chord[i] + gap, side="left") - 1)
+        i = nxt
+    i = ic - 1
+    while i >= i0:
+        d2, t = _piece_distance(x, y, i, px, py)
+        if d2 < best or (d2 == best and i < bi):
+            best = d2
+            bi = i
+            bt = t
+        gap = np.sqrt(d2) - np.sqrt(best) - margin
+        nxt = i - 1
+        if gap > 0.0:  # pieces j with chord[j] > chord[i + 1] - gap are farther than the best
+            nxt = min(nxt, np.searchsorted(chord, chord[i + 1] - gap, side="right") - 1)
+        i = nxt
     # Keep the reference point inside the window when the window cuts a piece.
     s_r = s[bi] + bt * (s[bi + 1] - s[bi])
     if s_r < s_lo or s_r > s_hi:
@@ -124,11 +169,11 @@ def _project_kernel(s, x, y, theta, kappa, px, py, s_lo, s_hi):  # pragma: no co
 
 
 @kernel
-def _project_two_kernel(s, x, y, theta, kappa, pa, lo_a, hi_a, pb, lo_b, hi_b):  # pragma: no cover - numba
+def _project_two_kernel(s, x, y, theta, kappa, chord, pa, lo_a, hi_a, pb, lo_b, hi_b):  # pragma: no cover
     """:func:`_project_kernel` of two positions ``pa``, ``pb`` (2-tuples) in one call."""
     return (
-        _project_kernel(s, x, y, theta, kappa, pa[0], pa[1], lo_a, hi_a),
-        _project_kernel(s, x, y, theta, kappa, pb[0], pb[1], lo_b, hi_b),
+        _project_kernel(s, x, y, theta, kappa, chord, pa[0], pa[1], lo_a, hi_a),
+        _project_kernel(s, x, y, theta, kappa, chord, pb[0], pb[1], lo_b, hi_b),
     )
 
 
@@ -168,7 +213,7 @@ class ReferencePath:
     unwrapped], :attr:`kappa` [1/unit].
     """
 
-    __slots__ = ("_source", "kappa", "s", "theta", "x", "y")
+    __slots__ = ("_chord", "_length", "_source", "kappa", "s", "theta", "x", "y")
 
     def __init__(
         self,
@@ -190,6 +235,10 @@ class ReferencePath:
         for a in arrays:
             a.setflags(write=False)
         self.s, self.x, self.y, self.theta, self.kappa = arrays
+        self._length = float(arrays[0][-1])
+        #: Cumulative length [unit] of the polyline pieces (the projection's skip bound).
+        self._chord = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(self.x), np.diff(self.y)))])
+        self._chord.setflags(write=False)
         self._source = source
 
     # ------------------------------------------------------------------ builders
@@ -259,7 +308,7 @@ class ReferencePath:
     @property
     def length(self) -> float:
         """Total arc length [unit]."""
-        return float(self.s[-1])
+        return self._length
 
     @property
     def start(self) -> NDArray[np.float64]:
@@ -324,29 +373,31 @@ class ReferencePath:
             h = min(max(float(s_hint), 0.0), float(self.s[-1]))
             lo, hi = h - w, h + w
         s_r, y_e, th, ka, xr, yr = _project_kernel(
-            self.s, self.x, self.y, self.theta, self.kappa, px, py, lo, hi
+            self.s, self.x, self.y, self.theta, self.kappa, self._chord, px, py, lo, hi
         )
         return Projection(float(s_r), float(y_e), wrap(th), float(ka), np.array([xr, yr]))
 
     def _window(self, s_hint: float | None) -> tuple[float, float]:
         """The arc-length window of :meth:`project` with the default ``window``."""
+        length = self._length
         if s_hint is None:
-            return -1.0, self.s[-1] + 1.0
-        h = min(max(float(s_hint), 0.0), float(self.s[-1]))
+            return -1.0, length + 1.0
+        h = float(s_hint)
+        h = 0.0 if h < 0.0 else (length if h > length else h)  # min(max(h, 0), length)
         return h - DEFAULT_WINDOW, h + DEFAULT_WINDOW
 
     def _project_two(
         self, xy_a: tuple[float, float], hint_a: float | None, xy_b: tuple[float, float], hint_b: float | None
-    ) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
-        """``(s, y_e, theta_R, kappa_R)`` of :meth:`project` (default window) for two
-        positions, the same values from one compiled call (for environments)."""
+    ) -> tuple[float, float, float, float, float, float, float, float]:
+        """``(s, y_e, theta_R, kappa_R)`` of :meth:`project` (default window) of two
+        positions, the same values from one compiled call (for environments), flat: those
+        of ``xy_a`` then those of ``xy_b``."""
         lo_a, hi_a = self._window(hint_a)
         lo_b, hi_b = self._window(hint_b)
         a, b = _project_two_kernel(
-            self.s, self.x, self.y, self.theta, self.kappa, xy_a, lo_a, hi_a, xy_b, lo_b, hi_b
-        )
-        pa = (float(a[0]), float(a[1]), wrap(a[2]), float(a[3]))
-        return pa, (float(b[0]), float(b[1]), wrap(b[2]), float(b[3]))
+            self.s, self.x, self.y, self.theta, self.kappa, self._chord, xy_a, lo_a, hi_a, xy_b, lo_b, hi_b
+        )  # the kernel returns Python floats
+        return a[0], a[1], wrap(a[2]), a[3], b[0], b[1], wrap(b[2]), b[3]
 
     def errors(
         self, q: ArrayLike, s_hint: float | None = None, window: float | None = None

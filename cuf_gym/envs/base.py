@@ -140,6 +140,9 @@ class RobotEnv(gym.Env):
         self.render_lcu = bool(render_lcu)
 
         self.obs_parts = resolve_parts(obs_mode, self.TASK_PART, self.n_rays)
+        self._lcu_observed = "lcu" in self.obs_parts
+        #: ``info`` key of each reward term.
+        self._reward_keys = {name: f"reward_{name}" for name in self.REWARD_TERMS}
         self.layout = ObservationLayout(self.obs_parts, self.n_rays, dict_obs)
         self.observation_space = self.layout.space
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
@@ -246,7 +249,10 @@ class RobotEnv(gym.Env):
         self._v_cmd, self._w_cmd = v0, w0
 
         if self._sim is None or self._sim.workspace is not sc.workspace:
+            bounds = sc.workspace.bounds  # first: an empty workspace raises ValueError here
             self._sim = Simulation(r, sc.workspace, self.safety_buffer)
+            #: The workspace bounds ``(x_min, y_min, x_max, y_max)`` [unit], world frame.
+            self._bounds = bounds
         self._check_start(start)
         self._q = (start[0], start[1], wrap(start[2]))
         self._sim.set_pose(*self._q)
@@ -271,7 +277,7 @@ class RobotEnv(gym.Env):
         sc = self.scenario
         codec = ObservationCodec(
             self.layout,
-            sc.workspace.bounds,
+            self._bounds,
             self.robot.v_max,
             self.robot.w_max,
             self.l_c,
@@ -312,16 +318,21 @@ class RobotEnv(gym.Env):
         there touches or overlaps a wall (exact test). A start within the safety buffer
         is allowed."""
         assert self._sim is not None
-        pose = tuple(round(v, 4) for v in q)
-        where = f"start pose (x, y, theta) = {pose} in scenario {self.scenario.name!r}"
-        x0, y0, x1, y1 = self.scenario.workspace.bounds
+        x0, y0, x1, y1 = self._bounds
         if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
+            where = self._where(q)
             raise ValueError(
                 f"{where} is outside the map: x must lie in [{x0:g}, {x1:g}] and y in [{y0:g}, {y1:g}]"
             )
         self._sim.set_pose(*q)
         if self._sim.in_collision():
+            where = self._where(q)
             raise ValueError(f"{where} is in collision: the robot polygon overlaps or touches a wall")
+
+    def _where(self, q: Pose) -> str:
+        """The start pose ``q`` (rounded) and the scenario, for error messages."""
+        pose = tuple(round(v, 4) for v in q)
+        return f"start pose (x, y, theta) = {pose} in scenario {self.scenario.name!r}"
 
     def step(self, action: NDArray | Sequence[float]):
         """Apply one action for one control period ``T`` (see the class docstring).
@@ -335,12 +346,13 @@ class RobotEnv(gym.Env):
             raise RuntimeError(f"the episode has ended ({self._ended}): call reset() before step() again")
         v_t, w_t = self.actions.to_vw(action)
         v_prev, w_prev = self._v_cmd, self._w_cmd
-        v_c, w_c = limit_command(v_t, w_t, v_prev, w_prev, self.robot, self.T)
+        T = self.T
+        v_c, w_c = limit_command(v_t, w_t, v_prev, w_prev, self.robot, T)
         self._v_cmd, self._w_cmd = v_c, w_c
         self._dv, self._dw = v_c - v_prev, w_c - w_prev
         x, y, th, collided = self._move(v_c, w_c)
         self._q = (x, y, wrap(th))
-        self._t += self.T
+        self._t = t = self._t + T
         if self.render_mode is not None:
             self._trail.append((x, y))
 
@@ -355,7 +367,7 @@ class RobotEnv(gym.Env):
         for name, value in terms.items():
             reward += getattr(w, name) * value
         terminated = collided or success
-        truncated = (not terminated) and self._t >= self._time_limit - 1e-9
+        truncated = (not terminated) and t >= self._time_limit - 1e-9
         if terminated or truncated:
             self._ended = "collision" if collided else ("goal reached" if success else "time limit")
         info = self._info(terms, collided, success)
@@ -420,22 +432,23 @@ class RobotEnv(gym.Env):
         compute the observed quantities and encode them."""
         if sense:
             self._sense()
-        xo, yo, tho = self._q_obs
+        q, q_obs = self._q, self._q_obs
+        xo, yo, tho = q_obs
         field = self.field
         quantities: dict[str, Sequence[float]] = {}
-        if "lcu" not in self.obs_parts:  # forward and backward LCU at the true pose only
-            self._lcu_true = field.pair(*self._q)
+        if not self._lcu_observed:  # forward and backward LCU at the true pose only
+            self._lcu_true = field.pair(*q)
         else:
-            if (xo, yo, tho) == self._q:
-                f_obs = field.features(self._q_obs).tolist()
+            if q_obs == q:
+                f_obs = field.features(q_obs).tolist()
                 self._lcu_true = (f_obs[0], f_obs[1])
             else:  # features at the sensed pose and the pair at the true one, in one call
-                f_obs = field._observation(self._q_obs, self._q)
+                f_obs = field._observation(q_obs, q)
                 self._lcu_true = (f_obs[6], f_obs[7])
             quantities["lcu"] = (f_obs[0], f_obs[1], f_obs[2], f_obs[3], f_obs[4], wrap(f_obs[5] - tho))
         for part in self.obs_parts:
             if part == "pose":
-                quantities["pose"] = self._q_obs
+                quantities["pose"] = q_obs
             elif part == "velocity":
                 quantities["velocity"] = (self._v_cmd, self._w_cmd)
             elif part == self.TASK_PART:
@@ -447,26 +460,26 @@ class RobotEnv(gym.Env):
         return self.task.codec.encode(quantities)
 
     def _info(self, terms: dict[str, float], collided: bool, success: bool = False) -> dict[str, Any]:
-        info: dict[str, Any] = {f"reward_{k}": v for k, v in terms.items()}
-        f = self._lcu_true
-        info.update(
-            cost=1.0 if collided or self._clearance < self.safety_buffer else 0.0,
-            collision=collided,
-            near_miss=(not collided) and self._clearance < self.safety_buffer,
-            clearance=self._clearance,
-            success=success,
-            true_pose=np.array(self._q),
-            observed_pose=np.array(self._q_obs),
-            command=np.array((self._v_cmd, self._w_cmd)),
-            lcu_true=float(f[0] if self._lcu_direction() > 0 else f[1]),
-            lcu_true_forward=float(f[0]),
-            lcu_true_backward=float(f[1]),
-            s=self._s,
-            y_e=self._y_e,
-            theta_e=self._theta_e,
-            t=self._t,
-            n_substeps=self._n_sub,
-        )
+        keys = self._reward_keys
+        info: dict[str, Any] = {keys[k]: v for k, v in terms.items()}
+        near = self._clearance < self.safety_buffer
+        lcu_forward, lcu_backward = self._lcu_true  # floats from the field's compiled calls
+        info["cost"] = 1.0 if collided or near else 0.0
+        info["collision"] = collided
+        info["near_miss"] = (not collided) and near
+        info["clearance"] = self._clearance
+        info["success"] = success
+        info["true_pose"] = np.array(self._q)
+        info["observed_pose"] = np.array(self._q_obs)
+        info["command"] = np.array((self._v_cmd, self._w_cmd))
+        info["lcu_true"] = lcu_forward if self._lcu_direction() > 0 else lcu_backward
+        info["lcu_true_forward"] = lcu_forward
+        info["lcu_true_backward"] = lcu_backward
+        info["s"] = self._s
+        info["y_e"] = self._y_e
+        info["theta_e"] = self._theta_e
+        info["t"] = self._t
+        info["n_substeps"] = self._n_sub
         self._task_info(info)
         return info
 

@@ -237,38 +237,46 @@ class ObservationCodec:
         ``lidar``: ranges [unit].
         """
         values: list[float] = []
+        put = values.append
         cos, sin = math.cos, math.sin
+        # clips written as conditionals and squash() written out (the same operations):
+        # this runs at every env step
         for part in self.layout.parts:
             q = quantities[part]
             if part == "pose":
                 cx, cy, hx, hy = self._scales
                 px, py = (q[0] - cx) / hx, (q[1] - cy) / hy
-                values += [min(max(px, -1.0), 1.0), min(max(py, -1.0), 1.0), cos(q[2]), sin(q[2])]
+                put(-1.0 if px < -1.0 else (1.0 if px > 1.0 else px))
+                put(-1.0 if py < -1.0 else (1.0 if py > 1.0 else py))
+                put(cos(q[2]))
+                put(sin(q[2]))
             elif part == "velocity":
-                values += [q[0] / self.v_max, q[1] / self.w_max]
+                put(q[0] / self.v_max)
+                put(q[1] / self.w_max)
             elif part == "path":
                 y_e, theta_e, kappa, s, direction = q
-                progress = min(max(s / self.path_length, 0.0), 1.0)
+                progress = s / self.path_length
                 k = kappa * self.l_c
-                # squash() written out (the same operations): this runs at every env step
-                values += [y_e / (abs(y_e) + Y_E_SCALE), theta_e / math.pi, k / (abs(k) + 1.0), progress]
-                values.append(float(direction))
+                put(y_e / (abs(y_e) + Y_E_SCALE))
+                put(theta_e / math.pi)
+                put(k / (abs(k) + 1.0))
+                put(0.0 if progress < 0.0 else (1.0 if progress > 1.0 else progress))
+                put(float(direction))
             elif part == "goal":
                 d, b, he = q
                 values += [d / (d + self.l_c), cos(b), sin(b), cos(he), sin(he)]
             elif part == "lcu":
                 f, bw, gx, gy, m, rel = q
-                values += [
-                    f / (abs(f) + LCU_SCALE),
-                    bw / (abs(bw) + LCU_SCALE),
-                    gx / (abs(gx) + GRAD_SCALE),
-                    gy / (abs(gy) + GRAD_SCALE),
-                    m / (abs(m) + LCU_SCALE),
-                    cos(rel),
-                    sin(rel),
-                ]
+                put(f / (abs(f) + LCU_SCALE))
+                put(bw / (abs(bw) + LCU_SCALE))
+                put(gx / (abs(gx) + GRAD_SCALE))
+                put(gy / (abs(gy) + GRAD_SCALE))
+                put(m / (abs(m) + LCU_SCALE))
+                put(cos(rel))
+                put(sin(rel))
             elif part == "time":
-                values.append(min(max(q[0] / self.time_limit, 0.0), 1.0))
+                left = q[0] / self.time_limit
+                put(0.0 if left < 0.0 else (1.0 if left > 1.0 else left))
             else:  # lidar
                 values += [d / self.lidar_range for d in q]
         return self.layout.pack(values)

@@ -166,25 +166,28 @@ class PathFollowingEnv(RobotEnv):
 
     def _task_reset(self, options: dict[str, Any]) -> None:
         self._s_obs: float | None = None
-        self._p_obs: tuple[tuple[float, float], tuple[float, float, float, float]] | None = None
+        self._p_obs: tuple[float, float, float, float, float, float] | None = None
 
     def _update_paths(self) -> None:
         """The true and the sensed position projected in one call (each hinted by its own
         last ``s``, as :meth:`_update_true_path` and :meth:`_task_quantities` do)."""
         x, y, th = self._q
-        xy_obs = (self._q_obs[0], self._q_obs[1])
-        p, p_obs = self.scenario.path._project_two((x, y), self._s, xy_obs, self._s_obs)
-        self._s_prev = p[0] if self._s is None else self._s
-        self._s, self._y_e, self._kappa = p[0], p[1], p[3]
-        self._theta_e = wrap(th - p[2])
-        self._p_obs = (xy_obs, p_obs)
+        xo, yo, _ = self._q_obs
+        s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = self.scenario.path._project_two(
+            (x, y), self._s, (xo, yo), self._s_obs
+        )
+        self._s_prev = s if self._s is None else self._s
+        self._s, self._y_e, self._kappa = s, y_e, kappa
+        self._theta_e = wrap(th - theta_r)
+        self._p_obs = (xo, yo, s_o, y_e_o, theta_r_o, kappa_o)
 
     def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
-        if self._p_obs is not None and self._p_obs[0] == (xo, yo):
-            s, y_e, theta_r, kappa_r = self._p_obs[1]
+        p = self._p_obs
+        if p is not None and p[0] == xo and p[1] == yo:
+            _, _, s, y_e, theta_r, kappa_r = p
         else:
-            p = self.scenario.path.project((xo, yo), self._s_obs)
-            s, y_e, theta_r, kappa_r = p.s, p.y_e, p.theta_R, p.kappa_R
+            pr = self.scenario.path.project((xo, yo), self._s_obs)
+            s, y_e, theta_r, kappa_r = pr.s, pr.y_e, pr.theta_R, pr.kappa_R
         self._p_obs = None
         self._s_obs = s
         return (y_e, wrap(tho - theta_r), kappa_r, s, float(self._direction))

@@ -13,8 +13,9 @@ period ``T`` follows the **exact arc** of the applied (noisy) ``(v, w)`` (docs/d
 §Kinematics), cut into substeps; each substep pose is set from the closed form of
 :func:`cuf_gym.geometry.kinematics.integrate_arc` (its scalar twin
 :func:`~cuf_gym.geometry.kinematics.arc_pose` gives bit-identical results), the shapes are
-reindexed and ``space.shape_query(robot_shape)`` tells whether the robot is within the
-capsule radius of a wall (*near*). A substep with a near pose at either end is then
+reindexed and Chipmunk's shape query (``space.shape_query(robot_shape)``, called without
+its Python list of hits) tells whether the robot is within the capsule radius of a wall
+(*near*). A substep with a near pose at either end is then
 decided by the exact continuous test
 (:func:`~cuf_gym.geometry._kernels.swept_collides_one`, the kernel of
 :func:`~cuf_gym.geometry.collision.swept_collides`) on its arc, and a hit is located by
@@ -51,9 +52,11 @@ from typing import NamedTuple
 
 import numpy as np
 import pymunk
+from numba import njit
+from pymunk._chipmunk import ffi as _ffi
+from pymunk._chipmunk import lib as _cp
 
 from ..geometry import _kernels
-from ..geometry.kinematics import arc_pose
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 
@@ -78,6 +81,40 @@ _ROBOT_CATEGORY = 0b10
 _RAY_FILTER = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
 _WALL_FILTER = pymunk.ShapeFilter(categories=_WALL_CATEGORY)
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY)
+
+
+def _place(space: pymunk.Space, body: pymunk.Body, x: float, y: float, theta: float) -> None:
+    """``body.position = (x, y)``, ``body.angle = theta`` and
+    ``space.reindex_shapes_for_body(body)``: the Chipmunk calls those make, without
+    pymunk's Python wrappers (they run at every substep)."""
+    b = body._body
+    _cp.cpBodySetPosition(b, (x, y))
+    _cp.cpBodySetAngle(b, theta)
+    _cp.cpSpaceReindexShapesForBody(space._space, b)
+
+
+def _overlaps(space: pymunk.Space, shape: pymunk.Shape) -> bool:
+    """``bool(space.shape_query(shape))`` without building the list of hits: Chipmunk's
+    ``cpSpaceShapeQuery`` (what ``shape_query`` calls, with a Python callback per hit that
+    builds its contact set) called without a callback returns whether a non-sensor shape
+    overlaps ``shape``; the simulation's space has no sensors."""
+    return bool(_cp.cpSpaceShapeQuery(space._space, shape._shape, _ffi.NULL, _ffi.NULL))
+
+
+@njit(cache=True)
+def _first_contact(verts, segs, x, y, th, v, w, dt, bisections):  # pragma: no cover - numba
+    """The pose of the first contact on the arc of ``(v, w)`` from the collision-free pose
+    ``(x, y, th)``, which touches a wall within ``dt`` [s]: ``bisections`` halvings of the
+    time, each by :func:`~cuf_gym.geometry._kernels.swept_collides_one` (the pose returned
+    touches or overlaps by at most the last interval's motion), in one compiled call."""
+    lo, hi = 0.0, dt
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        if _kernels.swept_collides_one(verts, segs, x, y, th, v, w, mid):
+            hi = mid
+        else:
+            lo = mid
+    return _kernels.arc_step(x, y, th, v, w, hi)
 
 
 def n_substeps(v_abs: float, w_abs: float, l_c: float, T: float, radius: float) -> int:
@@ -171,12 +208,9 @@ class Simulation:
     # ------------------------------------------------------------------ queries
     def set_pose(self, x: float, y: float, theta: float) -> None:
         """Place the robot at ``(x, y, theta)`` and reindex its shape."""
-        body = self.body
-        body.position = (x, y)
-        body.angle = theta
-        self.space.reindex_shapes_for_body(body)
+        _place(self.space, self.body, x, y, theta)
         self.pose = (x, y, theta)
-        self._near = bool(self.space.shape_query(self.shape))
+        self._near = _overlaps(self.space, self.shape)
 
     def near(self) -> bool:
         """Whether the robot at its current pose is within :attr:`radius` of a wall."""
@@ -208,8 +242,8 @@ class Simulation:
         """The substeps of :meth:`advance` (one arc from the period's start pose, substep
         ``k`` ending at ``k T / n``) or of :meth:`advance_chained` (one arc per substep)."""
         x0, y0, th0 = self.pose
+        arc = _kernels.arc_step  # arc_pose without its float() calls (one Python call less)
         body, space, shape = self.body, self.space, self.shape
-        reindex, query = space.reindex_shapes_for_body, space.shape_query
         verts, segs = self._verts, self._segs
         n = len(controls)
         dt = T / n
@@ -221,46 +255,27 @@ class Simulation:
         l_c = self.l_c
         for k, (v, w) in enumerate(controls, start=1):
             if chained:
-                x, y, th = arc_pose(xp, yp, thp, v, w, dt)
+                x, y, th = arc(xp, yp, thp, v, w, dt)
             else:
-                x, y, th = arc_pose(x0, y0, th0, v, w, T if k == n else T * k / n)
+                x, y, th = arc(x0, y0, th0, v, w, T if k == n else T * k / n)
             far -= (abs(v) + abs(w) * l_c) * dt  # no body point moves faster (module docstring)
             if far > 0.0:  # provably not near: the broad phase would say so
                 xp, yp, thp, near_p = x, y, th, False
                 continue
-            body.position = (x, y)
-            body.angle = th
-            reindex(body)
-            near = bool(query(shape))
+            _place(space, body, x, y, th)
+            near = _overlaps(space, shape)
             if near:
                 gap = min(gap, float(_kernels.clearance_one(verts, segs, x, y, th)))
             if (near or near_p) and _kernels.swept_collides_one(verts, segs, xp, yp, thp, v, w, dt):
-                xc, yc, thc = self._first_contact(xp, yp, thp, v, w, dt)
+                xc, yc, thc = _first_contact(verts, segs, xp, yp, thp, v, w, dt, _CONTACT_BISECTIONS)
                 self.set_pose(xc, yc, thc)
                 return Step(xc, yc, thc, True, k, 0.0)
             xp, yp, thp, near_p = x, y, th, near
         if far > 0.0:  # the broad phase skipped the last substeps: the body follows
-            body.position = (x, y)
-            body.angle = th
-            reindex(body)
+            _place(space, body, x, y, th)
         self.pose = (x, y, th)
         self._near = near_p
         return Step(x, y, th, False, n, gap)
-
-    def _first_contact(
-        self, x: float, y: float, th: float, v: float, w: float, dt: float
-    ) -> tuple[float, float, float]:
-        """The pose of the first contact on the arc of ``(v, w)`` from the collision-free
-        pose ``(x, y, th)``, which touches a wall within ``dt`` [s]: bisection of the time
-        (the pose returned touches or overlaps by at most the last interval's motion)."""
-        lo, hi = 0.0, dt
-        for _ in range(_CONTACT_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            if _kernels.swept_collides_one(self._verts, self._segs, x, y, th, v, w, mid):
-                hi = mid
-            else:
-                lo = mid
-        return arc_pose(x, y, th, v, w, hi)
 
     def lidar(self, n_rays: int, max_range: float) -> list[float]:
         """Ranges [unit] of ``n_rays`` rays from the axle centre at the current pose, at

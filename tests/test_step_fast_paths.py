@@ -1,0 +1,71 @@
+"""The env step's fast paths of issue 16 compute what the plain code does, bit for bit: the
+path projection that skips pieces which cannot be nearest, and the Pymunk broad phase
+queried without its list of hits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cuf_gym import scenarios
+from cuf_gym.envs.simulation import Simulation, _overlaps
+from cuf_gym.path import ReferencePath
+
+
+def _plain_projection(path: ReferencePath, px: float, py: float, lo: float, hi: float) -> tuple[int, float]:
+    """The piece and parameter of the nearest point among the pieces overlapping ``[lo,
+    hi]``: every piece evaluated (the first of the smallest squared distance)."""
+    s, x, y = path.s, path.x, path.y
+    i0 = max(int(np.searchsorted(s, lo, side="right")) - 1, 0)
+    i1 = min(int(np.searchsorted(s, hi, side="left")), len(s) - 1)
+    i1 = max(i1, i0 + 1)
+    best, bi, bt = np.inf, i0, 0.0
+    for i in range(i0, i1):
+        dx, dy = x[i + 1] - x[i], y[i + 1] - y[i]
+        l2 = dx * dx + dy * dy
+        t = min(max(((px - x[i]) * dx + (py - y[i]) * dy) / l2, 0.0), 1.0) if l2 > 0.0 else 0.0
+        ex, ey = x[i] + t * dx - px, y[i] + t * dy - py
+        if ex * ex + ey * ey < best:
+            best, bi, bt = ex * ex + ey * ey, i, t
+    return bi, bt
+
+
+def _paths() -> list[ReferencePath]:
+    loop = np.linspace(0.0, 2.0 * np.pi, 600, endpoint=False)
+    return [
+        scenarios.load("general").path,
+        scenarios.random_corridor(3).path.reversed(),
+        ReferencePath.from_samples(np.c_[3.0 * np.cos(loop), 3.0 * np.sin(loop)]),  # a closed loop
+    ]
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_projection_equals_the_plain_scan(k: int) -> None:
+    """``project`` (global and hinted) finds the piece and point the plain scan does."""
+    path = _paths()[k]
+    rng = np.random.default_rng(k)
+    for _ in range(400):
+        s0 = rng.uniform(0.0, path.length)
+        px, py = path.point(s0) + rng.normal(size=2) * rng.choice([0.0, 0.05, 1.0, 10.0])
+        hint = None if rng.random() < 0.3 else float(np.clip(s0 + rng.normal() * 3.0, 0.0, path.length))
+        lo, hi = path._window(hint)
+        bi, bt = _plain_projection(path, px, py, lo, hi)
+        want = path.s[bi] + bt * (path.s[bi + 1] - path.s[bi])
+        p = path.project((px, py), hint)
+        if lo <= want <= hi:  # otherwise both clip to the window the same way
+            assert p.s == want
+            assert p.point[0] == path.x[bi] + bt * (path.x[bi + 1] - path.x[bi])
+
+
+def test_overlap_query_equals_shape_query() -> None:
+    """The broad phase without the list of hits says what ``bool(shape_query)`` says."""
+    sc = scenarios.load("general")
+    sim = Simulation(sc.robot, sc.workspace)
+    rng = np.random.default_rng(0)
+    x0, y0, x1, y1 = sc.workspace.bounds
+    hits = 0
+    for _ in range(2000):
+        sim.set_pose(rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-np.pi, np.pi))
+        assert _overlaps(sim.space, sim.shape) == bool(sim.space.shape_query(sim.shape))
+        hits += sim.near()
+    assert 200 < hits < 1800
