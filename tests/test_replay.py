@@ -8,9 +8,13 @@ observations on, other options in :data:`ENV_CASES`), the reset and step outputs
 actions from a seeded generator (resetting on the end of an episode), and, for a few
 RobustFollower episodes, its actions and state next to the env outputs.
 
-The comparison is **bit for bit** (``np.array_equal`` on the float32 observations and the
-float64 rewards and info values). Regenerate the file only for an intended change of the
-env (which breaks the shipped policies)::
+Integers, booleans and strings compare exactly; floats (the float32 observations, the
+float64 rewards and info values) within :data:`FLOAT_TOL`, relative and absolute. On one
+machine the values repeat bit for bit, but another CPU can differ in the last bits
+(numpy's vectorized transcendental functions depend on the instruction set): the
+recording of one machine replayed on another differed by at most 7.5e-12. A change of
+behaviour moves a trajectory by far more. Regenerate the file only for an intended change
+of the env (which breaks the shipped policies)::
 
     python tests/test_replay.py --record
 """
@@ -28,6 +32,9 @@ import pytest
 import cuf_gym  # noqa: F401  (registers the environments)
 
 DATA = Path(__file__).resolve().parent / "data" / "replay.npz"
+#: Tolerance of the float comparisons (relative and absolute): far above the last-bit
+#: differences between machines, far below any change of behaviour.
+FLOAT_TOL = 1e-9
 PF, NAV = "cuf_gym/PathFollowing-v0", "cuf_gym/Navigation-v0"
 STEPS = 150
 
@@ -197,17 +204,17 @@ def _assert_same(name: str, got: dict[str, np.ndarray], want: dict[str, np.ndarr
         g, w = got[key], want[key]
         assert g.shape == w.shape, f"{key}: shape {g.shape} != recorded {w.shape}"
         if g.dtype.kind == "f":
-            same = np.array_equal(g, w, equal_nan=True)
+            equal = np.isclose(g, w, rtol=FLOAT_TOL, atol=FLOAT_TOL, equal_nan=True)
         else:
-            same = np.array_equal(g, w)
-        if not same:
-            rows = np.nonzero(np.any((g != w).reshape(len(g), -1), axis=1))[0] if g.ndim else []
+            equal = g == w
+        if not np.all(equal):
+            rows = np.nonzero(~np.all(np.reshape(equal, (len(g), -1)), axis=1))[0] if g.ndim else []
             raise AssertionError(f"{key}: differs from the recording first at record {rows[:1]}")
 
 
 @pytest.mark.parametrize("name", list(ENV_CASES))
 def test_env_replay(name: str, recorded: dict[str, np.ndarray]) -> None:
-    """Observations, rewards, terminations and infos equal the recording bit for bit."""
+    """Observations, rewards, terminations and infos equal the recording."""
     _assert_same(name, run_env_case(name), recorded)
 
 
