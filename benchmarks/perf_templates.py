@@ -10,9 +10,11 @@ around it (the machine may be shared: the CPU time is the figure to compare); th
 to a coarse field (``coarse_spec``); and the estimated field's error against the exact
 LCU (``exact_lcu``, computed independently per configuration on the whole workspace) at
 ``--n`` random free configurations of ``--corridors`` random corridors drawn for that
-robot (seeds 20_000 + i, never used to tune anything), forward and backward motion
-alternating, counting configurations whose exact LCU lies in ``[0.05, u_max)``: mean and
-95th-percentile relative error and the over-estimate rate (relative error above 1e-3).
+robot (seeds ``--corridor-seed`` + i, default 20_000; the field's zero-aware interpolation
+was chosen on the default draw, so ``--corridor-seed 30000 --seed 1`` is a held-out one),
+forward and backward motion alternating, counting configurations whose exact LCU lies
+in ``[0.05, u_max)``: mean and 95th-percentile relative error and the over-estimate rate
+(relative error above 1e-3).
 
 Robots: ``default`` (``Robot.default()``, asymmetric; the build that ships),
 ``scaled`` (its polygon scaled by 1.1, asymmetric: the issue's new-robot case) and
@@ -61,12 +63,13 @@ def timed(fn):
     return out, t1 - t0, cpu, (load0, os.getloadavg()[0])
 
 
-def samples(robot: Robot, n: int, n_corridors: int, rng: np.random.Generator):
-    """Per corridor: workspace, configurations, directions and exact LCU in ``[LOW, u_max)``."""
+def samples(robot: Robot, n: int, n_corridors: int, rng: np.random.Generator, first: int = 20_000):
+    """Per corridor (seeds ``first + i``): workspace, configurations, directions and exact
+    LCU in ``[LOW, u_max)``."""
     share = int(np.ceil(n / n_corridors))
     out = []
     for i in range(n_corridors):
-        sc = scenarios.random_corridor(20_000 + i, robot=robot)
+        sc = scenarios.random_corridor(first + i, robot=robot)
         out.append((sc.workspace, *sample_counted(sc, share, rng, 10.0)))
     return out
 
@@ -95,6 +98,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--corridors", type=int, default=4, help="random corridors per robot")
     parser.add_argument("--robots", default="default,scaled,symmetric", help="comma-separated subset")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--corridor-seed", type=int, default=20_000, help="seed of the first corridor")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     print(f"{os.cpu_count()} CPUs; 1-min load average at start {os.getloadavg()[0]:.1f}")
@@ -112,7 +116,7 @@ def main(argv: list[str] | None = None) -> dict:
         arrays, wall, cpu, load = timed(lambda spec=spec: tpl.build_templates(spec, progress=False))
         arrays["key"] = np.array(spec.key)
         full = tpl._assemble(spec, arrays)
-        data = samples(robot, args.n, args.corridors, rng)
+        data = samples(robot, args.n, args.corridors, rng, args.corridor_seed)
         res = {
             "key": spec.key,
             "exact_share": tpl.LAST_BUILD["exact"] / tpl.LAST_BUILD["nodes"],
