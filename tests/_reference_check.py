@@ -1,6 +1,7 @@
 """The command check as it was before :mod:`cuf_gym._command_kernels` (the plain
 version, which allocates and computes every gap exactly): the reference whose verdicts
-the fast kernels must reproduce (``tests/test_command_kernels.py``)."""
+the fast kernels must reproduce (``tests/test_command_kernels.py``). Not cached on disk:
+its cache would not see the geometry kernels it calls change."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from cuf_gym.geometry._kernels import (
 )
 
 
-@njit(cache=True)
+@njit
 def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods) -> bool:
     """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
     (plus the deviation that wheel-speed errors up to ``cu`` can accumulate) free of the
@@ -102,7 +103,7 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
     return True
 
 
-@njit(cache=True)
+@njit
 def first_braking_safe(
     verts, dirs, segs, x, y, th, cands, cu, T, B, params, margin, limits, max_periods
 ) -> int:
