@@ -206,9 +206,10 @@ class RobustFollower(ClassicalAgent):
         self._check: CommandCheck | None = None
         #: rows ``(v, w)`` of the command check's candidates, filled every period
         self._candidates = np.empty((4, 2))
-        #: the path samples and field arrays of :func:`~agents._follower_kernels.sense`
-        #: (for an :class:`~cuf_gym.lcu.LCUField`; bound at the first period)
-        self._sense_args: tuple[Any, ...] | None = None
+        #: the path and, for it, the path samples and field arrays of
+        #: :func:`~agents._follower_kernels.sense` (for an :class:`~cuf_gym.lcu.LCUField`;
+        #: bound again when the followed path changes, e.g. by replanning)
+        self._sense_args: tuple[Any, tuple[Any, ...]] | None = None
 
     def _checker(self) -> CommandCheck:
         if self._check is None:
@@ -253,16 +254,16 @@ class RobustFollower(ClassicalAgent):
         direction of motion: for an :class:`~cuf_gym.lcu.LCUField`, the same values from
         one compiled call (:func:`agents._follower_kernels.sense`)."""
         path = self.scenario.path
-        if self._sense_args is None:
-            field = self.field
-            if type(field) is not LCUField:
-                return (*path.errors(q, self._s_hint), self._lcu_at(q, self.direction))
+        field = self.field
+        if type(field) is not LCUField:
+            return (*path.errors(q, self._s_hint), self._lcu_at(q, self.direction))
+        if self._sense_args is None or self._sense_args[0] is not path:  # bound to this path
             samples = (path.s, path.x, path.y, path.theta, path.kappa, path._chord)
-            self._sense_args = (*samples, *field._args(self.direction))
+            self._sense_args = (path, (*samples, *field._args(self.direction)))
         x, y, th = q.tolist()
         check_pose(x, y, th)
         lo, hi = path._window(self._s_hint)
-        s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *self._sense_args)
+        s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *self._sense_args[1])
         return s, y_e, theta_e, kappa_r, lcu
 
     def _lcu_at(self, q: NDArray[np.float64], direction: int) -> float:

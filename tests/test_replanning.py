@@ -34,6 +34,12 @@ def test_replans_start_at_the_sensed_pose_and_become_the_path() -> None:
     # sensed when it was made
     assert np.allclose(agent.path.point(0.0), plan.poses[0, :2], atol=1e-6)
     assert agent.scenario.path is agent.path
+    # the follower's compiled sensing follows the new path, not the first one
+    q = np.asarray(agent.path.point(3.0).tolist() + [0.1])
+    for hint in (None, 2.0):
+        agent._s_hint = hint
+        want = (*agent.path.errors(q, hint), agent.field._value(q[0], q[1], q[2], agent.direction))
+        assert agent._sense(q) == want
 
 
 def test_a_failed_replan_keeps_the_current_path(monkeypatch: pytest.MonkeyPatch) -> None:
