@@ -45,7 +45,7 @@ from cuf_gym.geometry.limits import check_pose
 from cuf_gym.lcu.field import LCUField
 from cuf_gym.projection import warn_if_not_unique
 
-from ._follower_kernels import keep_curvature, limited_candidates, sense
+from ._follower_kernels import limited_candidates, sense
 from .base import ClassicalAgent
 from .control_law import commanded_curvature, k2_from_sensing, reference_curvature, required_lcu, safe_speed
 from .params import check_fraction, check_positive, fill_from_task
@@ -415,13 +415,9 @@ class RobustFollower(ClassicalAgent):
         lcu = np.asarray(self.field(ends, direction=self.direction), dtype=np.float64)
         return safe[int(np.argmax(lcu))]
 
-    def _keep_curvature(self, v: float, w: float) -> tuple[float, float]:
-        """:func:`~agents._follower_kernels.keep_curvature` within this period's reachable
-        commands (:func:`~cuf_gym.geometry.command_bounds` from the last command)."""
-        return keep_curvature(v, w, *command_bounds(self._v, self._w, self.robot, self.T))
-
     def _limit(self, v: float, w: float, q: NDArray[np.float64]) -> tuple[float, float]:
-        """Velocity and acceleration limits (:meth:`_keep_curvature`, then clipped), then
+        """Velocity and acceleration limits (:func:`~agents._follower_kernels.keep_curvature`
+        within the commands reachable from the last one, then clipped), then
         (optionally) the command check of the limited command, half of it, its turn alone
         and the hardest braking: the first verified, the braking when none is."""
         r = self.robot

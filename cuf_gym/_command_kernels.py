@@ -373,26 +373,29 @@ def _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, l
     return True
 
 
+@kernel(inline=True)
+def repeats(cands, i) -> bool:
+    """Row ``i`` of ``cands`` ``(K, 2)`` equals an earlier row, zero signs included."""
+    for j in range(i):
+        a0, a1, b0, b1 = cands[j, 0], cands[j, 1], cands[i, 0], cands[i, 1]
+        if (
+            a0 == b0
+            and a1 == b1
+            and math.copysign(1.0, a0) == math.copysign(1.0, b0)
+            and math.copysign(1.0, a1) == math.copysign(1.0, b1)
+        ):
+            return True
+    return False
+
+
 @kernel
 def first_braking_safe(verts, dirs, segs, x, y, th, cands, cu, T, B, params, margin, limits, max_periods,
                        seq, grown, poly, moved, dist0, gaps, near, state) -> int:  # fmt: skip
     """Index of the first row ``(v, w)`` of ``cands`` that :func:`braking_safe` accepts, or
-    -1; a row equal to an earlier (rejected) one, zero signs included, is not checked again
-    (:func:`cuf_gym.geometry._kernels.first_braking_safe` on the scratch arrays)."""
+    -1; a row that :func:`repeats` an earlier (rejected) one is not checked again."""
     _centre_distances(segs, x, y, dist0)
     for i in range(cands.shape[0]):
-        seen = False
-        for j in range(i):
-            a0, a1, b0, b1 = cands[j, 0], cands[j, 1], cands[i, 0], cands[i, 1]
-            if (
-                a0 == b0
-                and a1 == b1
-                and math.copysign(1.0, a0) == math.copysign(1.0, b0)
-                and (math.copysign(1.0, a1) == math.copysign(1.0, b1))
-            ):
-                seen = True
-                break
-        if seen:
+        if repeats(cands, i):
             continue
         if _braking_safe(verts, dirs, segs, x, y, th, cands[i, 0], cands[i, 1], cu, T, B, params, margin,
                          limits, max_periods, seq, grown, poly, moved, dist0, gaps, near, state):  # fmt: skip

@@ -87,6 +87,15 @@ def _piece_distance(x, y, i, px, py):  # pragma: no cover - numba
     return ex * ex + ey * ey, t
 
 
+@kernel(inline=True)
+def _nearer(d2, t, i, best, bi, bt):  # pragma: no cover - numba
+    """``(best, bi, bt)`` after piece ``i`` at squared distance ``d2`` and parameter ``t``:
+    the nearer piece, the first by index on a tie (as a forward scan of every piece)."""
+    if d2 < best or (d2 == best and i < bi):
+        return d2, i, t
+    return best, bi, bt
+
+
 @kernel
 def _project_kernel(s, x, y, theta, kappa, chord, px, py, s_lo, s_hi):  # pragma: no cover - numba
     """Nearest point of the polyline pieces overlapping ``[s_lo, s_hi]`` to ``(px, py)``
@@ -128,10 +137,7 @@ def _project_kernel(s, x, y, theta, kappa, chord, px, py, s_lo, s_hi):  # pragma
     i = ic
     while i < i1:
         d2, t = _piece_distance(x, y, i, px, py)
-        if d2 < best or (d2 == best and i < bi):
-            best = d2
-            bi = i
-            bt = t
+        best, bi, bt = _nearer(d2, t, i, best, bi, bt)
         gap = np.sqrt(d2) - np.sqrt(best) - margin
         nxt = i + 1
         if gap > 0.0:  # pieces j with chord[j + 1] < chord[i] + gap are farther than the best
@@ -140,10 +146,7 @@ def _project_kernel(s, x, y, theta, kappa, chord, px, py, s_lo, s_hi):  # pragma
     i = ic - 1
     while i >= i0:
         d2, t = _piece_distance(x, y, i, px, py)
-        if d2 < best or (d2 == best and i < bi):
-            best = d2
-            bi = i
-            bt = t
+        best, bi, bt = _nearer(d2, t, i, best, bi, bt)
         gap = np.sqrt(d2) - np.sqrt(best) - margin
         nxt = i - 1
         if gap > 0.0:  # pieces j with chord[j] > chord[i + 1] - gap are farther than the best

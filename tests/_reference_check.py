@@ -5,11 +5,10 @@ its cache would not see the geometry kernels it calls change."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
+from cuf_gym._command_kernels import repeats
 from cuf_gym.geometry._kernels import (
     GAP_SLACK,
     _box_safe,
@@ -108,20 +107,10 @@ def first_braking_safe(
     verts, dirs, segs, x, y, th, cands, cu, T, B, params, margin, limits, max_periods
 ) -> int:
     """Index of the first row ``(v, w)`` of ``cands`` that :func:`braking_safe` accepts, or
-    -1; a row equal to an earlier (rejected) one, zero signs included, is not checked again."""
+    -1; a row that repeats an earlier (rejected) one is not checked again (the same test as
+    the fast check's, :func:`cuf_gym._command_kernels.repeats`)."""
     for i in range(cands.shape[0]):
-        seen = False
-        for j in range(i):
-            a0, a1, b0, b1 = cands[j, 0], cands[j, 1], cands[i, 0], cands[i, 1]
-            if (
-                a0 == b0
-                and a1 == b1
-                and math.copysign(1.0, a0) == math.copysign(1.0, b0)
-                and (math.copysign(1.0, a1) == math.copysign(1.0, b1))
-            ):
-                seen = True
-                break
-        if seen:
+        if repeats(cands, i):
             continue
         v, w = cands[i, 0], cands[i, 1]
         if braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods):

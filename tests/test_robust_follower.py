@@ -20,9 +20,18 @@ from agents import (
     SeedFollower,
     run_episode,
 )
+from agents._follower_kernels import keep_curvature
 from cuf_gym import scenarios
 from cuf_gym.command_check import CommandCheck
-from cuf_gym.geometry import Workspace, arc_pose, collides, limit_command, swept_collides, wrap_angle
+from cuf_gym.geometry import (
+    Workspace,
+    arc_pose,
+    collides,
+    command_bounds,
+    limit_command,
+    swept_collides,
+    wrap_angle,
+)
 from cuf_gym.geometry._kernels import box_offset
 from cuf_gym.lcu.exact import box_params
 from cuf_gym.scenarios import build_data
@@ -134,7 +143,8 @@ def test_keep_curvature_within_the_limits(last, asked, expected):
     agent = RobustFollower(env)
     agent.reset(seed=0)
     agent._v, agent._w = last
-    np.testing.assert_allclose(agent._keep_curvature(*asked), expected, atol=1e-12)
+    bounds = command_bounds(agent._v, agent._w, agent.robot, agent.T)
+    np.testing.assert_allclose(keep_curvature(*asked, *bounds), expected, atol=1e-12)
 
 
 def test_stabilizing_legs_alternate_direction():
