@@ -40,18 +40,25 @@ def _plain_max_over_heading(
         if v > best:
             best, best_t = v, t
     a, b = best_t - step, best_t + step
-    for _ in range(n_refine):
-        c = b - invphi * (b - a)
-        d = a + invphi * (b - a)
-        vc, vd = field._value(x, y, c), field._value(x, y, d)
+    c, d = b - invphi * (b - a), a + invphi * (b - a)
+    vc, vd = field._value(x, y, c), field._value(x, y, d)
+    for i in range(n_refine):  # the better heading of a pair stays in the next pair
         if vc >= vd:
-            b = d
             if vc > best:
                 best, best_t = vc, c
+            if i == n_refine - 1:
+                break
+            b, d, vd = d, c, vc
+            c = b - invphi * (b - a)
+            vc = field._value(x, y, c)
         else:
-            a = c
             if vd > best:
                 best, best_t = vd, d
+            if i == n_refine - 1:
+                break
+            a, c, vc = c, d, vd
+            d = a + invphi * (b - a)
+            vd = field._value(x, y, d)
     return best, math.atan2(math.sin(best_t), math.cos(best_t))
 
 
@@ -68,6 +75,21 @@ def test_max_over_heading_equals_the_plain_search(name: str) -> None:
         want = np.array([_plain_max_over_heading(field, x, y, n_scan, n_refine) for x, y in xy])
         assert np.array_equal(np.column_stack([m, theta_m]), want)
     assert np.mean(m > 1.0) > 0.2 and np.mean(m < 0.5) > 0.05  # in the open and near walls
+
+
+def test_heading_hint_changes_no_value() -> None:
+    """The hint of the search over heading (the last call's heading of the maximum) only
+    orders the work: hinted toward any heading, the features are those of the unhinted
+    search, bit for bit."""
+    sc = scenarios.load("passage90")
+    field = LCUField(sc.robot, sc.workspace)
+    qs = _poses(sc, np.random.default_rng(3), 200)
+    for q in qs:
+        field._features_out[5] = math.nan
+        want = field.features(q)
+        for hint in np.linspace(-math.pi, math.pi, 7):
+            field._features_out[5] = hint
+            assert np.array_equal(field.features(q), want)
 
 
 @pytest.mark.parametrize("name", ["general", "passage90", "random-7", "random-8"])

@@ -473,62 +473,80 @@ def _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th, cut):
     return v
 
 
+@kernel(inline=True)
+def _below(v):
+    """A cut strictly below ``v`` (a value at the cut or under it is known to be ``< v``;
+    any value ``>= v`` is evaluated exactly)."""
+    return v - (abs(v) * 1e-12 + 1e-300)
+
+
 @kernel
-def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan, n_refine):
+def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan, n_refine, hint):
     """Maximum over heading of the estimated LCU at position ``(x, y)`` (``sc`` filled by
     :func:`_position`) and the heading that attains it: scan ``n_scan`` headings, then
     refine the best by ``n_refine`` golden-section steps within one scan step on either
-    side. A scanned heading is evaluated only until it cannot beat the best so far, and of
-    each golden-section pair the second only until it cannot beat the first, and a
-    golden-section heading equal to one of the previous pair's reuses its exact value:
-    every branch taken and every value compared or returned is that of the plain search,
-    which evaluates every heading fully."""
+    side (each step keeps the better of its two headings as one of the next step's pair, so
+    that a step evaluates one new heading). A scanned heading is evaluated only until it
+    cannot beat the best so far, and a new golden-section heading only until it cannot
+    beat the one it is compared with: every branch taken and every value compared or
+    returned is that of the plain search, which evaluates every heading fully.
+
+    ``hint`` [rad] (``nan``: none), e.g. the result at a nearby position, only speeds the
+    scan: the scanned heading nearest to it is evaluated first, and its value ``L`` (a
+    lower bound of the scan's maximum) cuts every other scanned heading that cannot reach
+    ``L``; a heading with a value of ``L`` or more is evaluated exactly, so the scan's
+    maximum and its first heading are those of the plain scan."""
     step = TWO_PI / n_scan
     invphi = (math.sqrt(5.0) - 1.0) / 2.0
     best = -1.0
     best_t = 0.0
+    first = -1
+    floor = -1.0
+    if hint == hint:  # not nan
+        first = int(math.floor((hint + math.pi) / step + 0.5)) % n_scan
+        t = -math.pi + first * step
+        high = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, -math.inf)
+        floor = _below(high)
     for s in range(n_scan):
         t = -math.pi + s * step
-        v = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, best)
+        if s == first:
+            v = high
+        else:
+            v = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, max(best, floor))
         if v > best:
             best = v
             best_t = t
     a = best_t - step
     b = best_t + step
-    # the previous pair's headings and values (a golden-section point is often, bit for bit,
-    # one of them again: its exact value is reused); prev_d_exact: vd was not cut
-    prev_c = prev_d = math.nan
-    prev_vc = prev_vd = 0.0
-    prev_d_exact = False
-    for _ in range(n_refine):
-        c = b - invphi * (b - a)
-        d = a + invphi * (b - a)
-        if c == prev_c:
-            vc = prev_vc
-        elif c == prev_d and prev_d_exact:
-            vc = prev_vd
-        else:
-            vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, -math.inf)
-        # cut at vc: a cut vd is <= vc, so vc >= vd holds as it would for the exact vd
-        d_exact = True
-        if d == prev_c:
-            vd = prev_vc
-        elif d == prev_d and prev_d_exact:
-            vd = prev_vd
-        else:
-            vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
-            d_exact = vd > vc
-        prev_c, prev_vc, prev_d, prev_vd, prev_d_exact = c, vc, d, vd, d_exact
+    c = b - invphi * (b - a)
+    d = a + invphi * (b - a)
+    vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, -math.inf)
+    vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
+    for it in range(n_refine):
+        # vc and vd are exact where they decide: the larger one always, the smaller one
+        # cut at the larger (its value only needs to be known not to beat it)
         if vc >= vd:
-            b = d
             if vc > best:
                 best = vc
                 best_t = c
+            if it == n_refine - 1:
+                break
+            b = d
+            d = c
+            vd = vc
+            c = b - invphi * (b - a)
+            vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, _below(vd))
         else:
-            a = c
             if vd > best:
                 best = vd
                 best_t = d
+            if it == n_refine - 1:
+                break
+            a = c
+            c = d
+            vc = vd
+            d = a + invphi * (b - a)
+            vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
     return best, math.atan2(math.sin(best_t), math.cos(best_t))
 
 
@@ -576,35 +594,39 @@ def value_point(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, x,
 def max_theta_batch(
     seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb, xy, n_scan, n_refine, out, theta_m
 ):
-    """Maximum over heading at each ``xy[i]`` and the heading that attains it."""
+    """Maximum over heading at each ``xy[i]`` and the heading that attains it (each row's
+    search hinted by the previous row's heading: neighbouring rows of a grid or a path)."""
     sc = _scratch(seg, centres, verts)
+    hint = math.nan
     for i in range(xy.shape[0]):
         n = _position(seg, starts, centres, meta3, grid, ny, xy[i, 0], xy[i, 1], sc)
         out[i], theta_m[i] = _max_over_heading(
-            seg, verts, tpl3, line, grid, ny, lb, n, sc, xy[i, 0], xy[i, 1], n_scan, n_refine
+            seg, verts, tpl3, line, grid, ny, lb, n, sc, xy[i, 0], xy[i, 1], n_scan, n_refine, hint
         )
+        hint = theta_m[i]
 
 
 @kernel
 def _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-              n_scan, n_refine, sc, out):  # fmt: skip
+              n_scan, n_refine, hint, sc, out):  # fmt: skip
     """:func:`features_point` with the caller's scratch ``sc``."""
     n, out[0], out[2], out[3], out[1] = _pose_values(
         seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, sc
     )
     out[4], out[5] = _max_over_heading(
-        seg, verts, tpl_f, line[0], grid, ny, lb_f, n, sc, x, y, n_scan, n_refine
+        seg, verts, tpl_f, line[0], grid, ny, lb_f, n, sc, x, y, n_scan, n_refine, hint
     )
 
 
 @njit(cache=True)
 def features_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-                   n_scan, n_refine, out):  # fmt: skip
+                   n_scan, n_refine, hint, out):  # fmt: skip
     """Observation features at one pose into ``out`` ``(6,)``: forward LCU, backward LCU,
-    forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading."""
+    forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading
+    (``hint``: :func:`_max_over_heading`'s, the same values with any hint)."""
     sc = _scratch(seg, centres, verts)
     _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-              n_scan, n_refine, sc, out)  # fmt: skip
+              n_scan, n_refine, hint, sc, out)  # fmt: skip
 
 
 @njit(cache=True)
@@ -619,13 +641,13 @@ def pair_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, 
 
 @njit(cache=True)
 def observe_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-                  xt, yt, tht, n_scan, n_refine, out):  # fmt: skip
+                  xt, yt, tht, n_scan, n_refine, hint, out):  # fmt: skip
     """What an env step needs in one call, into ``out`` ``(8,)``: :func:`features_point` at
     the sensed pose ``(x, y, th)`` (``out[:6]``), then :func:`pair_point` at the true pose
     ``(xt, yt, tht)`` (``out[6:]``), the same values from one scratch."""
     sc = _scratch(seg, centres, verts)
     _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-              n_scan, n_refine, sc, out)  # fmt: skip
+              n_scan, n_refine, hint, sc, out)  # fmt: skip
     _, out[6], _, _, out[7] = _pose_values(
         seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, xt, yt, tht, sc
     )

@@ -143,8 +143,9 @@ class LCUField:
         self._verts = np.ascontiguousarray(robot.vertices)
         # the kernels read the Line templates flat: (2, ny_line * n_theta_line)
         self._line = np.ascontiguousarray(templates.line.reshape(len(templates.line), -1))
-        self._features_out = np.empty(6)
-        self._observe_out = np.empty(8)
+        # the last call's results; their heading of the maximum hints the next search
+        self._features_out = np.full(6, np.nan)
+        self._observe_out = np.full(8, np.nan)
         self._both_args: tuple | None = None
 
     def _args(self, direction: int):
@@ -226,8 +227,9 @@ class LCUField:
         :meth:`max_over_theta`. Returns a new array."""
         x, y, th = (float(v) for v in q)  # type: ignore[union-attr, arg-type]
         check_pose(x, y, th)
-        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), self._features_out)  # type: ignore[call-arg]
-        return self._features_out.copy()
+        out = self._features_out
+        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), out[5], out)  # type: ignore[call-arg]
+        return out.copy()
 
     def _observation(
         self, sensed: tuple[float, float, float], true: tuple[float, float, float]
@@ -240,5 +242,5 @@ class LCUField:
         check_pose(x, y, th)
         check_pose(xt, yt, tht)
         out = self._observe_out
-        fk.observe_point(*self._both(), x, y, th, xt, yt, tht, 16, 8, out)  # type: ignore[call-arg]
+        fk.observe_point(*self._both(), x, y, th, xt, yt, tht, 16, 8, out[5], out)  # type: ignore[call-arg]
         return out.tolist()
