@@ -4,20 +4,29 @@
 estimated LCU at the sensed pose, from one compiled call: the kernels of
 :meth:`cuf_gym.path.ReferencePath.errors` and :meth:`cuf_gym.lcu.LCUField._value`, with
 the same values, without their Python wrappers. :func:`limited_candidates` limits the
-period's command and lists the commands the command check tries.
+period's command and lists the commands the command check tries. :func:`follow_cycle`
+runs a whole following period (the follower's hot path) in one call: :func:`sense`,
+:func:`~agents.control_law.follow_command`, :func:`limited_candidates` and the command
+check (:func:`cuf_gym._command_kernels.first_braking_safe`), the same operations on the
+same values as the follower's Python methods that call them one by one.
 """
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
+from cuf_gym._command_kernels import first_braking_safe
 from cuf_gym._jit import kernel
 from cuf_gym.geometry._kernels import _reachable_commands
 from cuf_gym.geometry.kinematics import wrap
 from cuf_gym.lcu._field_kernels import value_point
 from cuf_gym.path import _project_kernel
 
-__all__ = ["keep_curvature", "limited_candidates", "sense"]
+from .control_law import follow_command
+
+__all__ = ["LAW", "RECOVER", "end_cap", "follow_cycle", "keep_curvature", "limited_candidates", "sense"]
 
 #: :func:`cuf_gym.geometry.wrap` compiled (the same operations, the same values).
 _wrap = njit(cache=True, inline="always")(wrap)
@@ -77,3 +86,50 @@ def limited_candidates(v, w, v_prev, w_prev, dv, dw, v_max, w_max, table) -> Non
     for i in range(4):
         table[i, 0] = min(max(targets[i][0], v_lo), v_hi)
         table[i, 1] = min(max(targets[i][1], w_lo), w_hi)
+
+
+@kernel(inline=True)
+def end_cap(end_speed: float, a_max: float, left: float) -> float:
+    """Speed [unit/s] from which the deceleration limit ``a_max`` [unit/s^2] still reaches
+    ``end_speed`` [unit/s] within the arc length ``left`` [unit]: ``sqrt(v_end^2 + 2 a_max
+    left)``; ``inf`` for ``end_speed < 0`` (no end speed)."""
+    if end_speed < 0.0:
+        return math.inf
+    return math.sqrt(end_speed * end_speed + 2.0 * a_max * max(left, 0.0))
+
+
+#: Entries of the ``law`` vector of :func:`follow_cycle` (the episode's constants), in order.
+LAW = (
+    "lcu_min", "direction", "k1", "k2", "l_c", "wheelbase", "cu_robot", "lcu_V", "safety_factor",
+    "V", "alpha_max", "end_speed", "a_max", "dv", "dw", "v_max", "w_max",
+)  # fmt: skip
+#: :func:`follow_cycle`'s row when the period is not a following one (the caller recovers).
+RECOVER = -2
+
+
+@njit(cache=True)
+def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin, table, path, field,
+                 head, body, tail):  # fmt: skip  # pragma: no cover - numba
+    """One following period of :class:`agents.RobustFollower` at the sensed pose ``(x, y,
+    th)`` [unit, rad]: :func:`sense` (path samples ``path``, arc-length window ``[lo, hi]``,
+    field arrays ``field``), then, unless the LCU is below ``law``'s ``lcu_min`` or the
+    robot is ``stalled``, :func:`~agents.control_law.follow_command` capped by
+    :func:`end_cap` at the path's end (``length`` [unit] long), :func:`limited_candidates` from the last
+    command ``(v_prev, w_prev)`` into ``table`` ``(4, 2)``, and the command check of them
+    (:func:`~cuf_gym._command_kernels.first_braking_safe` with its arguments ``head``, the
+    growth ``margin`` [unit], ``body`` and ``tail``). ``law``: the constants named by
+    :data:`LAW`.
+
+    Returns ``(s, y_e, theta_e, kappa_R, lcu, row, v, w)``: the sensing, the row of
+    ``table`` that the check verified (-1: none, the caller brakes; :data:`RECOVER`: not a
+    following period) and the command ``(v, w)`` before the limits."""
+    s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *path, *field)
+    if lcu < law[0] or stalled:
+        return s, y_e, theta_e, kappa_r, lcu, RECOVER, 0.0, 0.0
+    direction = law[1]
+    cap = end_cap(law[11], law[12], length - s if direction > 0 else s)
+    v, w = follow_command(y_e, theta_e, kappa_r, lcu, direction, law[2], law[3], law[4], law[5], law[6],
+                          law[7], law[8], law[9], cap, law[10])  # fmt: skip
+    limited_candidates(v, w, v_prev, w_prev, law[13], law[14], law[15], law[16], table)
+    row = first_braking_safe(*head, x, y, th, table, *body, margin, *tail)
+    return s, y_e, theta_e, kappa_r, lcu, row, v, w

@@ -45,9 +45,16 @@ from cuf_gym.geometry.limits import check_pose
 from cuf_gym.lcu.field import LCUField
 from cuf_gym.projection import warn_if_not_unique
 
-from ._follower_kernels import limited_candidates, sense
+from ._follower_kernels import LAW, RECOVER, end_cap, follow_cycle, limited_candidates, sense
 from .base import ClassicalAgent
-from .control_law import commanded_curvature, k2_from_sensing, reference_curvature, required_lcu, safe_speed
+from .control_law import (
+    commanded_curvature,
+    follow_command,
+    k2_from_sensing,
+    required_lcu,
+    safe_speed,
+    stoppable_rate,
+)
 from .params import check_fraction, check_positive, fill_from_task
 
 __all__ = ["Mode", "RobustFollower", "RobustFollowerParams"]
@@ -206,10 +213,26 @@ class RobustFollower(ClassicalAgent):
         self._check: CommandCheck | None = None
         #: rows ``(v, w)`` of the command check's candidates, filled every period
         self._candidates = np.empty((4, 2))
-        #: the path and, for it, the path samples and field arrays of
-        #: :func:`~agents._follower_kernels.sense` (for an :class:`~cuf_gym.lcu.LCUField`;
+        #: the path and, for it, the path samples and the field arrays of the compiled
+        #: sensing (:mod:`agents._follower_kernels`; for an :class:`~cuf_gym.lcu.LCUField`,
         #: bound again when the followed path changes, e.g. by replanning)
-        self._sense_args: tuple[Any, tuple[Any, ...]] | None = None
+        self._sense_args: tuple[Any, tuple[Any, ...], tuple[Any, ...]] | None = None
+        #: the constants of :func:`~agents._follower_kernels.follow_cycle`, ``LAW`` order
+        p, r = self.params, self.robot
+        constants = {
+            **{name: getattr(p, name, None) for name in LAW},
+            "direction": self.direction,
+            "wheelbase": r.wheelbase,
+            "lcu_V": self.task.lcu_V,
+            "alpha_max": self._stopping_alpha(),
+            "end_speed": -1.0 if p.end_speed is None else p.end_speed,
+            "a_max": r.a_max,
+            "dv": r.a_max * self.T,
+            "dw": r.alpha_max * self.T,
+            "v_max": r.v_max,
+            "w_max": r.w_max,
+        }
+        self._law = np.array([constants[name] for name in LAW], dtype=np.float64)
 
     def _checker(self) -> CommandCheck:
         if self._check is None:
@@ -220,8 +243,18 @@ class RobustFollower(ClassicalAgent):
     # -- control -----------------------------------------------------------------------
     def act(self, observation: Any) -> NDArray[np.float32]:
         q = self.sensed_pose(observation)
-        s, y_e, theta_e, kappa_r, self.lcu = self._sense(q)
-        self._s_hint, self._y_e = s, y_e
+        args = self._bound() if self.mode is Mode.FOLLOWING and self.params.verify_commands else None
+        if args is not None:  # a following period in one compiled call (the hot path)
+            s, y_e, theta_e, kappa_r, row, asked = self._follow_cycle(q, args)
+            if row != RECOVER:
+                if row < 0:  # none verified: the braking
+                    self.unverified_steps += 1
+                    row = 3
+                v, w = float(self._candidates[row, 0]), float(self._candidates[row, 1])
+                return self._command(q, asked, v, w)
+        else:
+            s, y_e, theta_e, kappa_r, self.lcu = self._sense(q)
+            self._s_hint, self._y_e = s, y_e
         command = None
         for _ in range(4):  # each handler either commands or moves to another mode
             if self.mode is Mode.FOLLOWING:
@@ -233,6 +266,14 @@ class RobustFollower(ClassicalAgent):
             if command is not None:
                 break
         v, w = self._limit(*(command or (0.0, 0.0)), q)
+        return self._command(q, command, v, w)
+
+    def _command(
+        self, q: NDArray[np.float64], command: tuple[float, float] | None, v: float, w: float
+    ) -> NDArray[np.float32]:
+        """The end of :meth:`act`: the stall and rest counts for the limited command ``(v,
+        w)`` of the mode's ``command`` (``None``: the mode asked for nothing), the escape,
+        and the action."""
         asked = command is not None and command != (0.0, 0.0)
         stalled = self.mode is Mode.FOLLOWING and asked and v == 0.0 and w == 0.0
         self._stalled = self._stalled + 1 if stalled else 0
@@ -248,22 +289,57 @@ class RobustFollower(ClassicalAgent):
         self._v, self._w = v, w
         return self.to_action(v, w)
 
+    def _bound(self) -> tuple[Any, tuple[Any, ...], tuple[Any, ...]] | None:
+        """``(path, path samples, field arrays)`` of the compiled sensing for the followed
+        path, bound once per path; ``None`` for a field that is not an
+        :class:`~cuf_gym.lcu.LCUField` (then the field's own methods answer)."""
+        field = self.field
+        if type(field) is not LCUField:
+            return None
+        path = self.scenario.path
+        if self._sense_args is None or self._sense_args[0] is not path:  # bound to this path
+            samples = (path.s, path.x, path.y, path.theta, path.kappa, path._chord)
+            self._sense_args = (path, samples, field._args(self.direction))
+        return self._sense_args
+
+    def _follow_cycle(
+        self, q: NDArray[np.float64], args: tuple[Any, tuple[Any, ...], tuple[Any, ...]]
+    ) -> tuple[float, float, float, float, int, tuple[float, float]]:
+        """A following period by :func:`~agents._follower_kernels.follow_cycle`: the same
+        sensing, command, limits and check as :meth:`_sense`, :meth:`_follow` and
+        :meth:`_limit`, in one compiled call. Returns the path errors ``(s, y_e, theta_e,
+        kappa_R)``, the verified row of the candidates (-1: none; ``RECOVER``: the period
+        starts recovery, as :meth:`_follow` does, and the caller goes on) and the command
+        before the limits."""
+        path, samples, field_args = args
+        x, y, th = q.tolist()
+        check_pose(x, y, th)
+        lo, hi = path._window(self._s_hint)
+        check = self._checker()
+        stalled = self._stall_limit_reached()
+        s, y_e, theta_e, kappa_r, self.lcu, row, v, w = follow_cycle(
+            x, y, th, lo, hi, path.length, self._law, self._v, self._w, stalled,
+            check.first_margin((x, y, th)), self._candidates, samples, field_args,
+            check._head, check._body, check._tail,
+        )  # fmt: skip
+        self._s_hint, self._y_e = s, y_e
+        if row == RECOVER:
+            self._start_recovery()
+        return s, y_e, theta_e, kappa_r, row, (v, w)
+
     def _sense(self, q: NDArray[np.float64]) -> tuple[float, float, float, float, float]:
         """The path errors ``(s, y_e, theta_e, kappa_R)`` of the sensed pose ``q`` (the
         projection windowed around the last ``s``) and the estimated LCU there in the
         direction of motion: for an :class:`~cuf_gym.lcu.LCUField`, the same values from
         one compiled call (:func:`agents._follower_kernels.sense`)."""
+        args = self._bound()
         path = self.scenario.path
-        field = self.field
-        if type(field) is not LCUField:
+        if args is None:
             return (*path.errors(q, self._s_hint), self._lcu_at(q, self.direction))
-        if self._sense_args is None or self._sense_args[0] is not path:  # bound to this path
-            samples = (path.s, path.x, path.y, path.theta, path.kappa, path._chord)
-            self._sense_args = (path, (*samples, *field._args(self.direction)))
         x, y, th = q.tolist()
         check_pose(x, y, th)
         lo, hi = path._window(self._s_hint)
-        s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *self._sense_args[1])
+        s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *args[1], *args[2])
         return s, y_e, theta_e, kappa_r, lcu
 
     def _lcu_at(self, q: NDArray[np.float64], direction: int) -> float:
@@ -283,44 +359,47 @@ class RobustFollower(ClassicalAgent):
 
     def _follow(self, s: float, y_e: float, theta_e: float, kappa_r: float) -> tuple[float, float] | None:
         """Algorithm 6.2 step 4: ``w = w_R + w_e`` (6.6) at the safe speed (6.24), no
-        faster than ``end_speed`` allows at the path's end."""
-        p = self.params
-        stalled = p.stall_periods is not None and self._stalled >= p.stall_periods
-        if self.lcu < p.lcu_min or stalled:
-            self.mode = Mode.TURNING
-            self.recovery_count += 1
-            self._periods = self._stalled = 0
+        faster than ``end_speed`` allows at the path's end
+        (:func:`~agents.control_law.follow_command`); recovery starts instead below
+        ``lcu_min`` or after ``stall_periods`` at rest."""
+        p, r = self.params, self.robot
+        if self.lcu < p.lcu_min or self._stall_limit_reached():
+            self._start_recovery()
             return None
-        kappa = commanded_curvature(y_e, theta_e, kappa_r, self.direction, p.k1, p.k2, p.l_c)
-        lcu_req = required_lcu(kappa, self.robot.wheelbase, p.cu_robot)
-        v = self.direction * min(
-            safe_speed(self.lcu, lcu_req, self.task.lcu_V, p.safety_factor, p.V), self._end_cap(s)
-        )
-        w_ref = reference_curvature(kappa_r, y_e, theta_e) * v
-        # heading error at which (6.6) asks for w_e = 0: what the turn must stop at
-        settle = -self.direction * (p.k1 / p.k2) * math.atan(y_e / p.l_c)
-        w_e = self._stoppable(kappa * v - w_ref, theta_e - settle)
-        return v, w_ref + w_e
+        return follow_command(  # type: ignore[no-any-return]
+            y_e, theta_e, kappa_r, self.lcu, self.direction, p.k1, p.k2, p.l_c, r.wheelbase,
+            p.cu_robot, self.task.lcu_V, p.safety_factor, p.V, self._end_cap(s), self._stopping_alpha(),
+        )  # fmt: skip
+
+    def _stall_limit_reached(self) -> bool:
+        """The check has kept the following robot at rest for ``stall_periods``."""
+        stall = self.params.stall_periods
+        return stall is not None and self._stalled >= stall
+
+    def _start_recovery(self) -> None:
+        """Leave following for Algorithm 6.1 step (1)."""
+        self.mode = Mode.TURNING
+        self.recovery_count += 1
+        self._periods = self._stalled = 0
 
     def _end_cap(self, s: float) -> float:
         """Speed [unit/s] from which the deceleration limit still reaches ``end_speed`` at
-        the path's end (``inf`` without an ``end_speed``): ``sqrt(v_end^2 + 2 a_max d)``,
-        ``d`` the arc length left in the direction of motion."""
+        the path's end (``inf`` without an ``end_speed``;
+        :func:`~agents._follower_kernels.end_cap`), the arc length left counted in the
+        direction of motion."""
         end = self.params.end_speed
-        if end is None:
-            return math.inf
         left = self.scenario.path.length - s if self.direction > 0 else s
-        return math.sqrt(end * end + 2.0 * self.robot.a_max * max(left, 0.0))
+        return end_cap(-1.0 if end is None else end, self.robot.a_max, left)
 
     def _stoppable(self, rate: float, error: float) -> float:
-        """Limit a turn ``rate`` [rad/s] that reduces a heading ``error`` [rad] so that the
-        angular acceleration limit can still stop it at zero error (``|w| <=
-        sqrt(2 alpha_max |error|)``): the law (6.6) assumes instant turn rates, and a long
-        robot overshooting its heading sweeps its nose into the walls."""
-        if rate * error >= 0.0:  # turning away from zero error: nothing to stop
-            return rate
-        cap = math.sqrt(2.0 * self.robot.alpha_max * abs(error))
-        return max(-cap, min(cap, rate))
+        """:func:`~agents.control_law.stoppable_rate` for :meth:`_stopping_alpha`."""
+        return stoppable_rate(rate, error, self._stopping_alpha())
+
+    def _stopping_alpha(self) -> float:
+        """The angular deceleration [rad/s^2] by which every turn toward a heading must be
+        able to stop there (:func:`~agents.control_law.stoppable_rate`): the robot's
+        ``alpha_max``."""
+        return self.robot.alpha_max
 
     def _turn(self, q: NDArray[np.float64], y_e: float) -> tuple[float, float] | None:
         """Algorithm 6.1 (1): turn in place toward ``theta_m`` (found when the turn starts);

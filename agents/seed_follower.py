@@ -21,6 +21,7 @@ turn that does not converge (``max_turn_periods``), which the seed leaves open.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -50,9 +51,9 @@ class SeedFollower(RobustFollower):
     ) -> None:
         super().__init__(env, params, **{"verify_commands": False, "stall_periods": None, **overrides})
 
-    def _stoppable(self, rate: float, error: float) -> float:
-        """The turn rate as the law asks for it (no stopping-distance limit)."""
-        return rate
+    def _stopping_alpha(self) -> float:
+        """No stopping-distance limit: the turn rate as the law asks for it (``inf``)."""
+        return math.inf
 
     def _headings(self) -> NDArray[np.float64]:
         """Every heading, ``2 pi / 128`` apart [rad] (Algorithm 6.1 step 2)."""

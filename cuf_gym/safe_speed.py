@@ -6,16 +6,20 @@ B`` (6.19); a commanded curvature ``kappa`` perturbed by ``CU`` needs
 ``LCU_req(kappa)`` (6.21)-(6.23); LCU roughly doubles when the speed halves, so the
 speed ``V LCU_V(q) / (SF LCU_req)`` (6.24) keeps about ``SF`` times the required LCU.
 Used by the robust follower (``agents``) and the safety shield
-(:mod:`cuf_gym.wrappers.safety_shield`).
+(:mod:`cuf_gym.wrappers.safety_shield`). Both functions are compiled (Numba) for floats:
+called from Python as they are, and inlined into the follower's compiled control cycle.
 """
 
 from __future__ import annotations
 
 import math
 
+from ._jit import kernel
+
 __all__ = ["required_lcu", "safe_speed"]
 
 
+@kernel(inline=True)
 def required_lcu(kappa: float, wheelbase: float, cu_robot: float) -> float:
     """LCU needed to follow curvature ``kappa`` [1/unit] with control uncertainty
     ``cu_robot`` (6.21)-(6.23): ``(|kappa| B + 2 CU) / (2 + |kappa| B CU)``; equals ``CU``
@@ -26,6 +30,7 @@ def required_lcu(kappa: float, wheelbase: float, cu_robot: float) -> float:
     return (kb + 2.0 * cu_robot) / (2.0 + kb * cu_robot)
 
 
+@kernel(inline=True)
 def safe_speed(
     lcu: float, lcu_required: float, V: float, safety_factor: float, v_cap: float | None = None
 ) -> float:

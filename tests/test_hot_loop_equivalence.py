@@ -106,3 +106,48 @@ def test_features_equal_the_plain_kernels(name: str) -> None:
     got = np.array([field.features(q) for q in qs])
     assert np.array_equal(got, want)
     assert np.mean(fwd == 0.0) > 0.05 and np.mean(m > 1.0) > 0.2  # near walls and in the open
+
+
+@pytest.mark.parametrize(
+    ("scenario", "kwargs", "options", "params"),
+    [
+        ("general", {}, {"start": "sim3"}, {}),
+        ("passage90", {"starts": "random"}, None, {"end_speed": 0.0}),
+        ("general", {"starts": "random", "cu_robot": 0.3}, None, {"direction": -1}),
+    ],
+)
+def test_follow_cycle_decides_as_the_followers_methods(
+    scenario: str, kwargs: dict, options: dict | None, params: dict, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """RobustFollower's compiled following period (``follow_cycle``) takes the actions and
+    reaches the state that its Python methods (``_sense``, ``_follow``, ``_limit`` called
+    one by one, with the field's and the path's own methods) do, bit for bit, over whole
+    episodes that follow, recover and brake."""
+    import gymnasium as gym
+
+    import cuf_gym  # noqa: F401  (registers the environments)
+    from agents import RobustFollower
+    from agents.robust_follower import Mode
+
+    def episode(plain: bool) -> tuple[np.ndarray, list]:
+        env = gym.make("cuf_gym/PathFollowing-v0", scenario=scenario, **kwargs)
+        agent = RobustFollower(env, **params)
+        obs, _ = env.reset(seed=5, options=options)
+        agent.reset(seed=5)
+        if plain:  # no bound arrays: every period through the Python methods
+            monkeypatch.setattr(agent, "_bound", lambda: None)
+        actions, states = [], []
+        for _ in range(250):
+            a = agent.act(obs)
+            actions.append(a)
+            states.append((agent.mode, agent.lcu, agent.recovery_count, agent.unverified_steps))
+            obs, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                break
+        return np.array(actions), states
+
+    fast, fast_states = episode(plain=False)
+    plain, plain_states = episode(plain=True)
+    assert np.array_equal(fast, plain) and fast_states == plain_states
+    modes = {state[0] for state in fast_states}
+    assert Mode.FOLLOWING in modes and len(fast) > 50

@@ -21,6 +21,7 @@ from agents import (
     run_episode,
 )
 from agents._follower_kernels import keep_curvature
+from agents.control_law import commanded_curvature
 from cuf_gym import scenarios
 from cuf_gym.command_check import CommandCheck
 from cuf_gym.geometry import (
@@ -327,6 +328,14 @@ def test_seed_follower_is_the_seed_algorithm_alone(monkeypatch: pytest.MonkeyPat
         agent.reset(seed=0)
         agent._s_hint = 0.0
     assert seed._stoppable(1.0, -0.01) == 1.0 and robust._stoppable(1.0, -0.01) < 1.0
+    # following with a large heading error: the seed turns at the law's rate w = kappa v,
+    # the robust follower no faster than it can stop at the heading the law settles at
+    for agent in (seed, robust):
+        agent.lcu = 5.0
+    errors = (0.0, 8.0, 2.5, 0.0)  # s, y_e, theta_e, kappa_R
+    (v_s, w_s), (v_r, w_r) = seed._follow(*errors), robust._follow(*errors)
+    kappa = commanded_curvature(8.0, 2.5, 0.0, 1, seed.params.k1, seed.params.k2, seed.params.l_c)
+    assert v_s == v_r > 0 and w_s == pytest.approx(kappa * v_s) and abs(w_r) < abs(w_s)
     # a field whose best heading points back along the path (tangent + pi): the seed's
     # search finds it, the robust follower's window of +-pi/2 about the tangent cannot
     q = np.array(env.unwrapped.scenario.starts["sim1"])

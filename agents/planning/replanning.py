@@ -69,9 +69,7 @@ class ReplanningFollower(PlanThenFollow):
         if not (isinstance(replan_every, int | np.integer) and replan_every >= 1):
             raise ValueError(f"replan_every must be an integer >= 1 [periods], got {replan_every!r}")
         self.replan_every = int(replan_every)
-        super().__init__(
-            env, params, planner=planner, ccuf=ccuf, lcuf=lcuf, extension=extension, **overrides
-        )
+        super().__init__(env, params, planner=planner, ccuf=ccuf, lcuf=lcuf, extension=extension, **overrides)
 
     def reset(self, seed: int | None = None, task: Task | None = None) -> None:
         super().reset(seed, task)
