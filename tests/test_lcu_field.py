@@ -124,6 +124,22 @@ def test_zero_aware_rule():
     assert fk._zero_aware(0.5, 1.0, 7.0, 9.0) == (0.5, 1.0)  # no 0 node
 
 
+def test_convexity_aware_rule():
+    """Between nodes convex on both sides the value moves half-way from the chord to the
+    larger one-sided extrapolation (clamped at 0); otherwise it is the zero-aware chord."""
+    assert fk._interp4(0.0, 1.0, 2.0, 3.0, 0.25) == (1.25, 1.0)  # linear: the chord
+    # kink: chord 0.75 (slope -0.5), right extrapolation 0.5 (slope 0) -> 0.625, -0.25
+    assert fk._interp4(3.0, 1.0, 0.5, 0.5, 0.5) == (0.625, -0.25)
+    assert fk._interp4(0.0, 2.0, 3.0, 3.5, 0.5) == (2.5, 1.0)  # concave: the chord
+    assert fk._interp4(math.nan, 1.0, 0.5, 0.5, 0.5) == (0.75, -0.5)  # no node ahead
+    # both extrapolations negative: half-way to 0
+    assert fk._interp4(5.0, 1.0, 1.0, 5.0, 0.5) == (0.5, 0.0)
+    assert fk._interp4(math.nan, 0.0, 1.0, 3.0, 0.5) == (0.0, 2.0)  # the zero-aware rule
+    rng = np.random.default_rng(3)
+    for vm, v0, v1, vp, w in rng.uniform(0.0, 3.0, (200, 5)) / [1, 1, 1, 1, 3]:
+        assert fk._interp4(vm, v0, v1, vp, w)[0] <= v0 + (v1 - v0) * w + 1e-12  # only lowers
+
+
 def test_segment_shorter_than_every_piece(robot, templates):
     """A segment shorter than the smallest piece (1.0) takes the larger of the two values
     of the pieces flush with its ends, each of which holds it (a lower bound each)."""

@@ -166,16 +166,49 @@ def _zero_aware(v0, v1, before, after):
     return v0, v1
 
 
+# Convexity-aware interpolation. Where the four nodes ``vm, v0, v1, vp`` around a cell
+# are convex on both sides (both second differences positive), a convex function lies
+# between the chord ``v0 -> v1`` (above it) and the larger of the two one-sided linear
+# extrapolations of ``vm -> v0`` and ``vp -> v1`` (below it), which is exact for a kink
+# inside the cell. The LCU is mostly convex near obstacles, with kinks where the limiting
+# contact changes, so the chord over-estimates there; the value is taken at the fraction
+# :data:`KINK_BLEND` of the way from the chord to that extrapolation (or to 0, the LCU's
+# lower bound, where the extrapolation is negative). It only ever lowers a value.
+#: Share of the way from the chord to the one-sided extrapolation (0: linear, 1: the
+#: extrapolation, a lower bound of a convex function): the midpoint of the bracket.
+KINK_BLEND = 0.5
+
+
 @kernel(inline=True)
-def _heading_lerp(tpl, col, k0, k1, wt, km, kp):
-    """Zero-aware linear interpolation in heading of the flat template ``tpl`` at ``col +
-    k0`` and ``col + k1`` (weight ``wt`` on ``k1``); ``km, kp`` the heading indices ahead
-    of ``k0`` and past ``k1``."""
-    v0 = tpl[col + k0]
-    v1 = tpl[col + k1]
-    if v0 == 0.0 or v1 == 0.0:
-        v0, v1 = _zero_aware(v0, v1, tpl[col + km], tpl[col + kp])
-    return v0 + (v1 - v0) * wt
+def _interp4(vm, v0, v1, vp, w):
+    """Zero- and convexity-aware interpolation between nodes ``v0, v1`` (weight ``w`` on
+    ``v1``), ``vm`` the node ahead of ``v0`` and ``vp`` the node past ``v1`` (``nan``
+    where there is none, which leaves it linear): the value and its slope per unit ``w``."""
+    v0, v1 = _zero_aware(v0, v1, vm, vp)
+    v = v0 + (v1 - v0) * w
+    s = v1 - v0
+    if vm - 2.0 * v0 + v1 > 0.0 and v0 - 2.0 * v1 + vp > 0.0:
+        lv = v0 + (v0 - vm) * w
+        rv = v1 + (v1 - vp) * (1.0 - w)
+        if lv >= rv:
+            m, ms = lv, v0 - vm
+        else:
+            m, ms = rv, vp - v1
+        if m < 0.0:  # the LCU is >= 0: so is its lower bound
+            m, ms = 0.0, 0.0
+        if m < v:
+            v += KINK_BLEND * (m - v)
+            s += KINK_BLEND * (ms - s)
+    return v, s
+
+
+@kernel(inline=True)
+def _heading4(tpl, col, k0, k1, wt, km, kp):
+    """:func:`_interp4` in heading of the flat template ``tpl`` at ``col + k0`` and ``col +
+    k1`` (weight ``wt`` on ``k1``); ``km, kp`` the heading indices ahead of ``k0`` and
+    past ``k1``."""
+    v, _ = _interp4(tpl[col + km], tpl[col + k0], tpl[col + k1], tpl[col + kp], wt)
+    return v
 
 
 @kernel(inline=True)
@@ -185,21 +218,24 @@ def _plain_lerp(tpl, col, k0, k1, wt):
     return v0 + (tpl[col + k1] - v0) * wt
 
 
-@kernel(inline=True)
-def _y_nodes(tpl, col, stride, j, ny, a0, a1, k0, k1, wt):
-    """Rows ``j, j + 1`` (heading-interpolated ``a0, a1``) of a column starting at flat
-    index ``col`` (row ``j``) with row ``stride``, zero-aware in y."""
-    if a0 == 0.0 or a1 == 0.0:
-        before = _plain_lerp(tpl, col - stride, k0, k1, wt) if j >= 1 else math.nan
-        after = _plain_lerp(tpl, col + 2 * stride, k0, k1, wt) if j + 2 < ny else math.nan
-        a0, a1 = _zero_aware(a0, a1, before, after)
-    return a0, a1
+@kernel
+def _column(tpl, col, stride, j, ny, k0, k1, wt, km, kp, wy):
+    """Value and slope per unit ``wy`` of a column of a template at rows ``j, j + 1``
+    (``col`` the flat index of row ``j``, rows ``stride`` apart, ``ny`` rows) and weight
+    ``wy`` on row ``j + 1``: :func:`_heading4` at rows ``j - 1 .. j + 2``, then
+    :func:`_interp4` in y."""
+    a0 = _heading4(tpl, col, k0, k1, wt, km, kp)
+    a1 = _heading4(tpl, col + stride, k0, k1, wt, km, kp)
+    am = _heading4(tpl, col - stride, k0, k1, wt, km, kp) if j >= 1 else math.nan
+    ap = _heading4(tpl, col + 2 * stride, k0, k1, wt, km, kp) if j + 2 < ny else math.nan
+    return _interp4(am, a0, a1, ap, wy)
 
 
 @kernel(inline=True)
 def _value3(tpl3, grid, ny, base, j, wx, wy, th):
     """3-D template value at a :func:`_cell3` cell (row ``j``) and heading ``th`` (template
-    frame): value, d/dx, d/dy (zero-aware linear in heading, then in y, then linear in x)."""
+    frame): value, d/dx, d/dy (zero- and convexity-aware in heading, then in y, then
+    linear in x; :func:`_column`)."""
     nt = int(grid[G_N_THETA])
     k0, k1, wt = _theta_index(th, nt)
     sx = ny * nt
@@ -211,27 +247,23 @@ def _value3(tpl3, grid, ny, base, j, wx, wy, th):
         a01 = _plain_lerp(tpl3, base + nt, k0, k1, wt)
         a10 = _plain_lerp(tpl3, base + sx, k0, k1, wt)
         a11 = _plain_lerp(tpl3, base + sx + nt, k0, k1, wt)
-    else:
-        km = k0 - 1 if k0 > 0 else nt - 1
-        kp = k1 + 1 if k1 < nt - 1 else 0
-        a00 = _heading_lerp(tpl3, base, k0, k1, wt, km, kp)
-        a01 = _heading_lerp(tpl3, base + nt, k0, k1, wt, km, kp)
-        a10 = _heading_lerp(tpl3, base + sx, k0, k1, wt, km, kp)
-        a11 = _heading_lerp(tpl3, base + sx + nt, k0, k1, wt, km, kp)
-        a00, a01 = _y_nodes(tpl3, base, nt, j, ny, a00, a01, k0, k1, wt)
-        a10, a11 = _y_nodes(tpl3, base + sx, nt, j, ny, a10, a11, k0, k1, wt)
-        v = (a00 * (1 - wy) + a01 * wy) * (1 - wx) + (a10 * (1 - wy) + a11 * wy) * wx
-        if v <= 0.0:  # clamped: flat
-            return 0.0, 0.0, 0.0
-    ddx = ((a10 - a00) * (1 - wy) + (a11 - a01) * wy) / grid[G_DX]
-    ddy = ((a01 - a00) * (1 - wx) + (a11 - a10) * wx) / grid[G_DY]
-    return v, ddx, ddy
+        ddx = ((a10 - a00) * (1 - wy) + (a11 - a01) * wy) / grid[G_DX]
+        ddy = ((a01 - a00) * (1 - wx) + (a11 - a10) * wx) / grid[G_DY]
+        return v, ddx, ddy
+    km = k0 - 1 if k0 > 0 else nt - 1
+    kp = k1 + 1 if k1 < nt - 1 else 0
+    c0, s0 = _column(tpl3, base, nt, j, ny, k0, k1, wt, km, kp, wy)
+    c1, s1 = _column(tpl3, base + sx, nt, j, ny, k0, k1, wt, km, kp, wy)
+    v = c0 + (c1 - c0) * wx
+    if v <= 0.0:  # clamped: flat
+        return 0.0, 0.0, 0.0
+    return v, (c1 - c0) / grid[G_DX], (s0 * (1 - wx) + s1 * wx) / grid[G_DY]
 
 
 @kernel(inline=True)
 def _value_line(line, grid, j0, wy, th):
     """Line template value at a :func:`_cell_line` cell and heading ``th``: value, d/dy
-    (zero-aware linear in heading, then in y)."""
+    (zero- and convexity-aware in heading, then in y; :func:`_column`)."""
     nt = int(grid[G_LINE_N_THETA])
     ny = int(grid[G_LINE_NY])
     i0, i1, wt = _theta_index(th, nt)
@@ -240,16 +272,13 @@ def _value_line(line, grid, j0, wy, th):
         a = _plain_lerp(line, col, i0, i1, wt)
         b = _plain_lerp(line, col + nt, i0, i1, wt)
         v = min(min(line[col + i0], line[col + i1]), min(line[col + nt + i0], line[col + nt + i1]))
-    else:
-        im = i0 - 1 if i0 > 0 else nt - 1
-        ip = i1 + 1 if i1 < nt - 1 else 0
-        a = _heading_lerp(line, col, i0, i1, wt, im, ip)
-        b = _heading_lerp(line, col + nt, i0, i1, wt, im, ip)
-        a, b = _y_nodes(line, col, nt, j0, ny, a, b, i0, i1, wt)
-        v = a * (1 - wy) + b * wy
-        if v <= 0.0:  # clamped: flat
-            return 0.0, 0.0
-    return v, (b - a) / grid[G_LINE_DY]
+        return v, (b - a) / grid[G_LINE_DY]
+    im = i0 - 1 if i0 > 0 else nt - 1
+    ip = i1 + 1 if i1 < nt - 1 else 0
+    v, s = _column(line, col, nt, j0, ny, i0, i1, wt, im, ip, wy)
+    if v <= 0.0:  # clamped: flat
+        return 0.0, 0.0
+    return v, s / grid[G_LINE_DY]
 
 
 @kernel(inline=True)

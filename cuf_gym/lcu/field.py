@@ -2,7 +2,8 @@
 
 For each segment the robot's configuration is expressed in the segment frame (origin at
 the midpoint, +X along ``P -> Q``, +Y toward the free side) and looked up in the
-templates of :mod:`cuf_gym.lcu.templates` by linear interpolation (5.2):
+templates of :mod:`cuf_gym.lcu.templates` by linear interpolation (5.2), zero- and
+convexity-aware in heading and ``y`` (docs/definitions.md §Estimated field):
 
 * a segment longer than ``2 R`` (``R`` the template reach) takes the maximum of its Left
   End and Right End sub-templates, each continued by the Line sub-template over the
