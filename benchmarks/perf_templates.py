@@ -11,9 +11,10 @@ to a coarse field (``coarse_spec``); and the estimated field's error against the
 LCU (``exact_lcu``, computed independently per configuration on the whole workspace) at
 ``--n`` random free configurations of ``--corridors`` random corridors drawn for that
 robot (seeds ``--corridor-seed`` + i, default 20_000; the field's zero-aware interpolation
-was chosen on the default draw and its convexity-aware blend checked on it, on
-``--corridor-seed 30000 --seed 1`` and on ``--corridor-seed 40000 --seed 2``, so
-``--corridor-seed 50000 --seed 3`` is still a held-out one),
+was chosen on the default draw, its convexity-aware blend on it, on ``--corridor-seed
+30000 --seed 1`` and on ``--corridor-seed 40000 --seed 2``, and the cheaper of two forms
+of that blend also on ``--corridor-seed 50000 --seed 3``; ``--corridor-seed 60000 --seed
+4`` has not been looked at),
 forward and backward motion alternating, counting configurations whose exact LCU lies
 in ``[0.05, u_max)``: mean and 95th-percentile relative error and the over-estimate rate
 (relative error above 1e-3).

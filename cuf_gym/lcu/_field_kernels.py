@@ -222,12 +222,14 @@ def _plain_lerp(tpl, col, k0, k1, wt):
 def _column(tpl, col, stride, j, ny, k0, k1, wt, km, kp, wy):
     """Value and slope per unit ``wy`` of a column of a template at rows ``j, j + 1``
     (``col`` the flat index of row ``j``, rows ``stride`` apart, ``ny`` rows) and weight
-    ``wy`` on row ``j + 1``: :func:`_heading4` at rows ``j - 1 .. j + 2``, then
-    :func:`_interp4` in y."""
+    ``wy`` on row ``j + 1``: :func:`_heading4` at rows ``j, j + 1`` and linear in heading
+    at rows ``j - 1`` and ``j + 2`` (only the y rule's outer nodes: reading them by
+    :func:`_heading4` too costs 15 % more per value, for the same mean error and larger
+    worst over-estimates on the benchmark's draws), then :func:`_interp4` in y."""
     a0 = _heading4(tpl, col, k0, k1, wt, km, kp)
     a1 = _heading4(tpl, col + stride, k0, k1, wt, km, kp)
-    am = _heading4(tpl, col - stride, k0, k1, wt, km, kp) if j >= 1 else math.nan
-    ap = _heading4(tpl, col + 2 * stride, k0, k1, wt, km, kp) if j + 2 < ny else math.nan
+    am = _plain_lerp(tpl, col - stride, k0, k1, wt) if j >= 1 else math.nan
+    ap = _plain_lerp(tpl, col + 2 * stride, k0, k1, wt) if j + 2 < ny else math.nan
     return _interp4(am, a0, a1, ap, wy)
 
 
