@@ -103,6 +103,9 @@ LAW = (
     "lcu_min", "direction", "k1", "k2", "l_c", "wheelbase", "cu_robot", "lcu_V", "safety_factor",
     "V", "alpha_max", "end_speed", "a_max", "dv", "dw", "v_max", "w_max",
 )  # fmt: skip
+# their indices (compile-time constants in the kernel)
+(L_LCU_MIN, L_DIRECTION, L_K1, L_K2, L_LC, L_WHEELBASE, L_CU, L_LCU_V, L_SF, L_V, L_ALPHA,
+ L_END_SPEED, L_A_MAX, L_DV, L_DW, L_V_MAX, L_W_MAX) = range(len(LAW))  # fmt: skip
 #: :func:`follow_cycle`'s row when the period is not a following one (the caller recovers).
 RECOVER = -2
 
@@ -124,12 +127,13 @@ def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin,
     ``table`` that the check verified (-1: none, the caller brakes; :data:`RECOVER`: not a
     following period) and the command ``(v, w)`` before the limits."""
     s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *path, *field)
-    if lcu < law[0] or stalled:
+    if lcu < law[L_LCU_MIN] or stalled:
         return s, y_e, theta_e, kappa_r, lcu, RECOVER, 0.0, 0.0
-    direction = law[1]
-    cap = end_cap(law[11], law[12], length - s if direction > 0 else s)
-    v, w = follow_command(y_e, theta_e, kappa_r, lcu, direction, law[2], law[3], law[4], law[5], law[6],
-                          law[7], law[8], law[9], cap, law[10])  # fmt: skip
-    limited_candidates(v, w, v_prev, w_prev, law[13], law[14], law[15], law[16], table)
+    direction = law[L_DIRECTION]
+    cap = end_cap(law[L_END_SPEED], law[L_A_MAX], length - s if direction > 0 else s)
+    v, w = follow_command(y_e, theta_e, kappa_r, lcu, direction, law[L_K1], law[L_K2], law[L_LC],
+                          law[L_WHEELBASE], law[L_CU], law[L_LCU_V], law[L_SF], law[L_V], cap,
+                          law[L_ALPHA])  # fmt: skip
+    limited_candidates(v, w, v_prev, w_prev, law[L_DV], law[L_DW], law[L_V_MAX], law[L_W_MAX], table)
     row = first_braking_safe(*head, x, y, th, table, *body, margin, *tail)
     return s, y_e, theta_e, kappa_r, lcu, row, v, w
