@@ -25,7 +25,9 @@ actions (reset on termination or truncation), four ways:
 The ratio env / bare is the cost of everything the env adds over the physics floor. Each
 variant is timed by wall clock and by the process's CPU time (``time.process_time``); on a
 shared machine the CPU-time ratio is the steadier of the two (other jobs' load changes
-between the interleaved runs).
+between the interleaved runs). The medians over ``--repeats`` are printed, and the ratio
+of each variant's best run by CPU time (the least disturbed, as ``timeit`` advises): on a
+loaded machine use ``--repeats 8`` or more and read that one.
 
 ``--vector`` (or ``--all``) also times ``gym.vector.SyncVectorEnv`` and ``AsyncVectorEnv``
 (``spawn``) with 2 and 8 envs (env steps per second, all envs together, random actions,
@@ -267,6 +269,7 @@ def main(argv: list[str] | None = None) -> dict:
         runs["bare_pymunk_one_space"].append(bare_loop(actions, args.seed, one_space=True))
     speed = {k: statistics.median(r[0] for r in v) for k, v in runs.items()}
     cpu = {k: statistics.median(r[3] for r in v) for k, v in runs.items()}
+    best = {k: max(r[3] for r in v) for k, v in runs.items()}  # the least disturbed run
     result: dict = {
         "benchmark": "perf_env",
         "env_id": ENV_ID,
@@ -282,6 +285,9 @@ def main(argv: list[str] | None = None) -> dict:
         "ratio_unwrapped_to_bare_cpu": cpu["unwrapped"] / cpu["bare_pymunk"],
         "ratio_gym_make_to_bare_cpu": cpu["gym_make"] / cpu["bare_pymunk"],
         "ratio_unwrapped_to_one_space_bare_cpu": cpu["unwrapped"] / cpu["bare_pymunk_one_space"],
+        "best_steps_per_cpu_s": best,
+        "ratio_unwrapped_to_bare_best_cpu": best["unwrapped"] / best["bare_pymunk"],
+        "ratio_gym_make_to_bare_best_cpu": best["gym_make"] / best["bare_pymunk"],
         "resets_per_run": runs["unwrapped"][0][1],
         "substeps_per_step": runs["unwrapped"][0][2],
         "bare_substeps_per_step": runs["bare_pymunk"][0][2],
@@ -300,6 +306,11 @@ def main(argv: list[str] | None = None) -> dict:
     print(
         f"ratio by CPU time: unwrapped / bare {result['ratio_unwrapped_to_bare_cpu']:.3f}; "
         f"gym.make / bare {result['ratio_gym_make_to_bare_cpu']:.3f} (target >= 0.5)"
+    )
+    print(
+        f"ratio of the best runs by CPU time (best of {args.repeats}): unwrapped / bare "
+        f"{result['ratio_unwrapped_to_bare_best_cpu']:.3f}; gym.make / bare "
+        f"{result['ratio_gym_make_to_bare_best_cpu']:.3f}"
     )
     print(
         f"ratio by CPU time to the one-Space bare loop: unwrapped / bare "

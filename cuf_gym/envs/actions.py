@@ -41,7 +41,10 @@ class ActionMap:
         :raises ValueError: ``action`` not of shape ``(2,)`` or not finite.
         """
         try:
-            a0, a1 = action  # type: ignore[misc, str-unpack]
+            if type(action) is np.ndarray and action.shape == (2,):
+                a0, a1 = action.tolist()  # floats in one call (the hot path)
+            else:
+                a0, a1 = action  # type: ignore[misc, str-unpack]
             a0, a1 = float(a0), float(a1)  # type: ignore[arg-type]
         except (TypeError, ValueError):
             raise ValueError(f"action must have shape (2,), got {np.shape(action)}") from None
@@ -65,4 +68,8 @@ class ActionMap:
         else:
             half = 0.5 * r.wheelbase * w
             a0, a1 = (v + half) / self.wheel_max, (v - half) / self.wheel_max
-        return np.array([min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)], dtype=np.float32)
+        # min(max(a, -1), 1) written as conditionals (the same values): agents call this
+        # at every step
+        a0 = -1.0 if -1.0 > a0 else (1.0 if 1.0 < a0 else a0)
+        a1 = -1.0 if -1.0 > a1 else (1.0 if 1.0 < a1 else a1)
+        return np.array((a0, a1), dtype=np.float32)

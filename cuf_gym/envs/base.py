@@ -383,19 +383,22 @@ class RobotEnv(gym.Env):
         B = r.wheelbase
         vr, vl = v_c + 0.5 * B * w_c, v_c - 0.5 * B * w_c
         cu = self.cu_robot
+        # draws taken k at a time (random(k)): the same stream as k random() calls
         rand = self.np_random.random
         if self.noise_per_substep and cu > 0.0:
             bound = (abs(vr) + abs(vl)) * (1.0 + cu)
             n = n_substeps(0.5 * bound, bound / B, sim.l_c, T, sim.radius)
+            draws = rand(2 * n).tolist()
             controls = []
-            for _ in range(n):
-                er, el = 1.0 + cu * (2.0 * rand() - 1.0), 1.0 + cu * (2.0 * rand() - 1.0)
+            for k in range(0, 2 * n, 2):
+                er, el = 1.0 + cu * (2.0 * draws[k] - 1.0), 1.0 + cu * (2.0 * draws[k + 1] - 1.0)
                 controls.append((0.5 * (vr * er + vl * el), (vr * er - vl * el) / B))
             step = sim.advance_chained(controls, T)
         else:
             if cu > 0.0:
-                vr *= 1.0 + cu * (2.0 * rand() - 1.0)
-                vl *= 1.0 + cu * (2.0 * rand() - 1.0)
+                ur, ul = rand(2).tolist()
+                vr *= 1.0 + cu * (2.0 * ur - 1.0)
+                vl *= 1.0 + cu * (2.0 * ul - 1.0)
             step = sim.advance(0.5 * (vr + vl), (vr - vl) / B, T)
         self._n_sub, self._clearance = step.substeps, step.clearance
         return step.x, step.y, step.theta, step.collided
@@ -418,11 +421,11 @@ class RobotEnv(gym.Env):
         """Draw the sensor noise: the sensed pose of this reset or step."""
         x, y, th = self._q
         dx, dy, dth = self.sensor_noise
-        rand = self.np_random.random
         if dx > 0.0 or dy > 0.0 or dth > 0.0:
-            xo = x + dx * (2.0 * rand() - 1.0)
-            yo = y + dy * (2.0 * rand() - 1.0)
-            tho = wrap(th + dth * (2.0 * rand() - 1.0))
+            ux, uy, uth = self.np_random.random(3).tolist()  # the stream of 3 random() calls
+            xo = x + dx * (2.0 * ux - 1.0)
+            yo = y + dy * (2.0 * uy - 1.0)
+            tho = wrap(th + dth * (2.0 * uth - 1.0))
         else:
             xo, yo, tho = x, y, th
         self._q_obs = (xo, yo, tho)

@@ -37,7 +37,10 @@ none that the exact swept arc does not have.
 that move body points at most ``d`` (the sum of their ``(|v| + |w| l_c) dt``) the robot is
 at least ``c0 - d`` from every wall. Substeps with ``c0 - d`` above the capsule radius (and
 a small slack) are therefore not near, and skip the broad phase: the same poses and
-outcomes without the Pymunk query.
+outcomes without the Pymunk query. A period whose substeps all skipped it leaves a bound
+of the same kind at its end pose (what is left of ``c0 - d``); the next period starts
+from that bound instead of a new exact clearance when the bound exceeds all the motion the
+period can make, so that all its substeps skip too.
 
 **Near misses.** Each near substep pose also gets its exact clearance
 (:func:`~cuf_gym.geometry._kernels.clearance_one`); :attr:`Step.clearance` is the smallest
@@ -211,6 +214,7 @@ class Simulation:
         _place(self.space, self.body, x, y, theta)
         self.pose = (x, y, theta)
         self._near = _overlaps(self.space, self.shape)
+        self._far = -1.0  # no budget of far motion carried over (see _run)
 
     def near(self) -> bool:
         """Whether the robot at its current pose is within :attr:`radius` of a wall."""
@@ -250,9 +254,16 @@ class Simulation:
         xp, yp, thp, near_p = x0, y0, th0, self._near
         x, y, th = x0, y0, th0
         gap = math.inf
-        # far: how much farther than the capsule radius the robot may still move
-        far = -1.0 if near_p else _kernels.clearance_one(verts, segs, x0, y0, th0) - self.radius - _FAR_MARGIN
         l_c = self.l_c
+        # far: how much farther than the capsule radius the robot may still move; the
+        # last period's budget when it covers this period's motion (module docstring)
+        far = -1.0
+        if not near_p:
+            far = self._far
+            v, w = controls[0]  # unless chained, every substep's
+            speed = max(abs(v) + abs(w) * l_c for v, w in controls) if chained else abs(v) + abs(w) * l_c
+            if far <= speed * T:  # the most any body point can move in the period
+                far = _kernels.clearance_one(verts, segs, x0, y0, th0) - self.radius - _FAR_MARGIN
         for k, (v, w) in enumerate(controls, start=1):
             if chained:
                 x, y, th = arc(xp, yp, thp, v, w, dt)
@@ -275,6 +286,7 @@ class Simulation:
             _place(space, body, x, y, th)
         self.pose = (x, y, th)
         self._near = near_p
+        self._far = far if far > 0.0 else -1.0
         return Step(x, y, th, False, n, gap)
 
     def lidar(self, n_rays: int, max_range: float) -> list[float]:

@@ -89,5 +89,12 @@ def limit_command(
 ) -> tuple[float, float]:
     """Clip ``(v, w)`` [unit/s, rad/s] to the robot's velocity limits and to the
     acceleration limits over one period ``T`` [s] from the previous command."""
-    v_lo, v_hi, w_lo, w_hi = command_bounds(v_prev, w_prev, robot, T)
-    return float(min(max(v, v_lo), v_hi)), float(min(max(w, w_lo), w_hi))
+    v_lo, v_hi, w_lo, w_hi = _kernels.reachable_commands(
+        v_prev, w_prev, robot.a_max * T, robot.alpha_max * T, robot.v_max, robot.w_max
+    )  # command_bounds, one call less: this runs at every env step
+    # min(max(v, v_lo), v_hi) written as conditionals (the same values)
+    v = v_lo if v_lo > v else v
+    v = v_hi if v_hi < v else v
+    w = w_lo if w_lo > w else w
+    w = w_hi if w_hi < w else w
+    return float(v), float(w)

@@ -393,33 +393,50 @@ def _position(seg, starts, centres, meta3, grid, ny, x, y, sc):
 
 
 @kernel
-def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut):
-    """Minimum over the near segments (5.3) at heading ``th`` (no overlap test) and the
-    world-frame gradient of the first minimizing segment by distance. Segments are visited
-    by increasing distance and the loop stops once the lower bound ``lb`` of the template
-    values at that distance cannot beat the running minimum; it also stops as soon as the
-    running minimum is ``<= cut`` and returns it (the value is then ``<= cut`` too: a search
-    over heading only needs to know that a heading does not beat ``cut``). With
-    ``cut = -inf``, the exact minimum."""
+def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut, first):
+    """Minimum over the near segments (5.3) at heading ``th`` (no overlap test), the
+    world-frame gradient of the first minimizing segment by distance and that segment's
+    index in the near list. Segments are visited by increasing distance and the loop stops
+    once the lower bound ``lb`` of the template values at that distance cannot beat the
+    running minimum; it also stops as soon as the running minimum is ``<= cut`` and returns
+    it (the value is then ``<= cut`` too: a search over heading only needs to know that a
+    heading does not beat ``cut``), with the index of the segment that reached it. With
+    ``cut = -inf``, the exact minimum.
+
+    ``first`` (an index in the near list, or -1) is visited before the others, e.g. the
+    segment that decided the last heading of a search: it only speeds the loop, whose
+    value is the same for any ``first`` (a minimum over the same segments); the gradient is
+    then that of the first minimizing segment in the order visited."""
     idx, _, _, ds, si, ci, cf, _ = sc
     best = grid[G_U_MAX]
     gx = 0.0
     gy = 0.0
+    arg = -1
     if best <= cut:
-        return best, gx, gy
+        return best, gx, gy, arg
     step = grid[G_LB_STEP]
     nb = lb.shape[0]
-    for i in range(n):
-        b = int(ds[i] / step)
-        if lb[b if b < nb else nb - 1] >= best:
-            break
+    for t in range(-1, n):
+        if t < 0:  # the hinted segment first
+            if first < 0:
+                continue
+            i = first
+        else:
+            i = t
+            if i == first:
+                continue
+            b = int(ds[i] / step)
+            if lb[b if b < nb else nb - 1] >= best:
+                break
         k = idx[i]
         ths = th - seg[k, 5]
-        first = si[i, 0]
+        first_cell = si[i, 0]
         if seg[k, 6] < 0 or seg[k, 7] < 0:  # long (5.1) or shorter than every piece:
             # the maximum of two lower bounds, the Left and Right End or two pieces
-            vl, xl, yl = _cell_value(tpl3, line, grid, ny, ci, cf, first, ths)
-            vr, xr, yr = _cell_value(tpl3, line, grid, ny, ci, cf, first + 1, ths)
+            vl, xl, yl = _cell_value(tpl3, line, grid, ny, ci, cf, first_cell, ths)
+            if vl >= best:  # the maximum cannot beat the running minimum either
+                continue
+            vr, xr, yr = _cell_value(tpl3, line, grid, ny, ci, cf, first_cell + 1, ths)
             if vl >= vr:
                 v, sx, sy = vl, xl, yl
             else:
@@ -428,7 +445,7 @@ def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut):
             v = grid[G_U_MAX]
             sx = 0.0
             sy = 0.0
-            for c in range(first, first + si[i, 1]):
+            for c in range(first_cell, first_cell + si[i, 1]):
                 vc, px, py = _cell_value(tpl3, line, grid, ny, ci, cf, c, ths)
                 if vc < v:
                     v = vc
@@ -438,11 +455,12 @@ def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut):
                         break
         if v < best:
             best = v
+            arg = i
             gx = sx * seg[k, 2] - sy * seg[k, 3]
             gy = sx * seg[k, 3] + sy * seg[k, 2]
             if best <= cut:
-                return best, gx, gy
-    return best, gx, gy
+                return best, gx, gy, arg
+    return best, gx, gy, arg
 
 
 @kernel
@@ -491,17 +509,22 @@ def _value_at(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th):
     world-frame gradient: 0 where the robot overlaps a segment, as the exact LCU."""
     if _overlaps(seg, verts, grid, n, sc, x, y, th):
         return 0.0, 0.0, 0.0
-    return _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, -math.inf)
+    v, gx, gy, _ = _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, -math.inf, -1)
+    return v, gx, gy
 
 
 @kernel
-def _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th, cut):
+def _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, th, cut, first):
     """:func:`_value_at`'s value, or a value ``<= cut`` once it is known not to exceed
-    ``cut`` (:func:`_min_at`); the overlap test runs only for a value above ``cut``."""
-    v, _, _ = _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut)
+    ``cut`` (:func:`_min_at`, segment ``first`` visited first); the overlap test runs only
+    for a value above ``cut``. Returns the value and the segment that decided it (-1:
+    none), the ``first`` of the search's next heading."""
+    v, _, _, arg = _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut, first)
+    if arg < 0:
+        arg = first
     if v > cut and _overlaps(seg, verts, grid, n, sc, x, y, th):
-        return 0.0
-    return v
+        return 0.0, arg
+    return v, arg
 
 
 @kernel(inline=True)
@@ -526,24 +549,27 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
     scan: the scanned heading nearest to it is evaluated first, and its value ``L`` (a
     lower bound of the scan's maximum) cuts every other scanned heading that cannot reach
     ``L``; a heading with a value of ``L`` or more is evaluated exactly, so the scan's
-    maximum and its first heading are those of the plain scan."""
+    maximum and its first heading are those of the plain scan. Each heading visits first
+    the segment that decided the last one (:func:`_min_at`), most often the one that
+    decides it too: a heading that cannot beat its cut then stops after one segment."""
     step = TWO_PI / n_scan
     invphi = (math.sqrt(5.0) - 1.0) / 2.0
     best = -1.0
     best_t = 0.0
     first = -1
     floor = -1.0
+    fs = -1  # the segment that decided the last heading: visited first at the next
     if hint == hint:  # not nan
         first = int(math.floor((hint + math.pi) / step + 0.5)) % n_scan
         t = -math.pi + first * step
-        high = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, -math.inf)
+        high, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, -math.inf, fs)
         floor = _below(high)
     for s in range(n_scan):
         t = -math.pi + s * step
         if s == first:
             v = high
         else:
-            v = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, max(best, floor))
+            v, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, max(best, floor), fs)
         if v > best:
             best = v
             best_t = t
@@ -551,8 +577,8 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
     b = best_t + step
     c = b - invphi * (b - a)
     d = a + invphi * (b - a)
-    vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, -math.inf)
-    vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
+    vc, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, -math.inf, fs)
+    vd, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc, fs)
     for it in range(n_refine):
         # vc and vd are exact where they decide: the larger one always, the smaller one
         # cut at the larger (its value only needs to be known not to beat it)
@@ -566,7 +592,7 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
             d = c
             vd = vc
             c = b - invphi * (b - a)
-            vc = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, _below(vd))
+            vc, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, c, _below(vd), fs)
         else:
             if vd > best:
                 best = vd
@@ -577,7 +603,7 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
             c = d
             vc = vd
             d = a + invphi * (b - a)
-            vd = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc)
+            vd, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, d, vc, fs)
     return best, math.atan2(math.sin(best_t), math.cos(best_t))
 
 
@@ -589,8 +615,8 @@ def _pose_values(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f
     n = _position(seg, starts, centres, meta3, grid, ny, x, y, sc)
     if _overlaps(seg, verts, grid, n, sc, x, y, th):
         return n, 0.0, 0.0, 0.0, 0.0
-    f, gx, gy = _min_at(seg, tpl_f, line[0], grid, ny, lb_f, n, sc, th, -math.inf)
-    b, _, _ = _min_at(seg, tpl_b, line[1], grid, ny, lb_b, n, sc, th, -math.inf)
+    f, gx, gy, _ = _min_at(seg, tpl_f, line[0], grid, ny, lb_f, n, sc, th, -math.inf, -1)
+    b, _, _, _ = _min_at(seg, tpl_b, line[1], grid, ny, lb_b, n, sc, th, -math.inf, -1)
     return n, f, gx, gy, b
 
 
