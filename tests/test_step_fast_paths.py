@@ -1,6 +1,6 @@
 """The env step's fast paths of issue 16 compute what the plain code does, bit for bit: the
-path projection that skips pieces which cannot be nearest, and the Pymunk broad phase
-queried without its list of hits."""
+path projection that skips pieces which cannot be nearest, the Pymunk broad phase
+queried without its list of hits, and the far-motion budget carried between periods."""
 
 from __future__ import annotations
 
@@ -69,3 +69,35 @@ def test_overlap_query_equals_shape_query() -> None:
         assert _overlaps(sim.space, sim.shape) == bool(sim.space.shape_query(sim.shape))
         hits += sim.near()
     assert 200 < hits < 1800
+
+
+@pytest.mark.parametrize("chained", [False, True])
+def test_carried_far_budget_changes_no_step(chained: bool) -> None:
+    """Periods that start from the last period's far-motion budget give the steps of
+    periods that each start from a new exact clearance (the budget forgotten), and many
+    periods do start with a budget."""
+    sc = scenarios.load("general")
+    sims = [Simulation(sc.robot, sc.workspace) for _ in range(2)]
+    rng = np.random.default_rng(3 + chained)
+    budget_used = 0
+    for _ in range(40):  # episodes from random collision-free starts
+        x0, y0, x1, y1 = sc.workspace.bounds
+        while True:
+            q = rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-np.pi, np.pi)
+            sims[0].set_pose(*q)
+            if not sims[0].in_collision():
+                break
+        sims[1].set_pose(*q)
+        for _ in range(60):
+            v, w = rng.uniform(-1.0, 1.0), rng.uniform(-0.2, 0.2)
+            controls = [(v * rng.uniform(0.9, 1.1), w * rng.uniform(0.9, 1.1)) for _ in range(3)]
+            steps = []
+            for k, sim in enumerate(sims):
+                if k == 1:
+                    sim._far = -1.0  # forget the budget: a new exact clearance
+                budget_used += k == 0 and not sim.near() and sim._far > 0.0
+                steps.append(sim.advance_chained(controls, 1.0) if chained else sim.advance(v, w, 1.0))
+            assert steps[0] == steps[1]
+            if steps[0].collided:
+                break
+    assert budget_used > 100
