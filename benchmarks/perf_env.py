@@ -25,9 +25,12 @@ actions (reset on termination or truncation), four ways:
 The ratio env / bare is the cost of everything the env adds over the physics floor. Each
 variant is timed by wall clock and by the process's CPU time (``time.process_time``); on a
 shared machine the CPU-time ratio is the steadier of the two (other jobs' load changes
-between the interleaved runs). The medians over ``--repeats`` are printed, and the ratio
-of each variant's best run by CPU time (the least disturbed, as ``timeit`` advises): on a
-loaded machine use ``--repeats 8`` or more and read that one.
+between the interleaved runs). Three ratios are printed: of the medians over
+``--repeats``; of each variant's best run (the least disturbed, as ``timeit`` advises,
+but the best runs of two variants may fall in different moments); and the *paired* one,
+the median over repeats of the ratio within each repeat, whose runs lie side by side in
+time. Where the machine's speed swings between runs (a shared machine), read the paired
+ratio from many short repeats, e.g. ``--steps 3000 --repeats 25``.
 
 ``--vector`` (or ``--all``) also times ``gym.vector.SyncVectorEnv`` and ``AsyncVectorEnv``
 (``spawn``) with 2 and 8 envs (env steps per second, all envs together, random actions,
@@ -270,6 +273,11 @@ def main(argv: list[str] | None = None) -> dict:
     speed = {k: statistics.median(r[0] for r in v) for k, v in runs.items()}
     cpu = {k: statistics.median(r[3] for r in v) for k, v in runs.items()}
     best = {k: max(r[3] for r in v) for k, v in runs.items()}  # the least disturbed run
+    # each repeat's env / bare ratio (runs side by side in time), median over repeats
+    paired = {
+        k: statistics.median(e[3] / b[3] for e, b in zip(runs[k], runs["bare_pymunk"], strict=True))
+        for k in ("unwrapped", "gym_make")
+    }
     result: dict = {
         "benchmark": "perf_env",
         "env_id": ENV_ID,
@@ -288,6 +296,8 @@ def main(argv: list[str] | None = None) -> dict:
         "best_steps_per_cpu_s": best,
         "ratio_unwrapped_to_bare_best_cpu": best["unwrapped"] / best["bare_pymunk"],
         "ratio_gym_make_to_bare_best_cpu": best["gym_make"] / best["bare_pymunk"],
+        "ratio_unwrapped_to_bare_paired_cpu": paired["unwrapped"],
+        "ratio_gym_make_to_bare_paired_cpu": paired["gym_make"],
         "resets_per_run": runs["unwrapped"][0][1],
         "substeps_per_step": runs["unwrapped"][0][2],
         "bare_substeps_per_step": runs["bare_pymunk"][0][2],
@@ -311,6 +321,10 @@ def main(argv: list[str] | None = None) -> dict:
         f"ratio of the best runs by CPU time (best of {args.repeats}): unwrapped / bare "
         f"{result['ratio_unwrapped_to_bare_best_cpu']:.3f}; gym.make / bare "
         f"{result['ratio_gym_make_to_bare_best_cpu']:.3f}"
+    )
+    print(
+        f"paired ratio by CPU time (median over the {args.repeats} repeats of each repeat's "
+        f"ratio): unwrapped / bare {paired['unwrapped']:.3f}; gym.make / bare {paired['gym_make']:.3f}"
     )
     print(
         f"ratio by CPU time to the one-Space bare loop: unwrapped / bare "

@@ -350,13 +350,15 @@ class RobotEnv(gym.Env):
         v_c, w_c = limit_command(v_t, w_t, v_prev, w_prev, self.robot, T)
         self._v_cmd, self._w_cmd = v_c, w_c
         self._dv, self._dw = v_c - v_prev, w_c - w_prev
-        x, y, th, collided = self._move(v_c, w_c)
+        # the sensor noise is drawn with the motion noise, in one call to the generator
+        dx, dy, dth = self.sensor_noise
+        x, y, th, collided, sensing = self._move(v_c, w_c, 3 if dx > 0.0 or dy > 0.0 or dth > 0.0 else 0)
         self._q = (x, y, wrap(th))
         self._t = t = self._t + T
         if self.render_mode is not None:
             self._trail.append((x, y))
 
-        self._sense()
+        self._sense(sensing or None)
         self._update_paths()
         self._task_true()
         obs = self._observe(sense=False)
@@ -375,9 +377,11 @@ class RobotEnv(gym.Env):
             self.render()
         return obs, reward, terminated, truncated, info
 
-    def _move(self, v_c: float, w_c: float) -> tuple[float, float, float, bool]:
+    def _move(self, v_c: float, w_c: float, extra: int = 0) -> tuple[float, float, float, bool, list[float]]:
         """Wheel speeds of the command with multiplicative uniform noise, then the exact
-        arc in the simulation: the end pose and whether it collided."""
+        arc in the simulation: the end pose, whether it collided, and ``extra`` more
+        uniforms in ``[0, 1)`` drawn after the noise's in the same call to the generator
+        (for the caller's next draws; none when the motion has no noise)."""
         sim, r, T = self._sim, self.robot, self.T
         assert sim is not None
         B = r.wheelbase
@@ -385,10 +389,11 @@ class RobotEnv(gym.Env):
         cu = self.cu_robot
         # draws taken k at a time (random(k)): the same stream as k random() calls
         rand = self.np_random.random
+        draws: list[float] = []
         if self.noise_per_substep and cu > 0.0:
             bound = (abs(vr) + abs(vl)) * (1.0 + cu)
             n = n_substeps(0.5 * bound, bound / B, sim.l_c, T, sim.radius)
-            draws = rand(2 * n).tolist()
+            draws = rand(2 * n + extra).tolist()
             controls = []
             for k in range(0, 2 * n, 2):
                 er, el = 1.0 + cu * (2.0 * draws[k] - 1.0), 1.0 + cu * (2.0 * draws[k + 1] - 1.0)
@@ -396,12 +401,12 @@ class RobotEnv(gym.Env):
             step = sim.advance_chained(controls, T)
         else:
             if cu > 0.0:
-                ur, ul = rand(2).tolist()
-                vr *= 1.0 + cu * (2.0 * ur - 1.0)
-                vl *= 1.0 + cu * (2.0 * ul - 1.0)
+                draws = rand(2 + extra).tolist()
+                vr *= 1.0 + cu * (2.0 * draws[0] - 1.0)
+                vl *= 1.0 + cu * (2.0 * draws[1] - 1.0)
             step = sim.advance(0.5 * (vr + vl), (vr - vl) / B, T)
         self._n_sub, self._clearance = step.substeps, step.clearance
-        return step.x, step.y, step.theta, step.collided
+        return step.x, step.y, step.theta, step.collided, draws[len(draws) - extra :] if draws else []
 
     # ------------------------------------------------------------------ internals
     def _update_true_path(self) -> None:
@@ -417,12 +422,14 @@ class RobotEnv(gym.Env):
         project the sensed pose here, in the same call)."""
         self._update_true_path()
 
-    def _sense(self) -> None:
-        """Draw the sensor noise: the sensed pose of this reset or step."""
+    def _sense(self, draws: Sequence[float] | None = None) -> None:
+        """Draw the sensor noise: the sensed pose of this reset or step (``draws``: its
+        three uniforms in ``[0, 1)`` when the caller drew them, see :meth:`_move`)."""
         x, y, th = self._q
         dx, dy, dth = self.sensor_noise
         if dx > 0.0 or dy > 0.0 or dth > 0.0:
-            ux, uy, uth = self.np_random.random(3).tolist()  # the stream of 3 random() calls
+            # the stream of 3 random() calls
+            ux, uy, uth = self.np_random.random(3).tolist() if draws is None else draws
             xo = x + dx * (2.0 * ux - 1.0)
             yo = y + dy * (2.0 * uy - 1.0)
             tho = wrap(th + dth * (2.0 * uth - 1.0))

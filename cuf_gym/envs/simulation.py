@@ -40,7 +40,9 @@ a small slack) are therefore not near, and skip the broad phase: the same poses 
 outcomes without the Pymunk query. A period whose substeps all skipped it leaves a bound
 of the same kind at its end pose (what is left of ``c0 - d``); the next period starts
 from that bound instead of a new exact clearance when the bound exceeds all the motion the
-period can make, so that all its substeps skip too.
+period can make, so that all its substeps skip too. A period of one arc (:meth:`Simulation.advance`)
+whose substeps all skip computes only its end pose, the same call as its last substep's,
+and the Pymunk body follows the robot only when a query needs it (:attr:`Simulation.body`).
 
 **Near misses.** Each near substep pose also gets its exact clearance
 (:func:`~cuf_gym.geometry._kernels.clearance_one`); :attr:`Step.clearance` is the smallest
@@ -186,11 +188,11 @@ class Simulation:
             seg = pymunk.Segment(self._walls_body, (px, py), (qx, qy), self.radius)
             seg.filter = _WALL_FILTER
             self._walls.append(seg)
-        self.body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        self.shape = pymunk.Poly(self.body, [tuple(p) for p in self.robot.vertices.tolist()], radius=0.0)
+        self._body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.shape = pymunk.Poly(self._body, [tuple(p) for p in self.robot.vertices.tolist()], radius=0.0)
         self.shape.filter = _ROBOT_FILTER
         self.space = pymunk.Space()
-        self.space.add(self._walls_body, *self._walls, self.body, self.shape)
+        self.space.add(self._walls_body, *self._walls, self._body, self.shape)
         self.set_pose(*self.pose)
 
     def __getstate__(self) -> dict:
@@ -208,10 +210,22 @@ class Simulation:
         self.l_c = self.robot.characteristic_length
         self._build()
 
+    @property
+    def body(self) -> pymunk.Body:
+        """The robot's kinematic body, at :attr:`pose`. (A period whose last substeps
+        skip the broad phase leaves the body where it was, and this property places it:
+        nothing queries the space with the robot's shape before the next near substep,
+        which places it too.)"""
+        if self._body_behind:
+            _place(self.space, self._body, *self.pose)
+            self._body_behind = False
+        return self._body
+
     # ------------------------------------------------------------------ queries
     def set_pose(self, x: float, y: float, theta: float) -> None:
         """Place the robot at ``(x, y, theta)`` and reindex its shape."""
-        _place(self.space, self.body, x, y, theta)
+        _place(self.space, self._body, x, y, theta)
+        self._body_behind = False
         self.pose = (x, y, theta)
         self._near = _overlaps(self.space, self.shape)
         self._far = -1.0  # no budget of far motion carried over (see _run)
@@ -247,7 +261,7 @@ class Simulation:
         ``k`` ending at ``k T / n``) or of :meth:`advance_chained` (one arc per substep)."""
         x0, y0, th0 = self.pose
         arc = _kernels.arc_step  # arc_pose without its float() calls (one Python call less)
-        body, space, shape = self.body, self.space, self.shape
+        body, space, shape = self._body, self.space, self.shape
         verts, segs = self._verts, self._segs
         n = len(controls)
         dt = T / n
@@ -264,6 +278,13 @@ class Simulation:
             speed = max(abs(v) + abs(w) * l_c for v, w in controls) if chained else abs(v) + abs(w) * l_c
             if far <= speed * T:  # the most any body point can move in the period
                 far = _kernels.clearance_one(verts, segs, x0, y0, th0) - self.radius - _FAR_MARGIN
+            if not chained and far > speed * T:  # every substep is far: only the end pose
+                # matters, the loop's last substep (the same call, the same pose)
+                x, y, th = arc(x0, y0, th0, v, w, T)
+                self.pose = (x, y, th)
+                self._far = far - speed * T
+                self._body_behind = True
+                return Step(x, y, th, False, n, gap)
         for k, (v, w) in enumerate(controls, start=1):
             if chained:
                 x, y, th = arc(xp, yp, thp, v, w, dt)
@@ -282,8 +303,8 @@ class Simulation:
                 self.set_pose(xc, yc, thc)
                 return Step(xc, yc, thc, True, k, 0.0)
             xp, yp, thp, near_p = x, y, th, near
-        if far > 0.0:  # the broad phase skipped the last substeps: the body follows
-            _place(space, body, x, y, th)
+        # far > 0: every substep skipped the broad phase, the body is where it was
+        self._body_behind = far > 0.0
         self.pose = (x, y, th)
         self._near = near_p
         self._far = far if far > 0.0 else -1.0
