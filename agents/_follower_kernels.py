@@ -33,13 +33,13 @@ _wrap = njit(cache=True, inline="always")(wrap)
 
 
 @njit(cache=True)
-def sense(x, y, th, lo, hi, s, px, py, theta, kappa, chord, *field):  # pragma: no cover - numba
+def sense(x, y, th, lo, hi, samples, *field):  # pragma: no cover - numba
     """``(s, y_e, theta_e, kappa_R, lcu)`` at the sensed pose ``(x, y, th)`` [unit, rad]:
     :meth:`~cuf_gym.path.ReferencePath.errors` for the arc-length window ``[lo, hi]``
-    [unit] of the path sampled at ``(s, px, py, theta, kappa)`` with cumulative piece
-    lengths ``chord``, and the estimated LCU (``field``:
-    :meth:`~cuf_gym.lcu.LCUField._args` of the direction of motion)."""
-    s_r, y_e, theta_r, kappa_r, _, _ = _project_kernel(s, px, py, theta, kappa, chord, x, y, lo, hi)
+    [unit] of the path of ``samples`` (its ``ReferencePath._samples``), and the
+    estimated LCU (``field``: :meth:`~cuf_gym.lcu.LCUField._args` of the direction of
+    motion)."""
+    s_r, y_e, theta_r, kappa_r, _, _ = _project_kernel(samples, x, y, lo, hi)
     return s_r, y_e, _wrap(th - _wrap(theta_r)), kappa_r, value_point(*field, x, y, th)
 
 
@@ -114,11 +114,12 @@ RECOVER = -2
 def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin, table, path, field,
                  head, body, tail):  # fmt: skip  # pragma: no cover - numba
     """One following period of :class:`agents.RobustFollower` at the sensed pose ``(x, y,
-    th)`` [unit, rad]: :func:`sense` (path samples ``path``, arc-length window ``[lo, hi]``,
-    field arrays ``field``), then, unless the LCU is below ``law``'s ``lcu_min`` or the
-    robot is ``stalled``, :func:`~agents.control_law.follow_command` capped by
-    :func:`end_cap` at the path's end (``length`` [unit] long), :func:`limited_candidates` from the last
-    command ``(v_prev, w_prev)`` into ``table`` ``(4, 2)``, and the command check of them
+    th)`` [unit, rad]: :func:`sense` (the path's ``ReferencePath._samples`` ``path``, its
+    arc-length window ``[lo, hi]``, field arrays ``field``), then, unless the LCU is below
+    ``law``'s ``lcu_min`` or the robot is ``stalled``,
+    :func:`~agents.control_law.follow_command` capped by :func:`end_cap` at the path's end
+    (``length`` [unit] long), :func:`limited_candidates` from the last command ``(v_prev,
+    w_prev)`` into ``table`` ``(4, 2)``, and the command check of them
     (:func:`~cuf_gym._command_kernels.first_braking_safe` with its arguments ``head``, the
     growth ``margin`` [unit], ``body`` and ``tail``). ``law``: the constants named by
     :data:`LAW`.
@@ -126,7 +127,7 @@ def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin,
     Returns ``(s, y_e, theta_e, kappa_R, lcu, row, v, w)``: the sensing, the row of
     ``table`` that the check verified (-1: none, the caller brakes; :data:`RECOVER`: not a
     following period) and the command ``(v, w)`` before the limits."""
-    s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *path, *field)
+    s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, path, *field)
     if lcu < law[L_LCU_MIN] or stalled:
         return s, y_e, theta_e, kappa_r, lcu, RECOVER, 0.0, 0.0
     direction = law[L_DIRECTION]

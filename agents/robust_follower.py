@@ -216,7 +216,7 @@ class RobustFollower(ClassicalAgent):
         #: the path and, for it, the path samples and the field arrays of the compiled
         #: sensing (:mod:`agents._follower_kernels`; for an :class:`~cuf_gym.lcu.LCUField`,
         #: bound again when the followed path changes, e.g. by replanning)
-        self._sense_args: tuple[Any, tuple[Any, ...], tuple[Any, ...]] | None = None
+        self._sense_args: tuple[Any, NDArray[np.float64], tuple[Any, ...]] | None = None
         #: the constants of :func:`~agents._follower_kernels.follow_cycle`, ``LAW`` order
         p, r = self.params, self.robot
         constants = {
@@ -289,7 +289,7 @@ class RobustFollower(ClassicalAgent):
         self._v, self._w = v, w
         return self.to_action(v, w)
 
-    def _bound(self) -> tuple[Any, tuple[Any, ...], tuple[Any, ...]] | None:
+    def _bound(self) -> tuple[Any, NDArray[np.float64], tuple[Any, ...]] | None:
         """``(path, path samples, field arrays)`` of the compiled sensing for the followed
         path, bound once per path; ``None`` for a field that is not an
         :class:`~cuf_gym.lcu.LCUField` (then the field's own methods answer)."""
@@ -298,12 +298,11 @@ class RobustFollower(ClassicalAgent):
             return None
         path = self.scenario.path
         if self._sense_args is None or self._sense_args[0] is not path:  # bound to this path
-            samples = (path.s, path.x, path.y, path.theta, path.kappa, path._chord)
-            self._sense_args = (path, samples, field._args(self.direction))
+            self._sense_args = (path, path._samples, field._args(self.direction))
         return self._sense_args
 
     def _follow_cycle(
-        self, q: NDArray[np.float64], args: tuple[Any, tuple[Any, ...], tuple[Any, ...]]
+        self, q: NDArray[np.float64], args: tuple[Any, NDArray[np.float64], tuple[Any, ...]]
     ) -> tuple[float, float, float, float, int, tuple[float, float]]:
         """A following period by :func:`~agents._follower_kernels.follow_cycle`: the same
         sensing, command, limits and check as :meth:`_sense`, :meth:`_follow` and
@@ -339,7 +338,7 @@ class RobustFollower(ClassicalAgent):
         x, y, th = q.tolist()
         check_pose(x, y, th)
         lo, hi = path._window(self._s_hint)
-        s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, *args[1], *args[2])
+        s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, args[1], *args[2])
         return s, y_e, theta_e, kappa_r, lcu
 
     def _lcu_at(self, q: NDArray[np.float64], direction: int) -> float:

@@ -97,9 +97,10 @@ def _nearer(d2, t, i, best, bi, bt):  # pragma: no cover - numba
 
 
 @kernel
-def _project_kernel(s, x, y, theta, kappa, chord, px, py, s_lo, s_hi):  # pragma: no cover - numba
+def _project_kernel(samples, px, py, s_lo, s_hi):  # pragma: no cover - numba
     """Nearest point of the polyline pieces overlapping ``[s_lo, s_hi]`` to ``(px, py)``
-    (the first piece of the smallest squared distance).
+    (the first piece of the smallest squared distance); ``samples`` ``(6, n)``: the rows
+    ``s, x, y, theta, kappa, chord`` of :attr:`ReferencePath._samples`.
 
     Returns ``(s_R, y_e, theta_R (unwrapped), kappa_R, x_R, y_R)``.
 
@@ -112,6 +113,7 @@ def _project_kernel(s, x, y, theta, kappa, chord, px, py, s_lo, s_hi):  # pragma
     [unit] covers the round-off: a skipped piece is farther than the best, and the result
     is that of the plain scan of every piece (ties go to the first piece).
     """
+    s, x, y, theta, kappa, chord = samples[0], samples[1], samples[2], samples[3], samples[4], samples[5]
     n = s.shape[0]
     i0 = np.searchsorted(s, s_lo, side="right") - 1
     i1 = np.searchsorted(s, s_hi, side="left")
@@ -172,12 +174,12 @@ def _project_kernel(s, x, y, theta, kappa, chord, px, py, s_lo, s_hi):  # pragma
 
 
 @kernel
-def _project_two_kernel(s, x, y, theta, kappa, chord, pa, lo_a, hi_a, pb, lo_b, hi_b):  # pragma: no cover
-    """:func:`_project_kernel` of two positions ``pa``, ``pb`` (2-tuples) in one call."""
-    return (
-        _project_kernel(s, x, y, theta, kappa, chord, pa[0], pa[1], lo_a, hi_a),
-        _project_kernel(s, x, y, theta, kappa, chord, pb[0], pb[1], lo_b, hi_b),
-    )
+def _project_two_kernel(samples, xa, ya, lo_a, hi_a, xb, yb, lo_b, hi_b):  # pragma: no cover
+    """:func:`_project_kernel` of two positions ``(xa, ya)``, ``(xb, yb)`` in one call:
+    ``(s_R, y_e, theta_R, kappa_R)`` of each, flat."""
+    sa, ea, ta, ka, _, _ = _project_kernel(samples, xa, ya, lo_a, hi_a)
+    sb, eb, tb, kb, _, _ = _project_kernel(samples, xb, yb, lo_b, hi_b)
+    return sa, ea, ta, ka, sb, eb, tb, kb
 
 
 def _finite_difference_heading_curvature(
@@ -216,7 +218,7 @@ class ReferencePath:
     unwrapped], :attr:`kappa` [1/unit].
     """
 
-    __slots__ = ("_chord", "_length", "_source", "kappa", "s", "theta", "x", "y")
+    __slots__ = ("_chord", "_length", "_samples", "_source", "kappa", "s", "theta", "x", "y")
 
     def __init__(
         self,
@@ -235,13 +237,14 @@ class ReferencePath:
             raise ValueError("path arrays must be finite")
         if np.any(np.diff(arrays[0]) <= 0) or arrays[0][0] != 0.0:
             raise ValueError("arc length s must start at 0 and increase strictly")
-        for a in arrays:
-            a.setflags(write=False)
-        self.s, self.x, self.y, self.theta, self.kappa = arrays
-        self._length = float(arrays[0][-1])
         #: Cumulative length [unit] of the polyline pieces (the projection's skip bound).
-        self._chord = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(self.x), np.diff(self.y)))])
-        self._chord.setflags(write=False)
+        chord = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(arrays[1]), np.diff(arrays[2])))])
+        #: The samples and ``chord`` as the rows of one array (the kernels take it as one
+        #: argument); the attributes are views of its rows.
+        self._samples = np.vstack([*arrays, chord])
+        self._samples.setflags(write=False)
+        self.s, self.x, self.y, self.theta, self.kappa, self._chord = self._samples
+        self._length = float(arrays[0][-1])
         self._source = source
 
     # ------------------------------------------------------------------ builders
@@ -375,9 +378,7 @@ class ReferencePath:
                 raise ValueError(f"window must be positive [unit], got {window}")
             h = min(max(float(s_hint), 0.0), float(self.s[-1]))
             lo, hi = h - w, h + w
-        s_r, y_e, th, ka, xr, yr = _project_kernel(
-            self.s, self.x, self.y, self.theta, self.kappa, self._chord, px, py, lo, hi
-        )
+        s_r, y_e, th, ka, xr, yr = _project_kernel(self._samples, px, py, lo, hi)
         return Projection(float(s_r), float(y_e), wrap(th), float(ka), np.array([xr, yr]))
 
     def _window(self, s_hint: float | None) -> tuple[float, float]:
@@ -397,10 +398,10 @@ class ReferencePath:
         of ``xy_a`` then those of ``xy_b``."""
         lo_a, hi_a = self._window(hint_a)
         lo_b, hi_b = self._window(hint_b)
-        a, b = _project_two_kernel(
-            self.s, self.x, self.y, self.theta, self.kappa, self._chord, xy_a, lo_a, hi_a, xy_b, lo_b, hi_b
+        sa, ea, ta, ka, sb, eb, tb, kb = _project_two_kernel(
+            self._samples, xy_a[0], xy_a[1], lo_a, hi_a, xy_b[0], xy_b[1], lo_b, hi_b
         )  # the kernel returns Python floats
-        return a[0], a[1], wrap(a[2]), a[3], b[0], b[1], wrap(b[2]), b[3]
+        return sa, ea, wrap(ta), ka, sb, eb, wrap(tb), kb
 
     def errors(
         self, q: ArrayLike, s_hint: float | None = None, window: float | None = None

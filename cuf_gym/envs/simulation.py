@@ -176,6 +176,8 @@ class Simulation:
         self.radius = max(BROAD_PHASE, safety_buffer)
         self.l_c = robot.characteristic_length
         self.pose = (0.0, 0.0, 0.0)
+        self._body_behind = False  # the body lags :attr:`pose` (see :attr:`body`)
+        self._far = -1.0  # the far-motion budget carried to the next period (see _run)
         self._build()
 
     def _build(self) -> None:
