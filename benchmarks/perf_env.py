@@ -6,6 +6,7 @@ Run::
     python -m benchmarks.perf_env                 # ~1 min: speed + 10,000-step collision check
     python -m benchmarks.perf_env --profile       # also print a cProfile of the env step
     python -m benchmarks.perf_env --all           # also vector envs, PPO and RobustFollower.act
+    python -m benchmarks.perf_env --all --steps 3000 --repeats 25   # on a busy machine
 
 Measures, in one process with fixed seeds, the steps per second of ``PathFollowing-v0``
 on ``general`` with the default (LCU) observations, default noise and uniformly random

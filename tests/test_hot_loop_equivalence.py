@@ -151,3 +151,41 @@ def test_follow_cycle_decides_as_the_followers_methods(
     assert np.array_equal(fast, plain) and fast_states == plain_states
     modes = {state[0] for state in fast_states}
     assert Mode.FOLLOWING in modes and len(fast) > 50
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"sensor_noise": 0.0}, {"obs_mode": "policy"}])
+def test_step_observation_equals_the_path_and_field_calls(kwargs: dict) -> None:
+    """The env step's observation and LCU info (the projections and the field's values
+    from one compiled call) are those that the path's ``project`` and the field's
+    ``features`` and ``pair`` give, encoded by the task's codec, bit for bit."""
+    import gymnasium as gym
+
+    import cuf_gym  # noqa: F401  (registers the environments)
+    from cuf_gym.geometry.kinematics import wrap
+
+    env = gym.make("cuf_gym/PathFollowing-v0", scenario="general", starts="random", **kwargs).unwrapped
+    env.reset(seed=11)
+    rng = np.random.default_rng(11)
+    checked = 0
+    for a in rng.uniform(-1.0, 1.0, (300, 2)).astype(np.float32):
+        s_hint, s_obs_hint = env._s, env._s_obs
+        obs, _, terminated, truncated, info = env.step(a)
+        q, (xo, yo, tho) = env._q, env._q_obs
+        field, path, codec = env.field, env.scenario.path, env.task.codec
+        assert (info["lcu_true_forward"], info["lcu_true_backward"]) == field.pair(*q)
+        true = path.project(q[:2], s_hint)
+        assert (info["s"], info["y_e"], info["theta_e"]) == (true.s, true.y_e, wrap(q[2] - true.theta_R))
+        p = path.project((xo, yo), s_obs_hint)
+        f = field.features((xo, yo, tho)).tolist()
+        quantities = {
+            "pose": (xo, yo, tho),
+            "velocity": (env._v_cmd, env._w_cmd),
+            "path": (p.y_e, wrap(tho - p.theta_R), p.kappa_R, p.s, float(env.direction)),
+            "lcu": (*f[:5], wrap(f[5] - tho)),
+            "time": (env._time_limit - env._t,),
+        }
+        assert np.array_equal(obs, codec.encode({k: quantities[k] for k in env.obs_parts}))
+        checked += 1
+        if terminated or truncated:
+            env.reset()
+    assert checked == 300

@@ -141,6 +141,9 @@ class RobotEnv(gym.Env):
 
         self.obs_parts = resolve_parts(obs_mode, self.TASK_PART, self.n_rays)
         self._lcu_observed = "lcu" in self.obs_parts
+        #: :meth:`cuf_gym.lcu.LCUField._observation` of this step when the task's
+        #: :meth:`_update_paths` computed it (in the same compiled call as its projections)
+        self._field_values: list[float] | None = None
         #: ``info`` key of each reward term.
         self._reward_keys = {name: f"reward_{name}" for name in self.REWARD_TERMS}
         self.layout = ObservationLayout(self.obs_parts, self.n_rays, dict_obs)
@@ -263,6 +266,7 @@ class RobotEnv(gym.Env):
         self._clearance = math.inf
         self._ended = None
         self._trail = [self._q[:2]]
+        self._field_values = None
         self._s: float | None = None
         self._update_true_path()
         self._task_reset(options)
@@ -453,7 +457,9 @@ class RobotEnv(gym.Env):
                 f_obs = field.features(q_obs).tolist()
                 self._lcu_true = (f_obs[0], f_obs[1])
             else:  # features at the sensed pose and the pair at the true one, in one call
-                f_obs = field._observation(q_obs, q)
+                # (a task's _update_paths may have made it, see _field_values)
+                f_obs = self._field_values or field._observation(q_obs, q)
+                self._field_values = None
                 self._lcu_true = (f_obs[6], f_obs[7])
             quantities["lcu"] = (f_obs[0], f_obs[1], f_obs[2], f_obs[3], f_obs[4], wrap(f_obs[5] - tho))
         for part in self.obs_parts:

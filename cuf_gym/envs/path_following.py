@@ -6,6 +6,9 @@ import math
 from typing import Any
 
 from ..geometry.kinematics import wrap
+from ..geometry.limits import check_pose
+from ..lcu.field import OBSERVATION_SEARCH
+from ._step_kernels import project_and_observe
 from .base import RobotEnv
 
 __all__ = ["PathFollowingEnv"]
@@ -170,12 +173,27 @@ class PathFollowingEnv(RobotEnv):
 
     def _update_paths(self) -> None:
         """The true and the sensed position projected in one call (each hinted by its own
-        last ``s``, as :meth:`_update_true_path` and :meth:`_task_quantities` do)."""
+        last ``s``, as :meth:`_update_true_path` and :meth:`_task_quantities` do); where
+        the observation has the LCU at a sensed pose that is not the true one, the same
+        call computes :meth:`~cuf_gym.lcu.LCUField._observation` for :meth:`_observe`."""
         x, y, th = self._q
-        xo, yo, _ = self._q_obs
-        s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = self.scenario.path._project_two(
-            (x, y), self._s, (xo, yo), self._s_obs
-        )
+        xo, yo, tho = q_obs = self._q_obs
+        path = self.scenario.path
+        if self._lcu_observed and q_obs != self._q:
+            field = self.field
+            check_pose(x, y, th)
+            check_pose(xo, yo, tho)
+            out = field._observe_out
+            s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = project_and_observe(
+                path._samples, *path._window(self._s), *path._window(self._s_obs), x, y, th, xo, yo, tho,
+                *OBSERVATION_SEARCH, out[5], out, *field._both(),
+            )  # fmt: skip
+            theta_r, theta_r_o = wrap(theta_r), wrap(theta_r_o)
+            self._field_values = out.tolist()
+        else:
+            s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = path._project_two(
+                (x, y), self._s, (xo, yo), self._s_obs
+            )
         self._s_prev = s if self._s is None else self._s
         self._s, self._y_e, self._kappa = s, y_e, kappa
         self._theta_e = wrap(th - theta_r)

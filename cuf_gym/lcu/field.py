@@ -38,6 +38,10 @@ from .templates import LOWER_BOUND_STEP, TemplateGrid, TemplateSet, TemplateSpec
 
 __all__ = ["LCUField"]
 
+#: ``(n_scan, n_refine)`` of the search over heading of the environments' observation
+#: (:meth:`LCUField.features`' defaults).
+OBSERVATION_SEARCH = (16, 8)
+
 
 def _segment_table(segments: NDArray[np.float64], templates: TemplateSet):
     """Per-segment rows for the kernel (see :mod:`cuf_gym.lcu._field_kernels`)."""
@@ -243,5 +247,5 @@ class LCUField:
         check_pose(x, y, th)
         check_pose(xt, yt, tht)
         out = self._observe_out
-        fk.observe_point(*self._both(), x, y, th, xt, yt, tht, 16, 8, out[5], out)  # type: ignore[call-arg]
+        fk.observe_point(*self._both(), x, y, th, xt, yt, tht, *OBSERVATION_SEARCH, out[5], out)  # type: ignore[call-arg]
         return out.tolist()
