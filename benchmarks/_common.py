@@ -8,6 +8,7 @@ import os
 import platform
 import sys
 import time
+import timeit
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
@@ -51,6 +52,14 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
     return float(np.median(times))
 
 
+def python_loop_us() -> float:
+    """Time [us] of a pure-Python loop, ``sum(range(10000))`` (best of 10 runs of 200):
+    how fast the shared machine runs at the moment (about 100 us at full speed on the
+    2-core AMD EPYC of the README's figures, 250 us when loaded)."""
+    best = min(timeit.repeat("sum(range(10000))", number=200, repeat=10))
+    return best / 200 * 1e6
+
+
 def environment() -> dict:
     """Versions and platform, recorded with every result. A package is looked up without
     importing it (``torch`` alone would take seconds); one that cannot be imported, such
@@ -66,6 +75,7 @@ def environment() -> dict:
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
         "cpus": os.cpu_count(),
+        "python_loop_us": python_loop_us(),
         "versions": versions,
     }
 

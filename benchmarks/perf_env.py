@@ -65,7 +65,7 @@ import numpy as np
 import pymunk
 
 import cuf_gym  # noqa: F401  (registers the environments)
-from benchmarks._common import environment
+from benchmarks._common import environment, python_loop_us
 from cuf_gym import scenarios
 from cuf_gym.envs.simulation import BROAD_PHASE, n_substeps
 from cuf_gym.envs.validation import compare_with_exact
@@ -259,6 +259,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
 
+    print(f"machine speed: sum(range(10000)) in {python_loop_us():.0f} us (about 100 at full speed)")
     actions = np.random.default_rng(args.seed).uniform(-1.0, 1.0, (args.steps, 2)).astype(np.float32)
     wrapped = gym.make(ENV_ID, scenario="general")
     unwrapped = gym.make(ENV_ID, scenario="general").unwrapped
@@ -332,6 +333,8 @@ def main(argv: list[str] | None = None) -> dict:
         f"{result['ratio_unwrapped_to_one_space_bare_cpu']:.3f}"
     )
     print(f"resets per run: {result['resets_per_run']}, substeps per step: {result['substeps_per_step']:.2f}")
+    loop_us = result["environment"]["python_loop_us"]
+    print(f"machine speed after the timing: sum(range(10000)) in {loop_us:.0f} us")
 
     if args.collision_steps > 0:
         sc = scenarios.load("general")
