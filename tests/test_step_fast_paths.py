@@ -101,3 +101,25 @@ def test_carried_far_budget_changes_no_step(chained: bool) -> None:
             if steps[0].collided:
                 break
     assert budget_used > 100
+
+
+def test_body_follows_the_pose_when_read() -> None:
+    """Periods that skip the broad phase leave the Pymunk body behind; ``Simulation.body``
+    places it at the pose, and the broad phase then answers as at a fresh ``set_pose``."""
+    sc = scenarios.load("general")
+    sim = Simulation(sc.robot, sc.workspace)
+    fresh = Simulation(sc.robot, sc.workspace)
+    sim.set_pose(*sc.start)
+    behind = 0
+    for _ in range(40):
+        step = sim.advance(1.0, 0.02, 0.5)
+        if step.collided:
+            break
+        behind += sim._body_behind
+        x, y, th = sim.pose
+        body = sim.body
+        assert not sim._body_behind
+        assert tuple(body.position) == (x, y) and body.angle == th
+        fresh.set_pose(x, y, th)
+        assert _overlaps(sim.space, sim.shape) == _overlaps(fresh.space, fresh.shape) == sim.near()
+    assert behind > 10
