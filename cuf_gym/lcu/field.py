@@ -38,8 +38,8 @@ from .templates import LOWER_BOUND_STEP, TemplateGrid, TemplateSet, TemplateSpec
 
 __all__ = ["LCUField"]
 
-#: ``(n_scan, n_refine)`` of the search over heading of the environments' observation
-#: (:meth:`LCUField.features`' defaults).
+#: ``(n_scan, n_refine)`` of the search over heading of the environments' observation,
+#: the defaults of :meth:`LCUField.features`.
 OBSERVATION_SEARCH = (16, 8)
 
 
@@ -224,7 +224,9 @@ class LCUField:
         check_pose(x, y, theta)
         return fk.pair_point(*self._both(), float(x), float(y), float(theta))  # type: ignore[call-arg]
 
-    def features(self, q: ArrayLike, n_scan: int = 16, n_refine: int = 8) -> NDArray[np.float64]:
+    def features(
+        self, q: ArrayLike, n_scan: int = OBSERVATION_SEARCH[0], n_refine: int = OBSERVATION_SEARCH[1]
+    ) -> NDArray[np.float64]:
         """All field features at one pose ``q`` ``(3,)`` in one compiled call (for
         environments): ``[LCU forward, LCU backward, dLCU/dx, dLCU/dy (forward) [1/unit],
         forward maximum over heading, its heading theta_m [rad]]``. The maximum uses a
