@@ -45,7 +45,18 @@ from cuf_gym.geometry.limits import check_pose
 from cuf_gym.lcu.field import LCUField
 from cuf_gym.projection import warn_if_not_unique
 
-from ._follower_kernels import LAW, RECOVER, end_cap, follow_cycle, limited_candidates, sense
+from ._follower_kernels import (
+    L_DV,
+    L_DW,
+    L_V_MAX,
+    L_W_MAX,
+    LAW,
+    RECOVER,
+    end_cap,
+    follow_cycle,
+    limited_candidates,
+    sense,
+)
 from .base import ClassicalAgent
 from .control_law import (
     commanded_curvature,
@@ -498,11 +509,8 @@ class RobustFollower(ClassicalAgent):
         within the commands reachable from the last one, then clipped), then
         (optionally) the command check of the limited command, half of it, its turn alone
         and the hardest braking: the first verified, the braking when none is."""
-        r = self.robot
-        table = self._candidates
-        limited_candidates(
-            v, w, self._v, self._w, r.a_max * self.T, r.alpha_max * self.T, r.v_max, r.w_max, table
-        )
+        table, law = self._candidates, self._law  # the episode's limits: the law vector's
+        limited_candidates(v, w, self._v, self._w, law[L_DV], law[L_DW], law[L_V_MAX], law[L_W_MAX], table)
         if not self.params.verify_commands:
             return float(table[0, 0]), float(table[0, 1])
         safe = self._checker().first_safe(q, table)
