@@ -349,6 +349,42 @@ def test_navigation_goal_reached() -> None:
 
 
 # ---------------------------------------------------------------- observations, rendering
+def test_codec_encodes_by_the_table() -> None:
+    """``ObservationCodec.encode`` (compiled) gives the entries of the observation table,
+    rounded to float32, for every part (goal and lidar included), clipped where the table
+    clips; a part with another number of quantities is refused."""
+    from cuf_gym.envs.observation import ObservationCodec, ObservationLayout
+
+    layout = ObservationLayout(("pose", "velocity", "path", "goal", "lcu", "time", "lidar"), n_rays=5)
+    codec = ObservationCodec(layout, (-30.0, -10.0, 50.0, 30.0), 1.5, 0.8, 2.0, 80.0, 200.0, 25.0)
+    sq = lambda v, c: v / (abs(v) + c)  # noqa: E731
+    clip = lambda v, lo, hi: min(max(v, lo), hi)  # noqa: E731
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        x, y, th, v, w, ye, te, ka, s, d, b, he, t = rng.uniform(-100.0, 300.0, 13).tolist()
+        f, bw, gx, gy, m, rel = rng.normal(0.0, 3.0, 6).tolist()
+        rays = rng.uniform(0.0, 25.0, 5).tolist()
+        d = abs(d)
+        direction = float(rng.choice([-1.0, 1.0]))
+        q = {
+            "pose": (x, y, th), "velocity": (v, w), "path": (ye, te, ka, s, direction), "goal": (d, b, he),
+            "lcu": (f, bw, gx, gy, m, rel), "time": (t,), "lidar": rays,
+        }  # fmt: skip
+        want = [
+            clip((x - 10.0) / 40.0, -1.0, 1.0), clip((y - 10.0) / 20.0, -1.0, 1.0),
+            math.cos(th), math.sin(th),
+            v / 1.5, w / 0.8,
+            sq(ye, 2.0), te / math.pi, sq(ka * 2.0, 1.0), clip(s / 80.0, 0.0, 1.0), direction,
+            d / (d + 2.0), math.cos(b), math.sin(b), math.cos(he), math.sin(he),
+            sq(f, 1.0), sq(bw, 1.0), sq(gx, 1.0), sq(gy, 1.0), sq(m, 1.0), math.cos(rel), math.sin(rel),
+            clip(t / 200.0, 0.0, 1.0),
+            *(r / 25.0 for r in rays),
+        ]  # fmt: skip
+        assert np.array_equal(codec.encode(q), np.array(want, dtype=np.float32))
+    with pytest.raises(ValueError, match="lidar part takes 5 quantities, got 4"):
+        codec.encode({**q, "lidar": rays[:4]})
+
+
 def test_observation_modes_and_decoding() -> None:
     full = gym.make(PF, sensor_noise=0.0).unwrapped
     obs, info = full.reset(seed=0)

@@ -77,18 +77,22 @@ def test_max_over_heading_equals_the_plain_search(name: str) -> None:
     assert np.mean(m > 1.0) > 0.2 and np.mean(m < 0.5) > 0.05  # in the open and near walls
 
 
-def test_heading_hint_changes_no_value() -> None:
-    """The hint of the search over heading (the last call's heading of the maximum) only
-    orders the work: hinted toward any heading, the features are those of the unhinted
-    search, bit for bit."""
+def test_heading_hints_change_no_value() -> None:
+    """The hints of the search over heading (the last call's heading of the maximum, and
+    the segments that decided its scanned headings) only order the work: hinted toward any
+    heading and any segments, the features are those of the unhinted search, bit for bit."""
     sc = scenarios.load("passage90")
     field = LCUField(sc.robot, sc.workspace)
-    qs = _poses(sc, np.random.default_rng(3), 200)
+    rng = np.random.default_rng(3)
+    qs = _poses(sc, rng, 200)
+    n_seg = len(sc.workspace.segments)
     for q in qs:
         field._features_out[5] = math.nan
+        field._deciders[:] = -1
         want = field.features(q)
         for hint in np.linspace(-math.pi, math.pi, 7):
             field._features_out[5] = hint
+            field._deciders[:] = rng.integers(-1, n_seg, field._deciders.shape)
             assert np.array_equal(field.features(q), want)
 
 

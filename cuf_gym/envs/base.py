@@ -144,6 +144,8 @@ class RobotEnv(gym.Env):
         #: :meth:`cuf_gym.lcu.LCUField._observation` of this step when the task's
         #: :meth:`_update_paths` computed it (in the same compiled call as its projections)
         self._field_values: list[float] | None = None
+        #: this step's observation, flat, when the task's :meth:`_update_paths` encoded it
+        self._encoded: NDArray[np.float32] | None = None
         #: ``info`` key of each reward term.
         self._reward_keys = {name: f"reward_{name}" for name in self.REWARD_TERMS}
         self.layout = ObservationLayout(self.obs_parts, self.n_rays, dict_obs)
@@ -267,6 +269,7 @@ class RobotEnv(gym.Env):
         self._ended = None
         self._trail = [self._q[:2]]
         self._field_values = None
+        self._encoded = None
         self._s: float | None = None
         self._update_true_path()
         self._task_reset(options)
@@ -446,6 +449,11 @@ class RobotEnv(gym.Env):
         compute the observed quantities and encode them."""
         if sense:
             self._sense()
+        elif self._encoded is not None:  # made with the field values by _update_paths
+            obs, f_obs = self._encoded, self._field_values
+            self._encoded = self._field_values = None
+            self._lcu_true = (f_obs[6], f_obs[7])  # type: ignore[index]
+            return self.task.codec.layout.pack(obs)
         q, q_obs = self._q, self._q_obs
         xo, yo, tho = q_obs
         field = self.field

@@ -42,6 +42,8 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from ._observation_kernels import GRAD_SCALE, LCU_SCALE, QUANTITY_COUNTS, Y_E_SCALE, encode_into, spec_vector
+
 __all__ = [
     "GRAD_SCALE",
     "LCU_SCALE",
@@ -55,12 +57,6 @@ __all__ = [
     "unsquash",
 ]
 
-#: Scale of the lateral error ``y_e`` in the path part [unit].
-Y_E_SCALE = 2.0
-#: Scale of the LCU values in the lcu part (dimensionless).
-LCU_SCALE = 1.0
-#: Scale of the LCU gradient in the lcu part [1/unit].
-GRAD_SCALE = 1.0
 
 #: Names, lower and upper bounds of the entries of each fixed-size part.
 PART_ENTRIES: dict[str, tuple[tuple[str, ...], tuple[float, ...], tuple[float, ...]]] = {
@@ -142,6 +138,7 @@ class ObservationLayout:
 
     def __init__(self, parts: tuple[str, ...], n_rays: int = 0, dict_obs: bool = False) -> None:
         self.parts = parts
+        self.n_rays = int(n_rays) if "lidar" in parts else 0
         self.dict_obs = bool(dict_obs)
         self.entries: dict[str, tuple[str, ...]] = {}
         self.slices: dict[str, slice] = {}
@@ -171,9 +168,9 @@ class ObservationLayout:
         """Flat entry names ``"part.entry"`` in order."""
         return tuple(f"{p}.{e}" for p in self.parts for e in self.entries[p])
 
-    def pack(self, values: list[float]) -> NDArray[np.float32] | dict[str, NDArray[np.float32]]:
-        """A new observation from the flat list of entry values (in order)."""
-        flat = np.array(values, dtype=np.float32)
+    def pack(self, flat: NDArray[np.float32]) -> NDArray[np.float32] | dict[str, NDArray[np.float32]]:
+        """The observation of a new flat array of its entries (in order): that array, or
+        with ``dict_obs`` a dict of copies of its parts."""
         if not self.dict_obs:
             return flat
         return {p: flat[s].copy() for p, s in self.slices.items()}
@@ -235,51 +232,27 @@ class ObservationCodec:
         ``lcu``: ``(forward, backward, dLCU/dx, dLCU/dy, max over heading, theta_m -
         theta)`` [-, -, 1/unit, 1/unit, -, rad]; ``time``: ``(time_left,)`` [s];
         ``lidar``: ranges [unit].
+
+        :raises ValueError: a part with another number of quantities.
         """
-        values: list[float] = []
-        put = values.append
-        cos, sin = math.cos, math.sin
-        # clips written as conditionals and squash() written out (the same operations):
-        # this runs at every env step
+        q: list[float] = []
         for part in self.layout.parts:
-            q = quantities[part]
-            if part == "pose":
-                cx, cy, hx, hy = self._scales
-                px, py = (q[0] - cx) / hx, (q[1] - cy) / hy
-                put(-1.0 if px < -1.0 else (1.0 if px > 1.0 else px))
-                put(-1.0 if py < -1.0 else (1.0 if py > 1.0 else py))
-                put(cos(q[2]))
-                put(sin(q[2]))
-            elif part == "velocity":
-                put(q[0] / self.v_max)
-                put(q[1] / self.w_max)
-            elif part == "path":
-                y_e, theta_e, kappa, s, direction = q
-                progress = s / self.path_length
-                k = kappa * self.l_c
-                put(y_e / (abs(y_e) + Y_E_SCALE))
-                put(theta_e / math.pi)
-                put(k / (abs(k) + 1.0))
-                put(0.0 if progress < 0.0 else (1.0 if progress > 1.0 else progress))
-                put(float(direction))
-            elif part == "goal":
-                d, b, he = q
-                values += [d / (d + self.l_c), cos(b), sin(b), cos(he), sin(he)]
-            elif part == "lcu":
-                f, bw, gx, gy, m, rel = q
-                put(f / (abs(f) + LCU_SCALE))
-                put(bw / (abs(bw) + LCU_SCALE))
-                put(gx / (abs(gx) + GRAD_SCALE))
-                put(gy / (abs(gy) + GRAD_SCALE))
-                put(m / (abs(m) + LCU_SCALE))
-                put(cos(rel))
-                put(sin(rel))
-            elif part == "time":
-                left = q[0] / self.time_limit
-                put(0.0 if left < 0.0 else (1.0 if left > 1.0 else left))
-            else:  # lidar
-                values += [d / self.lidar_range for d in q]
-        return self.layout.pack(values)
+            values = quantities[part]
+            count = QUANTITY_COUNTS.get(part, self.layout.n_rays)
+            if len(values) != count:
+                raise ValueError(f"the {part} part takes {count} quantities, got {len(values)}")
+            q += values
+        out = np.empty(self.layout.size, dtype=np.float32)
+        encode_into(self._spec, np.array(q, dtype=np.float64), out)
+        return self.layout.pack(out)
+
+    @cached_property
+    def _spec(self) -> NDArray[np.float64]:
+        """The spec of :func:`~._observation_kernels.encode_into` for this codec."""
+        return spec_vector(
+            self.layout.parts, self._scales, self.v_max, self.w_max, self.l_c, self.path_length,
+            self.time_limit, self.lidar_range, self.layout.n_rays,
+        )  # fmt: skip
 
     def pose(self, obs: NDArray | dict) -> NDArray[np.float64]:
         """The observed pose ``(x, y, theta)`` [unit, unit, rad], world frame, clipped to the

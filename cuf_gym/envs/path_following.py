@@ -5,11 +5,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from ..geometry.kinematics import wrap
 from ..geometry.limits import check_pose
 from ..lcu.field import OBSERVATION_SEARCH
-from ._step_kernels import project_and_observe
+from ._step_kernels import STEP_ENCODED_PARTS, project_and_observe
 from .base import RobotEnv
+
+_NO_OBSERVATION = np.empty(0, dtype=np.float32)  # project_and_observe: do not encode
 
 __all__ = ["PathFollowingEnv"]
 
@@ -170,12 +174,14 @@ class PathFollowingEnv(RobotEnv):
     def _task_reset(self, options: dict[str, Any]) -> None:
         self._s_obs: float | None = None
         self._p_obs: tuple[float, float, float, float, float, float] | None = None
+        self._step_encodes = set(self.obs_parts) <= STEP_ENCODED_PARTS
 
     def _update_paths(self) -> None:
         """The true and the sensed position projected in one call (each hinted by its own
         last ``s``, as :meth:`_update_true_path` and :meth:`_task_quantities` do); where
         the observation has the LCU at a sensed pose that is not the true one, the same
-        call computes :meth:`~cuf_gym.lcu.LCUField._observation` for :meth:`_observe`."""
+        call computes :meth:`~cuf_gym.lcu.LCUField._observation` for :meth:`_observe`
+        and, for the parts it can encode, the observation itself (``_encoded``)."""
         x, y, th = self._q
         xo, yo, tho = q_obs = self._q_obs
         path = self.scenario.path
@@ -184,12 +190,17 @@ class PathFollowingEnv(RobotEnv):
             check_pose(x, y, th)
             check_pose(xo, yo, tho)
             out = field._observe_out
+            codec = self.task.codec
+            obs = np.empty(codec.layout.size, dtype=np.float32) if self._step_encodes else _NO_OBSERVATION
             s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = project_and_observe(
                 path._samples, *path._window(self._s), *path._window(self._s_obs), x, y, th, xo, yo, tho,
-                *OBSERVATION_SEARCH, out[5], out, *field._both(),
+                *OBSERVATION_SEARCH, out[5], field._deciders, out, codec._spec, self._v_cmd, self._w_cmd,
+                self._time_limit - self._t, float(self._direction), obs, *field._both(),
             )  # fmt: skip
             theta_r, theta_r_o = wrap(theta_r), wrap(theta_r_o)
             self._field_values = out.tolist()
+            if self._step_encodes:
+                self._encoded = obs
         else:
             s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = path._project_two(
                 (x, y), self._s, (xo, yo), self._s_obs
@@ -197,7 +208,10 @@ class PathFollowingEnv(RobotEnv):
         self._s_prev = s if self._s is None else self._s
         self._s, self._y_e, self._kappa = s, y_e, kappa
         self._theta_e = wrap(th - theta_r)
-        self._p_obs = (xo, yo, s_o, y_e_o, theta_r_o, kappa_o)
+        if self._encoded is None:
+            self._p_obs = (xo, yo, s_o, y_e_o, theta_r_o, kappa_o)
+        else:  # what _task_quantities does for the observation, which is made
+            self._s_obs = s_o
 
     def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
         p = self._p_obs

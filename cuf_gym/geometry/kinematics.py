@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._jit import kernel
 from . import _kernels
 from ._kernels import arc_delta
 from .robot import Robot
@@ -41,6 +42,10 @@ def wrap(a: float) -> float:
     """Wrap one angle [rad] to ``(-pi, pi]`` (the scalar :func:`wrap_angle`, for hot loops)."""
     out = math.pi - ((math.pi - a) % (2.0 * math.pi))  # the same operations as wrap_angle
     return out + 2.0 * math.pi if out <= -math.pi else out
+
+
+#: :func:`wrap` compiled for kernels: the same operations, the same values.
+wrap_kernel = kernel(inline=True)(wrap)
 
 
 def wheels_to_vw(v_r: ArrayLike, v_l: ArrayLike, wheelbase: float) -> tuple[NDArray, NDArray]:

@@ -234,12 +234,31 @@ def _column(tpl, col, stride, j, ny, k0, k1, wt, km, kp, wy):
 
 
 @kernel(inline=True)
-def _value3(tpl3, grid, ny, base, j, wx, wy, th):
-    """3-D template value at a :func:`_cell3` cell (row ``j``) and heading ``th`` (template
-    frame): value, d/dx, d/dy (zero- and convexity-aware in heading, then in y, then
-    linear in x; :func:`_column`)."""
+def _heading_nodes(grid, th):
+    """Heading nodes of the 3-D templates at heading ``th`` (template frame): ``k0, k1``,
+    the weight ``wt`` on ``k1``, and ``km, kp`` the nodes ahead of ``k0`` and past ``k1``
+    (the same for every cell of one segment at one heading)."""
     nt = int(grid[G_N_THETA])
     k0, k1, wt = _theta_index(th, nt)
+    km = k0 - 1 if k0 > 0 else nt - 1
+    kp = k1 + 1 if k1 < nt - 1 else 0
+    return k0, k1, wt, km, kp
+
+
+@kernel(inline=True)
+def _value3(tpl3, grid, ny, base, j, wx, wy, th):
+    """3-D template value at a :func:`_cell3` cell (row ``j``) and heading ``th`` (template
+    frame): value, d/dx, d/dy (:func:`_value3_nodes`)."""
+    k0, k1, wt, km, kp = _heading_nodes(grid, th)
+    return _value3_nodes(tpl3, grid, ny, base, j, wx, wy, k0, k1, wt, km, kp)
+
+
+@kernel(inline=True)
+def _value3_nodes(tpl3, grid, ny, base, j, wx, wy, k0, k1, wt, km, kp):
+    """3-D template value at a :func:`_cell3` cell (row ``j``) between the heading nodes
+    of :func:`_heading_nodes`: value, d/dx, d/dy (zero- and convexity-aware in heading,
+    then in y, then linear in x; :func:`_column`)."""
+    nt = int(grid[G_N_THETA])
     sx = ny * nt
     if grid[G_CONSERVATIVE] > 0.0:
         v = math.inf
@@ -252,8 +271,6 @@ def _value3(tpl3, grid, ny, base, j, wx, wy, th):
         ddx = ((a10 - a00) * (1 - wy) + (a11 - a01) * wy) / grid[G_DX]
         ddy = ((a01 - a00) * (1 - wx) + (a11 - a10) * wx) / grid[G_DY]
         return v, ddx, ddy
-    km = k0 - 1 if k0 > 0 else nt - 1
-    kp = k1 + 1 if k1 < nt - 1 else 0
     c0, s0 = _column(tpl3, base, nt, j, ny, k0, k1, wt, km, kp, wy)
     c1, s1 = _column(tpl3, base + sx, nt, j, ny, k0, k1, wt, km, kp, wy)
     v = c0 + (c1 - c0) * wx
@@ -335,12 +352,13 @@ def near_segments(seg, grid, x, y, idx, xs, ys, ds):
 def _scratch(seg, centres, verts):
     """Scratch of one position: near segments ``idx, xs, ys, ds`` (:func:`near_segments`),
     per near segment its first cell and cell count ``si``, the cells ``ci`` (kind, base, row)
-    and ``cf`` (wx, wy), and ``poly`` for the overlap test."""
+    and ``cf`` (wx, wy), ``poly`` for the overlap test, and ``rank``: per segment of the map
+    its index in the near list (-1: not near)."""
     n_seg = seg.shape[0]
     n_cells = centres.shape[0] + 2 * n_seg
     return (np.empty(n_seg, dtype=np.int64), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg),
             np.empty((n_seg, 2), dtype=np.int64), np.empty((n_cells, 3), dtype=np.int64),
-            np.empty((n_cells, 2)), np.empty_like(verts))  # fmt: skip
+            np.empty((n_cells, 2)), np.empty_like(verts), np.empty(n_seg, dtype=np.int64))  # fmt: skip
 
 
 @kernel(inline=True)
@@ -355,11 +373,15 @@ def _put(ci, cf, c, cell):
 @kernel
 def _position(seg, starts, centres, meta3, grid, ny, x, y, sc):
     """Fill the scratch ``sc`` (:func:`_scratch`) for position ``(x, y)``: the near
-    segments in distance order and their cells: a long segment has its Left and Right End
-    cells, each continued by the Line template beyond the End templates'
+    segments in distance order (and their ``rank``) and their cells: a long segment has its
+    Left and Right End cells, each continued by the Line template beyond the End templates'
     window (5.1); a short one a cell per piece. Returns the number of near segments."""
-    idx, xs, ys, ds, si, ci, cf, _ = sc
+    idx, xs, ys, ds, si, ci, cf, _, rank = sc
     n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
+    for k in range(seg.shape[0]):
+        rank[k] = -1
+    for i in range(n):
+        rank[idx[i]] = i
     window = -meta3[0, 2]  # End templates span [-window, window] >= [-reach, reach]
     c = 0
     for i in range(n):
@@ -403,11 +425,11 @@ def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut, first):
     heading does not beat ``cut``), with the index of the segment that reached it. With
     ``cut = -inf``, the exact minimum.
 
-    ``first`` (an index in the near list, or -1) is visited before the others, e.g. the
-    segment that decided the last heading of a search: it only speeds the loop, whose
+    ``first`` (an index in the near list, or -1) is visited before the others, e.g. a
+    segment that decided a nearby heading of a search: it only speeds the loop, whose
     value is the same for any ``first`` (a minimum over the same segments); the gradient is
     then that of the first minimizing segment in the order visited."""
-    idx, _, _, ds, si, ci, cf, _ = sc
+    idx, _, _, ds, si, ci, cf, _, _ = sc
     best = grid[G_U_MAX]
     gx = 0.0
     gy = 0.0
@@ -445,8 +467,14 @@ def _min_at(seg, tpl3, line, grid, ny, lb, n, sc, th, cut, first):
             v = grid[G_U_MAX]
             sx = 0.0
             sy = 0.0
+            k0, k1, wt, km, kp = _heading_nodes(grid, ths)  # every piece's cell is 3-D or out
             for c in range(first_cell, first_cell + si[i, 1]):
-                vc, px, py = _cell_value(tpl3, line, grid, ny, ci, cf, c, ths)
+                if ci[c, 0] == CELL_3D:
+                    vc, px, py = _value3_nodes(
+                        tpl3, grid, ny, ci[c, 1], ci[c, 2], cf[c, 0], cf[c, 1], k0, k1, wt, km, kp
+                    )
+                else:
+                    vc, px, py = grid[G_U_MAX], 0.0, 0.0
                 if vc < v:
                     v = vc
                     sx = px
@@ -482,7 +510,7 @@ def _overlaps(seg, verts, grid, n, sc, x, y, th):
     in each segment's frame, for segments closer than ``l_c`` whose distance to the robot's
     bounding circle (:func:`bounding_circle`, 1e-3 unit wider, far more than round-off)
     leaves an overlap possible."""
-    idx, xs, ys, ds, _, _, _, poly = sc
+    idx, xs, ys, ds, _, _, _, poly, _ = sc
     c = math.cos(th)
     s = math.sin(th)
     ox = x + c * grid[G_CX] - s * grid[G_CY]
@@ -535,7 +563,7 @@ def _below(v):
 
 
 @kernel
-def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan, n_refine, hint):
+def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan, n_refine, hint, deciders):
     """Maximum over heading of the estimated LCU at position ``(x, y)`` (``sc`` filled by
     :func:`_position`) and the heading that attains it: scan ``n_scan`` headings, then
     refine the best by ``n_refine`` golden-section steps within one scan step on either
@@ -550,26 +578,44 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
     lower bound of the scan's maximum) cuts every other scanned heading that cannot reach
     ``L``; a heading with a value of ``L`` or more is evaluated exactly, so the scan's
     maximum and its first heading are those of the plain scan. Each heading visits first
-    the segment that decided the last one (:func:`_min_at`), most often the one that
-    decides it too: a heading that cannot beat its cut then stops after one segment."""
+    a segment likely to decide it (:func:`_min_at`): a heading that cannot beat its cut
+    then mostly stops after one segment. That is the segment that decided the last
+    heading, except for a scanned heading ``s`` with a segment ``deciders[s]`` that is near
+    (an index of the map's segments, -1: none; ``deciders`` may be shorter than
+    ``n_scan``): the scan sets ``deciders[s]`` to the segment that decided heading ``s``
+    here, for the next search at a nearby position. A coarse scan (the env's observation)
+    gains from it; a fine one does better without (a length-0 ``deciders``), its headings
+    being close. Like ``hint``, ``deciders`` only speeds the search: its values are the
+    same for any."""
+    idx = sc[0]
+    rank = sc[8]
+    n_memo = deciders.shape[0]
     step = TWO_PI / n_scan
     invphi = (math.sqrt(5.0) - 1.0) / 2.0
     best = -1.0
     best_t = 0.0
     first = -1
     floor = -1.0
-    fs = -1  # the segment that decided the last heading: visited first at the next
+    fs = -1  # the segment that decided the last heading (near-list index)
     if hint == hint:  # not nan
         first = int(math.floor((hint + math.pi) / step + 0.5)) % n_scan
         t = -math.pi + first * step
+        if first < n_memo and deciders[first] >= 0:
+            fs = rank[deciders[first]]
         high, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, -math.inf, fs)
+        if first < n_memo and fs >= 0:
+            deciders[first] = idx[fs]
         floor = _below(high)
     for s in range(n_scan):
         t = -math.pi + s * step
         if s == first:
             v = high
         else:
+            if s < n_memo and deciders[s] >= 0 and rank[deciders[s]] >= 0:
+                fs = rank[deciders[s]]
             v, fs = _search_value(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, t, max(best, floor), fs)
+            if s < n_memo and fs >= 0:
+                deciders[s] = idx[fs]
         if v > best:
             best = v
             best_t = t
@@ -655,35 +701,36 @@ def max_theta_batch(
     search hinted by the previous row's heading: neighbouring rows of a grid or a path)."""
     sc = _scratch(seg, centres, verts)
     hint = math.nan
+    deciders = np.full(0, -1, dtype=np.int64)  # none: the fine scans of maps and paths
     for i in range(xy.shape[0]):
         n = _position(seg, starts, centres, meta3, grid, ny, xy[i, 0], xy[i, 1], sc)
         out[i], theta_m[i] = _max_over_heading(
-            seg, verts, tpl3, line, grid, ny, lb, n, sc, xy[i, 0], xy[i, 1], n_scan, n_refine, hint
+            seg, verts, tpl3, line, grid, ny, lb, n, sc, xy[i, 0], xy[i, 1], n_scan, n_refine, hint, deciders
         )
         hint = theta_m[i]
 
 
 @kernel
 def _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-              n_scan, n_refine, hint, sc, out):  # fmt: skip
+              n_scan, n_refine, hint, deciders, sc, out):  # fmt: skip
     """:func:`features_point` with the caller's scratch ``sc``."""
     n, out[0], out[2], out[3], out[1] = _pose_values(
         seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th, sc
     )
     out[4], out[5] = _max_over_heading(
-        seg, verts, tpl_f, line[0], grid, ny, lb_f, n, sc, x, y, n_scan, n_refine, hint
+        seg, verts, tpl_f, line[0], grid, ny, lb_f, n, sc, x, y, n_scan, n_refine, hint, deciders
     )
 
 
 @njit(cache=True)
 def features_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-                   n_scan, n_refine, hint, out):  # fmt: skip
+                   n_scan, n_refine, hint, deciders, out):  # fmt: skip
     """Observation features at one pose into ``out`` ``(6,)``: forward LCU, backward LCU,
     forward gradient ``(d/dx, d/dy)``, forward maximum over heading and its heading
-    (``hint``: :func:`_max_over_heading`'s, the same values with any hint)."""
+    (``hint`` and ``deciders``: :func:`_max_over_heading`'s, the same values with any)."""
     sc = _scratch(seg, centres, verts)
     _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-              n_scan, n_refine, hint, sc, out)  # fmt: skip
+              n_scan, n_refine, hint, deciders, sc, out)  # fmt: skip
 
 
 @njit(cache=True)
@@ -698,13 +745,13 @@ def pair_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, 
 
 @njit(cache=True)
 def observe_point(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-                  xt, yt, tht, n_scan, n_refine, hint, out):  # fmt: skip
+                  xt, yt, tht, n_scan, n_refine, hint, deciders, out):  # fmt: skip
     """What an env step needs in one call, into ``out`` ``(8,)``: :func:`features_point` at
     the sensed pose ``(x, y, th)`` (``out[:6]``), then :func:`pair_point` at the true pose
     ``(xt, yt, tht)`` (``out[6:]``), the same values from one scratch."""
     sc = _scratch(seg, centres, verts)
     _features(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, x, y, th,
-              n_scan, n_refine, hint, sc, out)  # fmt: skip
+              n_scan, n_refine, hint, deciders, sc, out)  # fmt: skip
     _, out[6], _, _, out[7] = _pose_values(
         seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b, xt, yt, tht, sc
     )

@@ -148,9 +148,11 @@ class LCUField:
         self._verts = np.ascontiguousarray(robot.vertices)
         # the kernels read the Line templates flat: (2, ny_line * n_theta_line)
         self._line = np.ascontiguousarray(templates.line.reshape(len(templates.line), -1))
-        # the last call's results; their heading of the maximum hints the next search
+        # the last call's results; their heading of the maximum hints the next search, as
+        # the segments that decided its scanned headings (map indices, -1: none) do
         self._features_out = np.full(6, np.nan)
         self._observe_out = np.full(8, np.nan)
+        self._deciders = np.full(OBSERVATION_SEARCH[0], -1, dtype=np.int64)
         self._both_args: tuple | None = None
 
     def _args(self, direction: int):
@@ -235,7 +237,7 @@ class LCUField:
         x, y, th = (float(v) for v in q)  # type: ignore[union-attr, arg-type]
         check_pose(x, y, th)
         out = self._features_out
-        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), out[5], out)  # type: ignore[call-arg]
+        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), out[5], self._deciders, out)  # type: ignore[call-arg]
         return out.copy()
 
     def _observation(
@@ -249,5 +251,7 @@ class LCUField:
         check_pose(x, y, th)
         check_pose(xt, yt, tht)
         out = self._observe_out
-        fk.observe_point(*self._both(), x, y, th, xt, yt, tht, *OBSERVATION_SEARCH, out[5], out)  # type: ignore[call-arg]
+        fk.observe_point(  # type: ignore[call-arg]
+            *self._both(), x, y, th, xt, yt, tht, *OBSERVATION_SEARCH, out[5], self._deciders, out
+        )
         return out.tolist()
