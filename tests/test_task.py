@@ -118,3 +118,21 @@ def test_agent_parameters_are_validated(bad: float) -> None:
         ConventionalFollower(l_c=bad)
     with pytest.raises(ValueError, match="V"):
         RegulatedPurePursuit(V=bad)
+
+
+def test_a_reset_keeps_the_task_while_what_it_holds_is_the_same() -> None:
+    """A reset keeps the last task while all it is made of is the same, and makes a new
+    one when any of it changes (here the direction, and the noise set between resets)."""
+    env = gym.make(PF, scenario="general").unwrapped
+    env.reset(seed=0)
+    first = env.task
+    env.reset()
+    assert env.task is first
+    env.reset(options={"direction": -1, "start": "sim3"})
+    assert env.task is not first and env.task.direction == -1
+    env.cu_robot = 0.35
+    env.reset()
+    assert env.task.cu_robot == 0.35 and env.task.direction == 1
+    kept = env.task
+    env.reset()
+    assert env.task is kept

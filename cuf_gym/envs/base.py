@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
+from operator import is_
 from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
@@ -156,6 +157,8 @@ class RobotEnv(gym.Env):
         self._scenario: Scenario | None = self._fixed_scenario
         self._field: LCUField | None = None
         self._task: Task | None = None
+        self._task_inputs: tuple[tuple, tuple] | None = None  # what the task was made of (_make_task)
+        self._weights: tuple[RewardWeights, tuple[str, ...], tuple[float, ...]] | None = None
         self._sim: Simulation | None = None
         self._ended: str | None = None
         self._renderer = None
@@ -281,7 +284,16 @@ class RobotEnv(gym.Env):
         return obs, info
 
     def _make_task(self) -> Task:
-        sc = self.scenario
+        """The task of this reset; the last one while all it is made of is the same (a
+        frozen value: comparing costs less than building a task and its codec)."""
+        sc, goal, field = self.scenario, self._episode_goal(), self.field
+        objects = (sc, self.layout, self.robot, self.actions, field)  # the same objects
+        values = (self._bounds, self.l_c, self._time_limit, self.lidar_range, self.T, self.cu_robot,
+                  self.sensor_noise, self.safety_buffer, self.lcu_V, self._direction, goal)  # fmt: skip
+        kept = self._task_inputs  # set with self._task
+        if kept is not None and all(map(is_, objects, kept[0])) and values == kept[1]:
+            return self._task  # type: ignore[return-value]
+        self._task_inputs = (objects, values)
         codec = ObservationCodec(
             self.layout,
             self._bounds,
@@ -303,8 +315,8 @@ class RobotEnv(gym.Env):
             time_limit=self._time_limit,
             actions=self.actions,
             codec=codec,
-            goal=self._episode_goal(),
-            _field=self.field,
+            goal=goal,
+            _field=field,
         )
 
     def _start_pose(self, start: Any) -> tuple[Pose, int]:
@@ -371,10 +383,9 @@ class RobotEnv(gym.Env):
         obs = self._observe(sense=False)
         success = (not collided) and self._is_success()
         terms = self._reward_terms(collided, success)
-        w = self.reward_weights
         reward = 0.0
-        for name, value in terms.items():
-            reward += getattr(w, name) * value
+        for weight, value in zip(self._weights_of(terms), terms.values(), strict=True):
+            reward += weight * value
         terminated = collided or success
         truncated = (not terminated) and t >= self._time_limit - 1e-9
         if terminated or truncated:
@@ -383,6 +394,16 @@ class RobotEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
+
+    def _weights_of(self, terms: dict[str, float]) -> tuple[float, ...]:
+        """The weights of ``reward_weights`` for the reward ``terms``, in their order
+        (kept while the weights object and the terms' names are the same)."""
+        names = tuple(terms)
+        w = self.reward_weights
+        kept = self._weights
+        if kept is None or kept[0] is not w or kept[1] != names:
+            kept = self._weights = (w, names, tuple(getattr(w, name) for name in names))
+        return kept[2]
 
     def _move(self, v_c: float, w_c: float, extra: int = 0) -> tuple[float, float, float, bool, list[float]]:
         """Wheel speeds of the command with multiplicative uniform noise, then the exact
