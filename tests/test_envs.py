@@ -123,7 +123,9 @@ def test_pickled_copy_continues_identically(env_id: str) -> None:
     env.reset(seed=0)
     for _ in range(5):
         env.step(np.array([0.6, 0.1], dtype=np.float32))
-    copy = pickle.loads(pickle.dumps(env))
+    blob = pickle.dumps(env)
+    assert len(blob) < 5_000_000  # without the field (100 MB of templates): rebuilt on use
+    copy = pickle.loads(blob)
     for _ in range(5):
         a = np.array([0.5, -0.2], dtype=np.float32)
         _assert_same(env.step(a), copy.step(a))

@@ -616,6 +616,7 @@ class RobotEnv(gym.Env):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_field"] = None  # rebuilt on use from memoized templates
+        state["_task_inputs"] = None  # holds the field too: the next reset makes a new task
         state["_renderer"] = None
         return state
 
