@@ -20,16 +20,13 @@ from numba import njit
 from cuf_gym._command_kernels import first_braking_safe
 from cuf_gym._jit import kernel
 from cuf_gym.geometry._kernels import _reachable_commands
-from cuf_gym.geometry.kinematics import wrap
+from cuf_gym.geometry.kinematics import wrap_kernel
 from cuf_gym.lcu._field_kernels import value_point
 from cuf_gym.path import _project_kernel
 
 from .control_law import follow_command
 
 __all__ = ["LAW", "RECOVER", "end_cap", "follow_cycle", "keep_curvature", "limited_candidates", "sense"]
-
-#: :func:`cuf_gym.geometry.wrap` compiled (the same operations, the same values).
-_wrap = njit(cache=True, inline="always")(wrap)
 
 
 @njit(cache=True)
@@ -40,7 +37,7 @@ def sense(x, y, th, lo, hi, samples, *field):  # pragma: no cover - numba
     estimated LCU (``field``: :meth:`~cuf_gym.lcu.LCUField._args` of the direction of
     motion)."""
     s_r, y_e, theta_r, kappa_r, _, _ = _project_kernel(samples, x, y, lo, hi)
-    return s_r, y_e, _wrap(th - _wrap(theta_r)), kappa_r, value_point(*field, x, y, th)
+    return s_r, y_e, wrap_kernel(th - wrap_kernel(theta_r)), kappa_r, value_point(*field, x, y, th)
 
 
 def keep_curvature(
