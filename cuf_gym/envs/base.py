@@ -474,7 +474,7 @@ class RobotEnv(gym.Env):
             obs, f_obs = self._encoded, self._field_values
             self._encoded = self._field_values = None
             self._lcu_true = (f_obs[6], f_obs[7])  # type: ignore[index]
-            return self.task.codec.layout.pack(obs)
+            return self.layout.pack(obs)
         q, q_obs = self._q, self._q_obs
         xo, yo, tho = q_obs
         field = self.field

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -174,7 +175,12 @@ class PathFollowingEnv(RobotEnv):
     def _task_reset(self, options: dict[str, Any]) -> None:
         self._s_obs: float | None = None
         self._p_obs: tuple[float, float, float, float, float, float] | None = None
-        self._step_encodes = set(self.obs_parts) <= STEP_ENCODED_PARTS
+
+    @cached_property
+    def _step_encodes(self) -> bool:
+        """Whether :meth:`_update_paths`' compiled call can encode this env's observations
+        (every part is one of :data:`~._step_kernels.STEP_ENCODED_PARTS`)."""
+        return set(self.obs_parts) <= STEP_ENCODED_PARTS
 
     def _update_paths(self) -> None:
         """The true and the sensed position projected in one call (each hinted by its own
@@ -191,7 +197,7 @@ class PathFollowingEnv(RobotEnv):
             check_pose(xo, yo, tho)
             out = field._observe_out
             codec = self.task.codec
-            obs = np.empty(codec.layout.size, dtype=np.float32) if self._step_encodes else _NO_OBSERVATION
+            obs = np.empty(self.layout.size, dtype=np.float32) if self._step_encodes else _NO_OBSERVATION
             s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = project_and_observe(
                 path._samples, *path._window(self._s), *path._window(self._s_obs), x, y, th, xo, yo, tho,
                 *OBSERVATION_SEARCH, out[5], field._deciders, out, codec._spec, self._v_cmd, self._w_cmd,

@@ -353,7 +353,8 @@ def _scratch(seg, centres, verts):
     """Scratch of one position: near segments ``idx, xs, ys, ds`` (:func:`near_segments`),
     per near segment its first cell and cell count ``si``, the cells ``ci`` (kind, base, row)
     and ``cf`` (wx, wy), ``poly`` for the overlap test, and ``rank``: per segment of the map
-    its index in the near list (-1: not near)."""
+    its index in the near list (-1: not near; filled by :func:`_max_over_heading` where it
+    remembers segments)."""
     n_seg = seg.shape[0]
     n_cells = centres.shape[0] + 2 * n_seg
     return (np.empty(n_seg, dtype=np.int64), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg),
@@ -373,15 +374,11 @@ def _put(ci, cf, c, cell):
 @kernel
 def _position(seg, starts, centres, meta3, grid, ny, x, y, sc):
     """Fill the scratch ``sc`` (:func:`_scratch`) for position ``(x, y)``: the near
-    segments in distance order (and their ``rank``) and their cells: a long segment has its
-    Left and Right End cells, each continued by the Line template beyond the End templates'
+    segments in distance order and their cells: a long segment has its Left and Right End
+    cells, each continued by the Line template beyond the End templates'
     window (5.1); a short one a cell per piece. Returns the number of near segments."""
-    idx, xs, ys, ds, si, ci, cf, _, rank = sc
+    idx, xs, ys, ds, si, ci, cf, _, _ = sc
     n = near_segments(seg, grid, x, y, idx, xs, ys, ds)
-    for k in range(seg.shape[0]):
-        rank[k] = -1
-    for i in range(n):
-        rank[idx[i]] = i
     window = -meta3[0, 2]  # End templates span [-window, window] >= [-reach, reach]
     c = 0
     for i in range(n):
@@ -590,6 +587,11 @@ def _max_over_heading(seg, verts, tpl3, line, grid, ny, lb, n, sc, x, y, n_scan,
     idx = sc[0]
     rank = sc[8]
     n_memo = deciders.shape[0]
+    if n_memo > 0:  # the near-list index of each remembered segment
+        for k in range(seg.shape[0]):
+            rank[k] = -1
+        for i in range(n):
+            rank[idx[i]] = i
     step = TWO_PI / n_scan
     invphi = (math.sqrt(5.0) - 1.0) / 2.0
     best = -1.0
