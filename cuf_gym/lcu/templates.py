@@ -25,8 +25,10 @@ Everything a template set depends on is one :class:`TemplateSpec` (robot, ``V``,
 ``u_max``, exact-LCU options, grid); its :attr:`~TemplateSpec.key` names the file.
 
 Cache: ``$CUF_GYM_CACHE`` or ``~/.cache/cuf_gym/templates``, one ``.npz`` per key (a hash of
-the spec and the format version), written atomically. A file that fails validation
-(unreadable, other key, wrong shape, values out of range) is rebuilt with a warning. The
+the spec and the format version), written atomically, with the :func:`values_hash` of its
+arrays stored beside them. A file that fails validation (unreadable, other key, wrong
+shape, values out of range, values that do not match the stored hash) is rebuilt with a
+warning. The
 cache folder is created and checked for writing before a build starts, and a build holds
 a file lock (``<key>.npz.lock``), so that two processes that need the same templates
 build them once. Templates for ``TemplateSpec.default()`` (``Robot.default()`` at the
@@ -44,7 +46,7 @@ import subprocess
 import sys
 import tempfile
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -71,7 +73,9 @@ __all__ = [
     "start_background_build",
     "cache_dir",
     "load_templates",
+    "shipped_templates_hash",
     "template_key",
+    "values_hash",
 ]
 
 FORMAT_VERSION = 1
@@ -82,6 +86,8 @@ FORMAT_VERSION = 1
 #: field accuracy; the shipped default templates are built by it too.
 KERNEL_VERSION = 1
 _SHIPPED_DIR = Path(__file__).with_name("data")
+#: Entry of a template file that holds the :func:`values_hash` of its other entries.
+HASH_ENTRY = "values_hash"
 #: Templates already loaded in this process, by (key, cache directory); read-only arrays.
 _MEMO: dict[tuple[str, str], TemplateSet] = {}
 _HALF_LINE = 1.0e4
@@ -521,6 +527,37 @@ def lower_bounds(arrays: dict, grid: TemplateGrid, reach: float) -> NDArray[np.f
     return out
 
 
+def values_hash(arrays: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 hex digest of the entries of a template file: the name, dtype, shape and
+    values of each, in name order, the :data:`HASH_ENTRY` itself left out. It depends on the
+    values only, not on the zip's compression, order or timestamps."""
+    digest = hashlib.sha256()
+    for name in sorted(arrays):
+        if name == HASH_ENTRY:
+            continue
+        arr = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}\0{arr.dtype.str}\0{arr.shape}\0".encode())
+        digest.update(arr.tobytes())
+    return digest.hexdigest()
+
+
+@functools.lru_cache(maxsize=16)
+def _file_values_hash(path: Path, mtime_ns: int, size: int) -> str:
+    """:func:`values_hash` of the file at ``path`` (memoised by its modification time and size)."""
+    return values_hash(_read(path))
+
+
+def shipped_templates_hash() -> str:
+    """SHA-256 hex digest of the values of the shipped template files (the ``.npz`` under
+    ``cuf_gym/lcu/data``): each file's name and :func:`values_hash`, in name order. Stable
+    across rewrites of the files that keep their values (compression, zip metadata)."""
+    digest = hashlib.sha256()
+    for path in sorted(_SHIPPED_DIR.glob("*.npz")):
+        stat = path.stat()
+        digest.update(f"{path.name}\0{_file_values_hash(path, stat.st_mtime_ns, stat.st_size)}\n".encode())
+    return digest.hexdigest()
+
+
 def _validate(arrays, key: str, grid: TemplateGrid, reach: float, u_max: float) -> str | None:
     """Why a loaded file cannot be used, or None."""
     if str(arrays.get("key", "")) != key:
@@ -533,6 +570,11 @@ def _validate(arrays, key: str, grid: TemplateGrid, reach: float, u_max: float) 
             return f"array {name!r} has shape {arr.shape}, expected {shape}"
         if not np.all(np.isfinite(arr)) or arr.min() < 0 or arr.max() > u_max * (1 + 1e-6):
             return f"array {name!r} has values outside [0, u_max]"
+    stored = arrays.get(HASH_ENTRY)
+    if stored is None:
+        return f"it has no {HASH_ENTRY!r} entry (written before value hashes were stored)"
+    if str(stored) != values_hash(arrays):
+        return f"its values do not match the {HASH_ENTRY!r} stored with them (the file was altered)"
     return None
 
 
@@ -725,6 +767,7 @@ def _build_once(
         if arrays is None:
             arrays = build_templates(spec, progress=progress, executor=executor)
             arrays["key"] = np.array(spec.key)
+            arrays[HASH_ENTRY] = np.array(values_hash(arrays))
             _write_atomic(path, arrays)
     return arrays
 
