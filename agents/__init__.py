@@ -1,6 +1,7 @@
 """Agents for cuf_gym environments: the seed's robust follower, classical baselines and
 stable-baselines3 policies, all behind one interface (:class:`agents.base.Agent`)."""
 
+from . import _kernel_cache  # noqa: F401  (first: the kernels' cache stamp covers agents)
 from .base import Agent, ClassicalAgent
 from .conventional import ConventionalFollower, ConventionalFollowerParams
 from .planning import CCUFPlanner, LCUFPlanner, Plan

@@ -4,10 +4,12 @@ keeps compiled kernels in step with the kernels they call.
 Numba's on-disk cache (``cache=True``) checks a function's own source file only, but the
 compiled code it stores holds every kernel the function calls, often from other modules
 (the follower's kernels call the field's, the field's call the geometry's). Editing one
-of those would leave the callers' caches stale: silently the old code. So every kernel
-of ``cuf_gym`` and ``agents`` is cached by :class:`_PackageCacheLocator`, whose stamp
-covers all the modules of both packages that compile with Numba: a change to any of them
-recompiles them all.
+of those would leave the callers' caches stale: silently the old code. So every kernel of
+a *kernel package* is cached by :class:`_PackageCacheLocator`, whose stamp covers all the
+modules that compile with Numba in that package and in ``cuf_gym`` (whose kernels every
+kernel package builds on): a change to any of them recompiles them all. ``cuf_gym`` is a
+kernel package; another one (``agents``) registers itself with
+:func:`register_kernel_package` before any of its modules defines a kernel.
 """
 
 from __future__ import annotations
@@ -20,13 +22,29 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from numba import njit
-from numba.core import caching
+
+from . import _compat
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-#: The package directories whose kernels share one cache stamp (``agents`` sits beside
-#: ``cuf_gym``, in the repository and when installed).
-_ROOTS = tuple(p for p in (Path(__file__).parent, Path(__file__).parent.parent / "agents") if p.is_dir())
+#: The directory of ``cuf_gym``, the kernel package every other one builds on.
+PACKAGE_ROOT = Path(__file__).resolve().parent
+#: The kernel packages' directories, ``cuf_gym``'s first (:func:`register_kernel_package`).
+_ROOTS: list[Path] = [PACKAGE_ROOT]
+
+
+def register_kernel_package(root: str | Path) -> None:
+    """Cache the kernels under the package directory ``root`` with the stamp of its and
+    ``cuf_gym``'s kernel modules (see the module docstring). Call it before the package
+    defines its first kernel (from its ``__init__``); registering again does nothing.
+
+    :raises ValueError: when ``root`` is not a directory.
+    """
+    path = Path(root).resolve()
+    if not path.is_dir():
+        raise ValueError(f"root = {str(root)!r} is not a directory")
+    if path not in _ROOTS:
+        _ROOTS.append(path)
 
 
 def _kernel_sources(roots: tuple[Path, ...]) -> list[Path]:
@@ -51,29 +69,41 @@ def source_stamp(roots: tuple[Path, ...]) -> str:
     return h.hexdigest()
 
 
+def stamp_roots(root: Path) -> tuple[Path, ...]:
+    """The directories whose kernel modules stamp the kernels of the kernel package at
+    ``root``: ``cuf_gym``'s, then ``root`` unless it is ``cuf_gym``."""
+    return (PACKAGE_ROOT,) if root == PACKAGE_ROOT else (PACKAGE_ROOT, root)
+
+
 @functools.cache
-def _package_stamp() -> str:
-    return source_stamp(_ROOTS)
+def _package_stamp(root: Path) -> str:
+    return source_stamp(stamp_roots(root))
 
 
-class _PackageCacheLocator(caching.InTreeCacheLocator):
-    """Numba's in-tree cache (``__pycache__`` beside the module) for functions of
-    ``cuf_gym`` and ``agents``, stamped by :func:`source_stamp` of both packages instead
-    of the function's own file."""
+class _PackageCacheLocator(_compat.InTreeCacheLocator):
+    """Numba's in-tree cache (``__pycache__`` beside the module) for the functions of the
+    registered kernel packages, stamped by :func:`source_stamp` of :func:`stamp_roots`
+    instead of the function's own file."""
+
+    #: The kernel package the function belongs to.
+    _stamp_root: Path
 
     @classmethod
     def from_function(cls, py_func, py_file):  # type: ignore[no-untyped-def]
-        path = Path(os.path.abspath(py_file))
-        if not any(path.is_relative_to(root) for root in _ROOTS):
+        path = Path(os.path.abspath(py_file)).resolve()
+        root = next((r for r in _ROOTS if path.is_relative_to(r)), None)
+        if root is None:
             return None
-        return super().from_function(py_func, py_file)
+        locator = super().from_function(py_func, py_file)
+        if locator is not None:
+            locator._stamp_root = root
+        return locator
 
     def get_source_stamp(self) -> str:
-        return _package_stamp()
+        return _package_stamp(self._stamp_root)
 
 
-if _PackageCacheLocator not in caching.CacheImpl._locator_classes:
-    caching.CacheImpl._locator_classes.insert(0, _PackageCacheLocator)
+_compat.prepend_cache_locator(_PackageCacheLocator)
 
 
 def kernel(func: F | None = None, /, *, inline: bool = False) -> Any:
@@ -82,7 +112,7 @@ def kernel(func: F | None = None, /, *, inline: bool = False) -> Any:
     reference-counted functions costs an atomic increment and decrement per array and
     call, which dominated the hot loops. ``inline=True`` inlines the kernel into its
     callers. Use as ``@kernel`` or ``@kernel(inline=True)``."""
-    options = {"cache": True, "_nrt": False, "inline": "always" if inline else "never"}
+    options = {"cache": True, **_compat.NJIT_WITHOUT_NRT, "inline": "always" if inline else "never"}
 
     def wrap(f: F) -> F:
         return njit(**options)(f)  # type: ignore[no-any-return, call-overload]

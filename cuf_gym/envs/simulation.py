@@ -58,9 +58,9 @@ from typing import NamedTuple
 import numpy as np
 import pymunk
 from numba import njit
-from pymunk._chipmunk import ffi as _ffi
-from pymunk._chipmunk import lib as _cp
 
+from .._compat import overlaps as _overlaps
+from .._compat import place_body as _place
 from ..geometry import _kernels
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
@@ -86,24 +86,6 @@ _ROBOT_CATEGORY = 0b10
 _RAY_FILTER = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
 _WALL_FILTER = pymunk.ShapeFilter(categories=_WALL_CATEGORY)
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=_ROBOT_CATEGORY)
-
-
-def _place(space: pymunk.Space, body: pymunk.Body, x: float, y: float, theta: float) -> None:
-    """``body.position = (x, y)``, ``body.angle = theta`` and
-    ``space.reindex_shapes_for_body(body)``: the Chipmunk calls those make, without
-    pymunk's Python wrappers (they run at every substep)."""
-    b = body._body
-    _cp.cpBodySetPosition(b, (x, y))
-    _cp.cpBodySetAngle(b, theta)
-    _cp.cpSpaceReindexShapesForBody(space._space, b)
-
-
-def _overlaps(space: pymunk.Space, shape: pymunk.Shape) -> bool:
-    """``bool(space.shape_query(shape))`` without building the list of hits: Chipmunk's
-    ``cpSpaceShapeQuery`` (what ``shape_query`` calls, with a Python callback per hit that
-    builds its contact set) called without a callback returns whether a non-sensor shape
-    overlaps ``shape``; the simulation's space has no sensors."""
-    return bool(_cp.cpSpaceShapeQuery(space._space, shape._shape, _ffi.NULL, _ffi.NULL))
 
 
 @njit(cache=True)
