@@ -27,52 +27,9 @@ from cuf_gym.geometry import (
     integrate_arc,
     swept_collides,
 )
+from tests.reference import collision as reference
 
 RECT = np.array([[-1.0, -1.0], [3.0, -1.0], [3.0, 1.0], [-1.0, 1.0]])
-
-
-# ----------------------------------------------------------------------------------------
-# Independent numpy reference (no SAT): overlap iff a segment endpoint is inside the
-# polygon or a polygon edge crosses the segment.
-# ----------------------------------------------------------------------------------------
-def _cross(ax, ay, bx, by):
-    return ax * by - ay * bx
-
-
-def ref_overlap(polys: np.ndarray, segs: np.ndarray) -> np.ndarray:
-    """``polys`` ``(..., M, 2)`` CCW, ``segs`` ``(N, 2, 2)`` -> ``(..., N)`` closed overlap."""
-    v = polys[..., :, None, :]  # (..., M, 1, 2)
-    e = np.roll(polys, -1, axis=-2)[..., :, None, :] - v
-    p, q = segs[:, 0], segs[:, 1]  # (N, 2)
-    in_p = np.all(_cross(e[..., 0], e[..., 1], p[:, 0] - v[..., 0], p[:, 1] - v[..., 1]) >= 0, axis=-2)
-    in_q = np.all(_cross(e[..., 0], e[..., 1], q[:, 0] - v[..., 0], q[:, 1] - v[..., 1]) >= 0, axis=-2)
-    d = q - p
-    v2 = v + e
-    o1 = _cross(d[:, 0], d[:, 1], v[..., 0] - p[:, 0], v[..., 1] - p[:, 1])
-    o2 = _cross(d[:, 0], d[:, 1], v2[..., 0] - p[:, 0], v2[..., 1] - p[:, 1])
-    o3 = _cross(e[..., 0], e[..., 1], p[:, 0] - v[..., 0], p[:, 1] - v[..., 1])
-    o4 = _cross(e[..., 0], e[..., 1], q[:, 0] - v[..., 0], q[:, 1] - v[..., 1])
-    crossing = np.any((o1 * o2 <= 0) & (o3 * o4 <= 0), axis=-2)
-    return in_p | in_q | crossing
-
-
-def _point_seg_dist(px, py, ax, ay, bx, by):
-    ex, ey = bx - ax, by - ay
-    t = np.clip(((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
-    return np.hypot(ax + t * ex - px, ay + t * ey - py)
-
-
-def ref_distance(polys: np.ndarray, segs: np.ndarray) -> np.ndarray:
-    """Euclidean distance ``(...)`` between each polygon and the nearest segment."""
-    v = polys[..., :, None, :]
-    w = np.roll(polys, -1, axis=-2)[..., :, None, :]
-    p, q = segs[:, 0], segs[:, 1]
-    d_vert = _point_seg_dist(v[..., 0], v[..., 1], p[:, 0], p[:, 1], q[:, 0], q[:, 1])
-    d_p = _point_seg_dist(p[:, 0], p[:, 1], v[..., 0], v[..., 1], w[..., 0], w[..., 1])
-    d_q = _point_seg_dist(q[:, 0], q[:, 1], v[..., 0], v[..., 1], w[..., 0], w[..., 1])
-    d = np.minimum(np.minimum(d_vert, d_p), d_q).min(axis=-2)  # (..., N)
-    d = np.where(ref_overlap(polys, segs), 0.0, d)
-    return d.min(axis=-1)
 
 
 def _speed_bound(robot: Robot, v, w):
@@ -94,7 +51,7 @@ def _confirm_exact_hit(robot, ws, q, v, w, T) -> tuple[bool, str]:
         return True, "fine brute force hit"
     t = np.linspace(0.0, T, n)
     poses = integrate_arc(q, v, w, t)
-    dmin = float(ref_distance(robot.footprint(poses), ws.segments).min())
+    dmin = float(reference.distance(robot.footprint(poses), ws.segments).min())
     bound = float(_speed_bound(robot, v, w)) * (T / (n - 1)) / 2 + 1e-9
     return dmin <= bound, f"min distance {dmin:.3g} vs bound {bound:.3g}"
 
@@ -162,7 +119,7 @@ def test_static_matches_numpy_reference(default_robot, rect):
     for robot in (default_robot, rect):
         qs = np.column_stack([rng.uniform(-25, 25, (20000, 2)), rng.uniform(-4, 4, 20000)])
         got = collides(robot, ws, qs)
-        ref = ref_overlap(robot.footprint(qs), ws.segments).any(axis=-1)
+        ref = reference.overlap(robot.footprint(qs), ws.segments).any(axis=-1)
         assert 0.1 < ref.mean() < 0.9
         np.testing.assert_array_equal(got, ref)
 
@@ -448,8 +405,8 @@ def test_swept_vs_brute_force_hypothesis(case, robot_name, default_robot, rect):
     ws = Workspace(seg[None])
     t = np.linspace(0.0, T, 2001)
     poses = integrate_arc(q, v, w, t)
-    brute = bool(ref_overlap(robot.footprint(poses), ws.segments).any())
-    brute_strict = bool(ref_overlap(_shrunk(robot).footprint(poses), ws.segments).any())
+    brute = bool(reference.overlap(robot.footprint(poses), ws.segments).any())
+    brute_strict = bool(reference.overlap(_shrunk(robot).footprint(poses), ws.segments).any())
     assert brute or not brute_strict
     # Reversing the segment's direction changes nothing (collision ignores the free side).
     for segs in (seg[None], seg[None, ::-1]):

@@ -12,8 +12,8 @@ from agents import RobustFollower, run_episode
 from agents._follower_kernels import _keep_curvature, keep_curvature
 from cuf_gym import _command_kernels
 from cuf_gym.command_check import CommandCheck
-from tests._reference_check import braking_safe as reference_safe
-from tests._reference_check import first_braking_safe as reference_first
+from tests.reference.command_check import braking_safe as reference_safe
+from tests.reference.command_check import first_braking_safe as reference_first
 
 
 def _samples(scenario: str, n: int, seed: int):

@@ -11,6 +11,7 @@ import pytest
 
 from cuf_gym import scenarios
 from cuf_gym.lcu.field import LCUField
+from tests.reference import field_search as reference
 
 
 def _poses(sc: scenarios.Scenario, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -26,42 +27,6 @@ def _poses(sc: scenarios.Scenario, rng: np.random.Generator, n: int) -> np.ndarr
     return np.concatenate([near, box])
 
 
-def _plain_max_over_heading(
-    field: LCUField, x: float, y: float, n_scan: int, n_refine: int
-) -> tuple[float, float]:
-    """The search of ``LCUField.max_over_theta`` written out plainly: every heading
-    evaluated in full by ``LCUField._value``, no cuts."""
-    step = 2.0 * math.pi / n_scan
-    invphi = (math.sqrt(5.0) - 1.0) / 2.0
-    best, best_t = -1.0, 0.0
-    for s in range(n_scan):
-        t = -math.pi + s * step
-        v = field._value(x, y, t)
-        if v > best:
-            best, best_t = v, t
-    a, b = best_t - step, best_t + step
-    c, d = b - invphi * (b - a), a + invphi * (b - a)
-    vc, vd = field._value(x, y, c), field._value(x, y, d)
-    for i in range(n_refine):  # the better heading of a pair stays in the next pair
-        if vc >= vd:
-            if vc > best:
-                best, best_t = vc, c
-            if i == n_refine - 1:
-                break
-            b, d, vd = d, c, vc
-            c = b - invphi * (b - a)
-            vc = field._value(x, y, c)
-        else:
-            if vd > best:
-                best, best_t = vd, d
-            if i == n_refine - 1:
-                break
-            a, c, vc = c, d, vd
-            d = a + invphi * (b - a)
-            vd = field._value(x, y, d)
-    return best, math.atan2(math.sin(best_t), math.cos(best_t))
-
-
 @pytest.mark.parametrize("name", ["general", "passage90", "random-7"])
 def test_max_over_heading_equals_the_plain_search(name: str) -> None:
     """The cut search over heading (a heading evaluated only until it cannot beat the best)
@@ -72,7 +37,7 @@ def test_max_over_heading_equals_the_plain_search(name: str) -> None:
     xy = _poses(sc, np.random.default_rng(7), 150)[:, :2]
     for n_scan, n_refine in ((16, 8), (2 * field.templates.grid.n_theta, 12)):
         m, theta_m = field.max_over_theta(xy, n_scan=n_scan, n_refine=n_refine)
-        want = np.array([_plain_max_over_heading(field, x, y, n_scan, n_refine) for x, y in xy])
+        want = np.array([reference.max_over_heading(field, x, y, n_scan, n_refine) for x, y in xy])
         assert np.array_equal(np.column_stack([m, theta_m]), want)
     assert np.mean(m > 1.0) > 0.2 and np.mean(m < 0.5) > 0.05  # in the open and near walls
 

@@ -5,15 +5,7 @@ import pytest
 
 from cuf_gym.geometry.kinematics import wrap_angle
 from cuf_gym.path import ReferencePath
-
-
-def _brute_force(path: ReferencePath, p: np.ndarray) -> tuple[float, float]:
-    """Nearest point of the sample polyline: (s, distance), by dense sub-sampling."""
-    s = np.linspace(0.0, path.length, 200001)
-    pts = path.point(s)
-    d = np.hypot(*(pts - p).T)
-    i = int(np.argmin(d))
-    return float(s[i]), float(d[i])
+from tests.reference import projection as reference
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +25,7 @@ def test_projection_matches_brute_force(wavy: ReferencePath) -> None:
     rng = np.random.default_rng(1)
     for p in rng.uniform([-5, -10], [45, 10], size=(40, 2)):
         proj = wavy.project(p)
-        s_bf, d_bf = _brute_force(wavy, p)
+        s_bf, d_bf = reference.dense_nearest(wavy, p)
         assert abs(proj.y_e) == pytest.approx(d_bf, abs=1e-3)
         assert np.hypot(*(proj.point - p)) == pytest.approx(d_bf, abs=1e-3)
         if d_bf < 3.0:  # unique nearest point near the path

@@ -26,16 +26,12 @@ from cuf_gym import scenarios
 from cuf_gym.command_check import CommandCheck
 from cuf_gym.geometry import (
     Workspace,
-    arc_pose,
-    collides,
     command_bounds,
-    limit_command,
     swept_collides,
     wrap_angle,
 )
-from cuf_gym.geometry._kernels import box_offset
-from cuf_gym.lcu.exact import box_params
 from cuf_gym.scenarios import build_data
+from tests.reference import command_check as reference
 
 
 def make(scenario: str, **kw) -> gym.Env:
@@ -218,34 +214,6 @@ def test_accepted_commands_and_their_braking_are_exactly_free():
     assert 10 < accepted < 200
 
 
-def reference_is_safe(check: CommandCheck, q, v: float, w: float, margin: float) -> bool:
-    """CommandCheck.is_safe spelled out with the public API, one period at a time (no
-    broad phase, no early exit): the command with its whole sampled perturbation box,
-    then the nominal braking sweeps of the error hull of the accumulated deviation."""
-    r, ws, cu, T = check.robot, check.workspace, check.cu_robot, check.T
-    B = r.wheelbase
-    e_p = e_th = 0.0
-    for k in range(check.max_periods):
-        vr, vl = v + 0.5 * B * w, v - 0.5 * B * w
-        d_p = cu * max(abs(vr), abs(vl)) * T + e_th * abs(v) * T
-        d_th = cu * (abs(vr) + abs(vl)) * T / B
-        grown = r.inflated(margin) if k == 0 else r.error_hull(margin + e_p + d_p, e_th + d_th)
-        if collides(grown, ws, q) or swept_collides(grown, ws, q, v, w, T):
-            return False
-        if k == 0:
-            for p in box_params(8):
-                a, b = box_offset(p)
-                pr, pl = vr + a * abs(vr) * cu, vl + b * abs(vl) * cu
-                if swept_collides(grown, ws, q, 0.5 * (pr + pl), (pr - pl) / B, T):
-                    return False
-        if v == 0.0 and w == 0.0:
-            return True
-        e_p, e_th = e_p + d_p, e_th + d_th
-        q = arc_pose(*q, v, w, T)
-        v, w = limit_command(0.0, 0.0, v, w, r, T)
-    return False
-
-
 @pytest.mark.parametrize("scenario", ["general", "passage90"])
 def test_command_check_matches_its_reference(scenario):
     """The compiled check (gap broad phase, early exit) decides exactly as the reference."""
@@ -259,7 +227,7 @@ def test_command_check_matches_its_reference(scenario):
         v, w = rng.uniform(-1.0, 1.0), rng.uniform(-0.4, 0.4)
         margin = check.first_margin(q)
         verdict = check.is_safe(q, v, w, margin)
-        assert verdict == reference_is_safe(check, q, v, w, margin), (q, v, w)
+        assert verdict == reference.is_safe(check, q, v, w, margin), (q, v, w)
         verdicts.append(verdict)
     assert 10 < sum(verdicts) < 140
 

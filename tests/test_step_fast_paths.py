@@ -10,24 +10,7 @@ import pytest
 from cuf_gym import scenarios
 from cuf_gym.envs.simulation import Simulation, _overlaps
 from cuf_gym.path import ReferencePath
-
-
-def _plain_projection(path: ReferencePath, px: float, py: float, lo: float, hi: float) -> tuple[int, float]:
-    """The piece and parameter of the nearest point among the pieces overlapping ``[lo,
-    hi]``: every piece evaluated (the first of the smallest squared distance)."""
-    s, x, y = path.s, path.x, path.y
-    i0 = max(int(np.searchsorted(s, lo, side="right")) - 1, 0)
-    i1 = min(int(np.searchsorted(s, hi, side="left")), len(s) - 1)
-    i1 = max(i1, i0 + 1)
-    best, bi, bt = np.inf, i0, 0.0
-    for i in range(i0, i1):
-        dx, dy = x[i + 1] - x[i], y[i + 1] - y[i]
-        l2 = dx * dx + dy * dy
-        t = min(max(((px - x[i]) * dx + (py - y[i]) * dy) / l2, 0.0), 1.0) if l2 > 0.0 else 0.0
-        ex, ey = x[i] + t * dx - px, y[i] + t * dy - py
-        if ex * ex + ey * ey < best:
-            best, bi, bt = ex * ex + ey * ey, i, t
-    return bi, bt
+from tests.reference import projection as reference
 
 
 def _paths() -> list[ReferencePath]:
@@ -49,7 +32,7 @@ def test_projection_equals_the_plain_scan(k: int) -> None:
         px, py = path.point(s0) + rng.normal(size=2) * rng.choice([0.0, 0.05, 1.0, 10.0])
         hint = None if rng.random() < 0.3 else float(np.clip(s0 + rng.normal() * 3.0, 0.0, path.length))
         lo, hi = path._window(hint)
-        bi, bt = _plain_projection(path, px, py, lo, hi)
+        bi, bt = reference.nearest_piece(path, px, py, lo, hi)
         want = path.s[bi] + bt * (path.s[bi + 1] - path.s[bi])
         p = path.project((px, py), hint)
         if lo <= want <= hi:  # otherwise both clip to the window the same way

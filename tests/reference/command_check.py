@@ -1,7 +1,13 @@
-"""The command check as it was before :mod:`cuf_gym._command_kernels` (the plain
-version, which allocates and computes every gap exactly): the reference whose verdicts
-the fast kernels must reproduce (``tests/test_command_kernels.py``). Not cached on disk:
-its cache would not see the geometry kernels it calls change."""
+"""The command check written plainly: the references that pin the fast check.
+
+:func:`braking_safe` and :func:`first_braking_safe` are the compiled check before
+:mod:`cuf_gym._command_kernels` (it allocates and computes every gap exactly); the fast
+kernels ``braking_safe`` and ``first_braking_safe`` of that module must reproduce their
+verdicts (``tests/test_command_kernels.py``). They are not cached on disk: their cache
+would not see the geometry kernels they call change. :func:`is_safe` spells
+:meth:`cuf_gym.command_check.CommandCheck.is_safe` out with the public API, one period at
+a time (``tests/test_robust_follower.py``).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +15,8 @@ import numpy as np
 from numba import njit
 
 from cuf_gym._command_kernels import repeats
+from cuf_gym.command_check import CommandCheck
+from cuf_gym.geometry import arc_pose, collides, limit_command, swept_collides
 from cuf_gym.geometry._kernels import (
     GAP_SLACK,
     _box_safe,
@@ -19,9 +27,11 @@ from cuf_gym.geometry._kernels import (
     _static_hit,
     _sweep_hit,
     arc_step,
+    box_offset,
     error_hull,
     place,
 )
+from cuf_gym.lcu.exact import box_params
 
 
 @njit
@@ -116,3 +126,31 @@ def first_braking_safe(
         if braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods):
             return i
     return -1
+
+
+def is_safe(check: CommandCheck, q, v: float, w: float, margin: float) -> bool:
+    """CommandCheck.is_safe spelled out with the public API, one period at a time (no
+    broad phase, no early exit): the command with its whole sampled perturbation box,
+    then the nominal braking sweeps of the error hull of the accumulated deviation."""
+    r, ws, cu, T = check.robot, check.workspace, check.cu_robot, check.T
+    B = r.wheelbase
+    e_p = e_th = 0.0
+    for k in range(check.max_periods):
+        vr, vl = v + 0.5 * B * w, v - 0.5 * B * w
+        d_p = cu * max(abs(vr), abs(vl)) * T + e_th * abs(v) * T
+        d_th = cu * (abs(vr) + abs(vl)) * T / B
+        grown = r.inflated(margin) if k == 0 else r.error_hull(margin + e_p + d_p, e_th + d_th)
+        if collides(grown, ws, q) or swept_collides(grown, ws, q, v, w, T):
+            return False
+        if k == 0:
+            for p in box_params(8):
+                a, b = box_offset(p)
+                pr, pl = vr + a * abs(vr) * cu, vl + b * abs(vl) * cu
+                if swept_collides(grown, ws, q, 0.5 * (pr + pl), (pr - pl) / B, T):
+                    return False
+        if v == 0.0 and w == 0.0:
+            return True
+        e_p, e_th = e_p + d_p, e_th + d_th
+        q = arc_pose(*q, v, w, T)
+        v, w = limit_command(0.0, 0.0, v, w, r, T)
+    return False
