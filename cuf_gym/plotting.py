@@ -1,4 +1,5 @@
-"""Figure helpers shared by the CLI (``cuf-gym demo``) and ``benchmarks/paper``.
+"""Figure helpers shared by the CLI (``cuf-gym demo``), the benchmark's figures
+(:mod:`agents.bench.figures`) and ``benchmarks/paper``.
 
 Matplotlib is imported inside the functions only, so ``import cuf_gym`` never pulls it in,
 and figures are plain :class:`matplotlib.figure.Figure` objects (no pyplot state, no GUI
@@ -56,15 +57,24 @@ ROBOT_COLOR = "tab:red"
 
 
 # ---------------------------------------------------------------------- figures
-def new_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] = (8.0, 5.0), **kw: Any):
-    """A headless figure and its axes (``plt.subplots``-like, without pyplot).
+def new_figure(
+    nrows: int = 1,
+    ncols: int = 1,
+    *,
+    figsize: tuple[float, float] = (8.0, 5.0),
+    squeeze: bool = True,
+    **kw: Any,
+):
+    """A headless figure and its axes (``plt.subplots``-like, without pyplot); ``figsize``
+    in inches, ``kw`` to ``Figure.subplots`` (``sharex``, ``sharey``, ...).
 
-    :returns: ``(fig, axes)``; ``axes`` is one ``Axes`` for a 1 x 1 grid, else an array.
+    :returns: ``(fig, axes)``; with ``squeeze`` ``axes`` is one ``Axes`` for a 1 x 1 grid and
+        a 1-d array for one row or column, else always an ``(nrows, ncols)`` array.
     """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize, layout="constrained")
-    axes = fig.subplots(nrows, ncols, squeeze=True, **kw)
+    axes = fig.subplots(nrows, ncols, squeeze=squeeze, **kw)
     return fig, axes
 
 

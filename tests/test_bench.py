@@ -143,7 +143,7 @@ def test_report_writes_summary_and_pngs(fresh_run, tmp_path):
     text = rep.summary.read_text()
     assert rep.summary == tmp_path / "summary.md"
     assert "## Headline" in text and "ConventionalFollower" in text and TINY.fingerprint() in text
-    assert {p.name for p in rep.figures} == {"rates_vs_cu.png", "trajectories_straight.png"}
+    assert {p.name for p in rep.figures} == {"success_vs_time.png", "trajectories_straight.png"}
     for p in rep.figures:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
@@ -247,7 +247,7 @@ def test_cli_runs_resumes_and_refuses(tmp_path, capsys):
     assert main([*argv, "--seeds", "1", "--workers", "1"]) == 0
     out = capsys.readouterr().out
     assert "| ConventionalFollower |" in out and "3 episodes run, 0 already" in out
-    assert "summary.md" in out and (tmp_path / "rates_vs_cu.png").is_file()
+    assert "summary.md" in out and (tmp_path / "success_vs_time.png").is_file()
     assert main([*argv, "--seeds", "1", "--workers", "1"]) == 0
     assert "0 episodes run, 3 already" in capsys.readouterr().out
     assert main([*argv, "--seeds", "2", "--workers", "1"]) == 2

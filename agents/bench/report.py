@@ -8,10 +8,10 @@ successful episodes only (a timeout's time is the limit, a collision's is short:
 is a time to the goal; BARN scores them 0). Extremes (max ``|y_e|``, min clearance, min
 exact LCU) are over every episode of the row.
 
-Plots (matplotlib, headless, through :mod:`cuf_gym.plotting`): ``rates_vs_cu.png``
-(success and collision rate versus ``cu_robot`` per agent, all scenarios pooled, with
-the Wilson intervals) and ``trajectories_<scenario>.png`` (the true trajectories of every
-agent on the map).
+Figures (:mod:`.figures`, small multiples by agent family): ``success_vs_time.png``
+(success rate against mean time to the goal per agent, all scenarios pooled, with the
+Wilson intervals, collisions marked) and ``trajectories_<scenario>.png`` (the true
+trajectories of every agent on the map, footprints at the starts and failures).
 """
 
 from __future__ import annotations
@@ -25,10 +25,8 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from cuf_gym import plotting
-
-from .episode import GROUP_CORRIDORS, GROUP_MAPS, load_scenario
-from .registry import SHIELD_SUFFIX
+from .episode import GROUP_CORRIDORS, GROUP_MAPS
+from .figures import outcomes_figure, trajectory_figure
 
 __all__ = [
     "SUMMARY_NAME",
@@ -163,74 +161,6 @@ def _cell_tables(records: list[Record]) -> list[str]:
     return out
 
 
-# ---------------------------------------------------------------------- figures
-def _styles(agents: list[str]) -> dict[str, tuple[str, str]]:
-    """Colour and line style per agent: a shielded copy (``P+shield``) has its policy's
-    colour, dashed."""
-    from matplotlib import colormaps, colors
-
-    bases = list(dict.fromkeys(a.removesuffix(SHIELD_SUFFIX) for a in agents))
-    palette = (
-        [f"C{i}" for i in range(10)]
-        if len(bases) <= 10
-        else [str(colors.to_hex(colormaps["tab20"](i))) for i in range(20)]
-    )
-    color = {b: palette[i % len(palette)] for i, b in enumerate(bases)}
-    return {
-        a: (color[a.removesuffix(SHIELD_SUFFIX)], "--" if a.endswith(SHIELD_SUFFIX) else "-") for a in agents
-    }
-
-
-def _rates_figure(records: list[Record], path: Path) -> Path:
-    agents = _agents(records)
-    styles = _styles(agents)
-    cus = sorted({float(r["cu_robot"]) for r in records})
-    fig, axes = plotting.new_figure(1, 2, figsize=(12.0, 4.5))
-    width = 0.02 * (max(cus) - min(cus) or 1.0)
-    for ax, key in zip(axes, ("success", "collision"), strict=True):
-        for i, agent in enumerate(agents):
-            xs, ps, lo, hi = [], [], [], []
-            for cu in cus:
-                rows = [r for r in records if r["agent"] == agent and float(r["cu_robot"]) == cu]
-                if not rows:
-                    continue
-                k, n = sum(bool(r[key]) for r in rows), len(rows)
-                a, b = wilson_ci(k, n)
-                xs.append(cu + (i - (len(agents) - 1) / 2) * width)
-                ps.append(k / n)
-                lo.append(k / n - a)
-                hi.append(b - k / n)
-            color, ls = styles[agent]
-            ax.errorbar(xs, ps, yerr=[lo, hi], marker="o", capsize=3, label=agent, color=color, ls=ls)
-        ax.set_xlabel("cu_robot (wheel-speed noise, fraction)")
-        ax.set_ylabel(f"{key} rate")
-        ax.set_ylim(-0.05, 1.05)
-        ax.set_xticks(cus)
-        ax.set_title(f"{key} rate (95 % Wilson intervals)")
-        ax.grid(alpha=0.3)
-    axes[1].legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    return plotting.save_figure(fig, path)
-
-
-def _trajectory_figure(records: list[Record], scenario: str, path: Path) -> Path:
-    sc = load_scenario(scenario)
-    x0, y0, x1, y1 = sc.workspace.bounds
-    fig, ax = plotting.new_figure(figsize=(9.0, min(max(7.0 * (y1 - y0) / (x1 - x0), 3.5), 10.0) + 1.0))
-    plotting.draw_workspace(ax, sc.workspace)
-    plotting.draw_path(ax, sc.path, color="0.55")
-    for agent, (color, ls) in _styles(_agents(records)).items():
-        for i, r in enumerate(r for r in records if r["agent"] == agent):
-            xy = np.asarray(r["trajectory"])[:, :2]
-            ax.plot(xy[:, 0], xy[:, 1], ls, color=color, lw=0.9, alpha=0.7, label=None if i else agent)
-            end = "x" if r["collision"] else ("o" if r["success"] else "s")
-            ax.plot(*xy[-1], end, color=color, ms=6, mfc="none")
-    ax.set_xlabel("x [unit]")
-    ax.set_ylabel("y [unit]")
-    ax.set_title(f"{scenario}: true trajectories (end: o reached, x collision, square timeout)")
-    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    return plotting.save_figure(fig, path)
-
-
 def write_report(records: list[Record], out: Path, header: dict[str, Any] | None = None) -> Report:
     """Write ``summary.md`` and the figures into ``out`` (see the module docstring).
 
@@ -240,11 +170,11 @@ def write_report(records: list[Record], out: Path, header: dict[str, Any] | None
     if not records:
         raise ValueError("no records to report")
     out = Path(out)
-    figures = [_rates_figure(records, out / "rates_vs_cu.png")]
+    figures = [outcomes_figure(records, out / "success_vs_time.png")]
     scenarios = list(dict.fromkeys(r["scenario"] for r in records))
     for scenario in scenarios:
         rows = [r for r in records if r["scenario"] == scenario]
-        figures.append(_trajectory_figure(rows, scenario, out / f"trajectories_{scenario}.png"))
+        figures.append(trajectory_figure(rows, scenario, out / f"trajectories_{scenario}.png"))
     lines = ["# cuf-gym bench", ""]
     if header is not None:
         versions = ", ".join(f"{k} {v}" for k, v in header["environment"]["versions"].items() if v)
