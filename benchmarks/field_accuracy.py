@@ -1,4 +1,4 @@
-"""Accuracy of the estimated LCU field against the exact LCU (issue #3).
+"""Accuracy of the estimated LCU field against the exact LCU.
 
 Run::
 

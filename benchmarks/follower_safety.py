@@ -1,4 +1,4 @@
-"""Safety of the path followers over many seeded episodes (issue #5).
+"""Safety of the path followers over many seeded episodes.
 
 Run::
 

@@ -18,9 +18,9 @@ actions (reset on termination or truncation), four ways:
   substep rule, a pose update and ``shape_query`` at every substep (the env skips those
   that provably stay clear of the walls) and a reset to the start on a collision or the
   time limit, but no observation, path projection, LCU, reward or info. Each reset
-  builds a new Space, as the env did when issue 16 set its target (the issue's floor,
+  builds a new Space (the floor the env's target is set against,
   ``bare_pymunk``); ``bare_pymunk_one_space`` keeps one Space and only moves the robot
-  back, as the env does now (a reset costs about 0.5 ms of Space building, most of the
+  back, as the env does (a reset costs about 0.5 ms of Space building, most of the
   first floor's time). Both ratios are printed.
 
 The ratio env / bare is the cost of everything the env adds over the physics floor. Each

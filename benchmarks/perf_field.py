@@ -1,4 +1,4 @@
-"""Speed of the estimated LCU field on ``general`` (issue #3).
+"""Speed of the estimated LCU field on ``general``.
 
 Run::
 

@@ -1,4 +1,4 @@
-"""Time of one exact LCU / CCU query on ``general`` (issue #2).
+"""Time of one exact LCU / CCU query on ``general``.
 
 Run::
 

@@ -1,5 +1,5 @@
 """Episodes per second of a small fixed benchmark sweep, local backend against Ray, 1
-against 2 workers (issue 11).
+against 2 workers.
 
 Run (from the repository root; the Ray rows need the ``distributed`` extra)::
 

@@ -1,4 +1,4 @@
-"""Template build time and field accuracy for three robots (issue 14).
+"""Template build time and field accuracy for three robots.
 
 Run::
 
@@ -20,7 +20,7 @@ in ``[0.05, u_max)``: mean and 95th-percentile relative error and the over-estim
 (relative error above 1e-3).
 
 Robots: ``default`` (``Robot.default()``, asymmetric; the build that ships),
-``scaled`` (its polygon scaled by 1.1, asymmetric: the issue's new-robot case) and
+``scaled`` (its polygon scaled by 1.1, asymmetric: a new robot) and
 ``symmetric`` (a mirror-symmetric hexagon with another wheelbase). The coarse field is
 evaluated as ``LCUField`` uses it (conservative interpolation) and interpolated.
 

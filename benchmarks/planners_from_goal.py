@@ -1,4 +1,4 @@
-"""CCUF and LCUF from the start and goal alone (issue 15): passage90, general and held-out
+"""CCUF and LCUF from the start and goal alone: passage90, general and held-out
 random corridors, and LCUF's warm-start replanning on passage90.
 
 Run::

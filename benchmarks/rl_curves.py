@@ -1,4 +1,4 @@
-"""Learning curves of the shipped RL policies (issue #10).
+"""Learning curves of the shipped RL policies.
 
 Run::
 

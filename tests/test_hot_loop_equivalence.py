@@ -1,5 +1,5 @@
 """The fast paths of the env step and of the follower compute what the plain ones do, bit
-for bit (issue 16), on many more inputs than the recorded trajectories of
+for bit, on many more inputs than the recorded trajectories of
 ``test_replay.py``."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""LCUF from the start and goal alone (issue 15): the clearance-aware geodesic guess, the
+"""LCUF from the start and goal alone: the clearance-aware geodesic guess, the
 restarts, reproducibility and the time cap (docs/planners.md)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The OMPL baseline (issue 15): its path-to-controls conversion always, the planner where
+"""The OMPL baseline: its path-to-controls conversion always, the planner where
 the optional ``ompl`` bindings are installed."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Backward motion (issue 15): reverse edges in the CCUF lattice with a switching cost, and
+"""Backward motion: reverse edges in the CCUF lattice with a switching cost, and
 the margins of backward steps (docs/planners.md)."""
 
 from __future__ import annotations

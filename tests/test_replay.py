@@ -1,4 +1,4 @@
-"""Replay of trajectories recorded before the env and follower speed-ups (issue 16).
+"""Replay of recorded trajectories of the envs and the robust follower, bit for bit.
 
 Trained policies ship with the package, so what the envs compute must not change:
 observations, rewards, infos, terminations, the random draws and their order, and the

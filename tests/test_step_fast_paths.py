@@ -1,4 +1,4 @@
-"""The env step's fast paths of issue 16 compute what the plain code does, bit for bit: the
+"""The env step's fast paths compute what the plain code does, bit for bit: the
 path projection that skips pieces which cannot be nearest, the Pymunk broad phase
 queried without its list of hits, and the far-motion budget carried between periods."""
 

@@ -1,4 +1,4 @@
-"""Template build (issue 14): the fast build against the exact LCU computed the old way,
+"""Template build: the fast build against the exact LCU computed by bisection (exact_lcu),
 its specialised sweep test against the general one, the coarse stand-in, the CLI."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""An OMPL baseline (issue 15): what a user would pick instead of the seed's planners.
+"""An OMPL baseline: what a user would pick instead of the dissertation's planners.
 
 :class:`OMPLPlanner` plans with the Open Motion Planning Library's Python bindings (the
 ``ompl`` package on PyPI, 2.x; not a dependency of ``cuf_gym``: install it with

@@ -13,7 +13,7 @@ Algorithm 6.1, no command check or other addition of the project) and
 draws one figure per case like the seed's Fig. 6.2-6.3 and 6.8-6.12 (the verified
 follower, first seed) and prints ONE table: per case and follower the outcomes over the
 seeds, median [min, max] of the time, recoveries and first recovery, the union of the
-steady-state error ranges, beside the seed's reported numbers, and whether issue 13's
+steady-state error ranges, beside the seed's reported numbers, and whether the
 target holds for the verified follower (every seed reaches the end without a collision,
 in at most 1.5 x the seed's time, with recoveries within +-2 of the seed's). Writes
 ``<out>/follower_<case>.png``, ``<out>/follower_table.md`` (``--out`` defaults to
@@ -499,7 +499,7 @@ def _union(ranges: list[list[float] | None]) -> list[float] | None:
 
 def aggregate(case: Case, runs: list[dict[str, Any]]) -> dict[str, Any]:
     """Counts and spreads of one agent's episodes of a case (one per noise seed), and for
-    the verified follower whether issue 13's target holds: every seed reaches the end, no
+    the verified follower whether the target holds: every seed reaches the end, no
     collision, at most 1.5 times the seed's time, recoveries within 2 of the seed's."""
     out: dict[str, Any] = {
         "n": len(runs),
@@ -643,7 +643,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "RobustFollower: the verified follower (the seed's Algorithm 6.2 and the project's additions, "
         "docs/following.md). SeedFollower: the seed's Algorithm 6.2 alone (speed by the safety factor, "
         "no command check, no escape, no turn-rate limit). ConventionalFollower: law (6.6) at constant "
-        "speed V, same gains. Target (issue 13, verified follower): every seed reaches the end, no "
+        "speed V, same gains. Target (verified follower): every seed reaches the end, no "
         "collision, at most 1.5 x the seed's time, recoveries within +-2 of the seed's.\n\n"
     )
     md.write_text(f"# Robust path following vs the seed (`benchmarks/paper/follower.py`)\n\n{defs}"

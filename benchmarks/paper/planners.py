@@ -32,7 +32,7 @@ before timing (a warm-up plan). Writes ``benchmarks/results/planners.json``
 figures under ``benchmarks/paper/figures/``; prints the table. Runtime: about 1 min per
 scenario on one core.
 
-Targets (issue #6, passage90): CCUF <= 10 s, LCUF <= 2 s, LCUF's minimum exact LCU
+Targets (passage90): CCUF <= 10 s, LCUF <= 2 s, LCUF's minimum exact LCU
 within 5 % of the x20 run.
 """
 

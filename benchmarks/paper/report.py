@@ -1,5 +1,5 @@
 """The reproduction report: every number and figure of the seed's chapters 4-6 beside the
-project's value, with the tolerance used and a verdict (issue 13, item 5).
+project's value, with the tolerance used and a verdict.
 
 Run::
 
@@ -106,7 +106,7 @@ def _sim_reasons(fo: dict) -> list[str]:
         "**The reconstructed `general` workspace** (the seed gives no wall coordinates) makes the §6.3 "
         "recoveries slow: the verified follower never collides but takes (median) "
         + "; ".join(parts)
-        + f". Issue 13's target for sims 1-5 holds for: {', '.join(met) or 'none'}. The seed's algorithm "
+        + f". The target for sims 1-5 holds for: {', '.join(met) or 'none'}. The seed's algorithm "
         "alone "
         f"collides in {sum(e['collided'] for e in alone)} of its {len(alone)} sim 2-5 runs, within "
         f"{num(max(e['time'] for e in alone))} s, and the conventional follower, which the seed says would "

@@ -1,4 +1,4 @@
-"""Compiled (Numba) kernels of the template build (issue 14): the exact LCU of one segment
+"""Compiled (Numba) kernels of the template build: the exact LCU of one segment
 at many grid configurations, computed as a minimum over perturbation directions.
 
 :func:`cuf_gym.geometry._kernels.ccu_one` bisects on the box size ``u``, testing all
