@@ -79,14 +79,26 @@ class SB3Agent(Agent):
         self.name = f"SB3-{type(model).__name__}"
 
     @classmethod
-    def load(cls, path: str | Path, algo: str = "PPO", **kwargs: Any) -> SB3Agent:
-        """Load a model saved by SB3's ``model.save(path)``; ``algo`` names its class."""
-        import stable_baselines3
+    def load(
+        cls, path: str | Path, algo: str = "PPO", *, trust_code: bool = False, **kwargs: Any
+    ) -> SB3Agent:
+        """Load a model saved by SB3's ``model.save(path)``; ``algo`` names its class
+        (stable-baselines3's, or sb3-contrib's where installed).
 
-        algo_cls = getattr(stable_baselines3, algo, None)
-        if algo_cls is None:
-            raise ValueError(f"unknown stable-baselines3 algorithm {algo!r}")
-        return cls(algo_cls.load(path, device="cpu"), **kwargs)
+        A policy zip is code: SB3 unpickles its ``data`` entry, which can run anything, so
+        this needs ``trust_code=True``, for files you trust. A policy folder written by
+        ``cuf-gym train`` loads as data instead (:func:`agents.load_policy`).
+
+        :raises ValueError: without ``trust_code``, or an unknown ``algo``.
+        """
+        from .rl.policy_format import algorithm_class
+
+        if not trust_code:
+            raise ValueError(
+                f"SB3Agent.load({str(path)!r}) unpickles the zip (a policy zip is code): pass "
+                "trust_code=True for a file you trust, or load a cuf-gym train folder with agents.load_policy"
+            )
+        return cls(algorithm_class(algo).load(path, device="cpu"), **kwargs)
 
     def act(self, observation: Any) -> NDArray[np.float32]:
         obs = observation if self.normalization is None else self.normalization(observation)

@@ -7,12 +7,20 @@ was trained with, read from the loaded agent's ``env_id`` and ``env_kwargs``) an
 ``P+shield`` (the same on an env wrapped in ``cuf_gym.wrappers.SafetyShield``), and
 ``RobustFollower+shield`` is listed too. Without stable-baselines3 (the ``rl`` extra) the
 registry lists no policies.
+
+The policies' names are listed from the shipped folders' names, and a policy is loaded
+only when its entry's env id, env keyword arguments, identity or agent are first used,
+so a run of classical agents opens no policy file. Loading never unpickles unless the
+environment variable :data:`TRUST_CODE_ENV` is ``"1"`` (``cuf-gym bench --trust-code``:
+the benchmark's worker processes inherit it), which lets policies that predate the data
+format load through stable-baselines3's unpickling load.
 """
 
 from __future__ import annotations
 
 import functools
 import importlib.util
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,12 +36,23 @@ from ..rl.policies import PolicyAgent
 from ..robust_follower import RobustFollower
 from ..seed_follower import SeedFollower
 
-__all__ = ["NAVIGATION", "PATH_FOLLOWING", "SHIELD_SUFFIX", "AgentSpec", "agent_specs", "shield_wrapper"]
+__all__ = [
+    "NAVIGATION",
+    "PATH_FOLLOWING",
+    "SHIELD_SUFFIX",
+    "TRUST_CODE_ENV",
+    "AgentSpec",
+    "agent_specs",
+    "shield_wrapper",
+]
 
 PATH_FOLLOWING = "cuf_gym/PathFollowing-v0"
 NAVIGATION = "cuf_gym/Navigation-v0"
 #: Name suffix of an agent whose env is wrapped in the safety shield.
 SHIELD_SUFFIX = "+shield"
+#: Environment variable that, set to ``"1"``, lets the registry load policies with
+#: ``trust_code=True`` (:func:`agents.load_policy`): a policy zip is code.
+TRUST_CODE_ENV = "CUF_GYM_TRUST_POLICY_CODE"
 
 
 @dataclass(frozen=True)
@@ -72,6 +91,8 @@ def _policy(name: str) -> PolicyAgent:
     other in a process and every episode resets the agent, so one instance serves all)."""
     from agents import load_policy
 
+    if os.environ.get(TRUST_CODE_ENV) == "1":
+        return load_policy(name, trust_code=True)
     return load_policy(name)
 
 
@@ -88,10 +109,39 @@ def _policy_names() -> tuple[str, ...]:
     return tuple(shipped_policy_names())
 
 
+class _PolicySpec(AgentSpec):
+    """The entry of the shipped policy ``policy``, or of its shielded copy: its env id, env
+    keyword arguments and identity are read from the policy, loaded when one of them (or
+    ``make``) is first used, so that listing or copying the registry opens no policy file."""
+
+    #: The shipped policy's name.
+    policy: str
+
+    def __init__(self, policy: str, shield: bool) -> None:
+        name = policy + SHIELD_SUFFIX if shield else policy
+        object.__setattr__(self, "name", name)
+        object.__setattr__(self, "make", functools.partial(_make_policy, policy))
+        object.__setattr__(self, "shield", shield)
+        object.__setattr__(self, "policy", policy)
+
+    @property  # type: ignore[override]
+    def env_id(self) -> str:
+        return str(_policy(self.policy).env_id)
+
+    @property  # type: ignore[override]
+    def env_kwargs(self) -> dict[str, Any]:
+        return dict(_policy(self.policy).env_kwargs)
+
+    @property  # type: ignore[override]
+    def identity(self) -> dict[str, Any]:
+        return dict(getattr(_policy(self.policy), "meta", {}))
+
+
 @functools.cache
 def agent_specs() -> dict[str, AgentSpec]:
     """Every benchmarkable agent by name (classical first, then policies and their
-    shielded copies), built once per process."""
+    shielded copies), built once per process; a policy is loaded when its entry is first
+    used (:class:`_PolicySpec`)."""
     specs = [
         AgentSpec("RobustFollower", PATH_FOLLOWING, {}, RobustFollower),
         AgentSpec("SeedFollower", PATH_FOLLOWING, {}, SeedFollower),
@@ -99,13 +149,8 @@ def agent_specs() -> dict[str, AgentSpec]:
         AgentSpec("RegulatedPurePursuit", PATH_FOLLOWING, {}, RegulatedPurePursuit),
         AgentSpec("PlanThenFollow", NAVIGATION, {}, PlanThenFollow),
         AgentSpec("ReplanningFollower", NAVIGATION, {}, ReplanningFollower),
+        AgentSpec("RobustFollower" + SHIELD_SUFFIX, PATH_FOLLOWING, {}, RobustFollower, shield=True),
     ]
-    specs.append(AgentSpec("RobustFollower" + SHIELD_SUFFIX, PATH_FOLLOWING, {}, RobustFollower, shield=True))
     for name in _policy_names():
-        policy = _policy(name)
-        make = functools.partial(_make_policy, name)
-        env_id, env_kwargs = str(policy.env_id), dict(policy.env_kwargs)
-        identity = dict(getattr(policy, "meta", {}))
-        specs.append(AgentSpec(name, env_id, env_kwargs, make, identity=identity))
-        specs.append(AgentSpec(name + SHIELD_SUFFIX, env_id, env_kwargs, make, True, identity))
+        specs += [_PolicySpec(name, shield=False), _PolicySpec(name, shield=True)]
     return {s.name: s for s in specs}

@@ -9,7 +9,9 @@ normalizes observations and rewards (``VecNormalize``), evaluates every
 curve in ``evaluations.npz``), checkpoints, shows SB3's progress bar, and writes into
 ``out``: ``model.zip``, ``normalize.json`` (the observation statistics the policy needs
 at run time), ``meta.json`` (config, command, steps, seed, wall time, library
-versions, last evaluation) and optionally TensorBoard logs.
+versions, last evaluation, what loads the network as data and the files' checksums,
+:mod:`.policy_format`; the commit, env fingerprint and templates hash,
+:func:`.policies.provenance`) and optionally TensorBoard logs.
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ from cuf_gym.wrappers import SafetyShield
 
 from ..sb3_policy import ObsNormalization
 from .config import TrainConfig
+from .policies import provenance
+from .policy_format import FORMAT, FORMAT_VERSION, META_NAME, file_checksums, policy_spec
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from stable_baselines3.common.vec_env import VecEnv
@@ -162,22 +166,27 @@ def train(
     wall = time.perf_counter() - t0
     model.save(out / "model.zip")
     (out / "normalize.json").write_text(json.dumps(ObsNormalization.from_vec_normalize(venv).to_dict()))
-    evals = np.load(out / "evaluations.npz")
+    with np.load(out / "evaluations.npz") as evals:
+        results = evals["results"]
+    env_kwargs = {"obs_mode": config.obs_mode}
     meta = {
-        "format": "cuf_gym-policy",
-        "version": 1,
+        "format": FORMAT,
+        "version": FORMAT_VERSION,
         "algo": config.algo,
         "env_id": config.env_id,
-        "env_kwargs": {"obs_mode": config.obs_mode},
+        "env_kwargs": env_kwargs,
+        "policy": policy_spec(model),
         "config": config.to_dict(),
         "command": command if command is not None else _command_line(),
         "steps": int(model.num_timesteps),
         "seed": config.seed,
         "wall_time_s": round(wall, 1),
         "versions": library_versions(),
-        "last_eval_mean_return": float(np.mean(evals["results"][-1])) if len(evals["results"]) else math.nan,
+        "last_eval_mean_return": float(np.mean(results[-1])) if len(results) else math.nan,
+        **provenance(config.env_id, env_kwargs),
     }
-    (out / "meta.json").write_text(json.dumps(meta, indent=2))
     venv.close()
     eval_env.close()
+    meta["files"] = file_checksums(out)
+    (out / META_NAME).write_text(json.dumps(meta, indent=2))
     return out
