@@ -3,11 +3,9 @@
 Usage::
 
     cuf-gym demo [--scenario general] [--out cuf_gym_demo.png]
-    cuf-gym bench [--full] [--out bench_results] [--workers N] [--fresh] [--agents ...]
-                  [--backend local|ray [--address HOST:PORT]]
-    cuf-gym train --out DIR [--algo ppo] [--seed S | --seeds S ...] [--hp NAME=V1,V2 ...]
-                  [--backend local|ray [--address HOST:PORT]] [--workers N]
     cuf-gym templates [--robot FILE] [--coarse] [--backend local|ray [--address HOST:PORT]]
+    cuf-gym bench ...    (agents.cli)
+    cuf-gym train ...    (agents.cli)
 
 ``--backend`` picks who runs the work (:mod:`cuf_gym.executor`): ``local`` (default,
 processes on this machine) or ``ray`` (a Ray cluster at ``--address``, or a local Ray
@@ -18,6 +16,11 @@ and sets ``func`` (called with the parsed namespace, returns the exit status); a
 command means writing one such function and listing it in :data:`_COMMANDS`. Errors the
 user can fix (unknown scenario, unreadable file, bad values) end with a one-line message
 and exit status 2, not a traceback.
+
+``bench`` and ``train`` run agents, so they live in the ``agents`` package
+(:mod:`agents.cli`): this parser lists them (:data:`AGENT_COMMANDS`) and :func:`main` hands
+their arguments to ``agents.cli.main``, importing ``agents`` only then: ``cuf_gym`` never
+imports ``agents`` otherwise.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ import numpy as np
 
 from . import __version__
 
-__all__ = ["build_parser", "main"]
+__all__ = ["AGENT_COMMANDS", "UsageError", "add_backend_options", "build_parser", "main"]
 
 #: Nominal speed [unit/s] and control period [s] of the demo (Table 6.1).
 DEMO_V = 1.0
@@ -43,7 +46,7 @@ class UsageError(Exception):
     """A problem with the user's input, reported as ``cuf-gym: error: ...`` (status 2)."""
 
 
-def _add_backend(p: argparse.ArgumentParser, local: str) -> None:
+def add_backend_options(p: argparse.ArgumentParser, local: str) -> None:
     """``--backend`` and ``--address`` (:mod:`cuf_gym.executor`); ``local`` says what the
     local backend does for this command."""
     from .executor import BACKENDS, INSTALL_HINT
@@ -175,204 +178,6 @@ def _run_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-# ---------------------------------------------------------------------- bench
-def _add_bench(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "bench",
-        help="benchmark the agents and policies (episodes, summary.md, plots)",
-        description=(
-            "Run every agent x scenario x cu_robot x seed episode (agents.bench), appending each "
-            "to DIR/results.jsonl as it finishes (an interrupted run resumes), then write "
-            "DIR/summary.md with 95 % intervals and the plots, and print the headline table. "
-            "Default: shipped maps and 2 held-out corridors, cu_robot 0.1/0.2/0.4, 2 seeds."
-        ),
-    )
-    p.add_argument("--full", action="store_true", help="the whole sweep (10 corridors, 10 seeds)")
-    p.add_argument("--out", type=Path, default=Path("bench_results"), help="output folder (bench_results/)")
-    p.add_argument(
-        "--workers", type=int, default=None, help="processes (default: all cores), or Ray tasks at a time"
-    )
-    p.add_argument("--fresh", action="store_true", help="discard DIR/results.jsonl instead of resuming")
-    p.add_argument("--agents", nargs="+", metavar="NAME", help="only these agents")
-    p.add_argument("--scenarios", nargs="+", metavar="NAME", help="only these (map names, corridor-<seed>)")
-    p.add_argument("--seeds", type=int, default=None, help="episodes per cell")
-    _add_backend(p, "processes on this machine")
-    p.set_defaults(func=_run_bench)
-
-
-def _run_bench(args: argparse.Namespace) -> int:
-    from agents.bench import config, report, runner
-
-    from .executor import MissingRay
-
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
-    if args.seeds is not None and args.seeds < 1:
-        raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
-    t0 = time.perf_counter()
-    try:
-        preset = config.BenchConfig.full() if args.full else config.BenchConfig.default()
-        cfg = preset.select(args.agents, args.scenarios, args.seeds)
-        result = runner.run(
-            cfg, args.out, workers=args.workers, backend=args.backend, address=args.address, fresh=args.fresh
-        )
-        t_run = time.perf_counter() - t0
-        rep = report.write_report(result.records, args.out, result.header)
-    except (ValueError, OSError, MissingRay) as exc:
-        raise UsageError(str(exc)) from exc
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: finished episodes are in {args.out}; rerun to resume", file=sys.stderr)
-        return 130
-    print(report.headline_table(result.records))
-    print(
-        f"{result.ran} episodes run, {result.skipped} already in {result.path} "
-        f"({t_run:.0f} s; configuration {cfg.fingerprint()})"
-    )
-    print(f"summary: {rep.summary}; figures: {', '.join(str(f) for f in rep.figures)}")
-    if result.errors:
-        log = args.out / "errors.log"
-        log.write_text("\n".join(f"{e.key}\n{e.error}" for e in result.errors))
-        print(f"{len(result.errors)} episodes raised (not recorded; a rerun tries them again): see {log}")
-        for e in result.errors:
-            print(f"  {tuple(e.key)}: {e.error.strip().splitlines()[-1]}")
-        return 1
-    return 0
-
-
-# ---------------------------------------------------------------------- train
-def _add_train(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "train",
-        help="train stable-baselines3 policies on random corridors (extra rl), one or a sweep",
-        description=(
-            "Train PPO or SAC on scenario='random' corridors with random starts and cu_robot drawn in "
-            "--cu-range at every reset (the shipped maps and the benchmark's held-out corridors are never "
-            "trained on); write model.zip, normalize.json, meta.json and evaluations.npz into --out. "
-            "Hyper-parameters: agents/rl/config.py. A sweep (--seeds, --hp, or --backend ray) trains one "
-            "policy per seed and hyper-parameter value into --out/seed-S[_NAME-V...], on local processes "
-            "or as Ray tasks, and skips the folders already trained (an interrupted sweep resumes)."
-        ),
-    )
-    p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
-    p.add_argument("--env", default="PathFollowing-v0", help="PathFollowing-v0 or Navigation-v0")
-    p.add_argument("--steps", type=int, default=500_000, help="environment steps (default: 500000)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--seeds", type=int, nargs="+", metavar="S", help="a sweep over these seeds")
-    p.add_argument(
-        "--hp",
-        action="append",
-        default=[],
-        metavar="NAME=V1,V2",
-        help="a sweep over these values of a stable-baselines3 hyper-parameter (JSON values, or one "
-        "JSON list; repeatable)",
-    )
-    p.add_argument("--out", type=Path, required=True, help="output folder")
-    p.add_argument("--n-envs", type=int, default=8, help="parallel envs (default: 8)")
-    p.add_argument("--obs-mode", default="policy", help="policy (default) or policy_no_lcu")
-    p.add_argument("--shield", action="store_true", help="train through the SafetyShield wrapper")
-    p.add_argument("--cu-range", type=float, nargs=2, default=(0.1, 0.4), metavar=("LO", "HI"))
-    p.add_argument("--eval-every", type=int, default=25_000, help="steps between evaluations")
-    p.add_argument("--tensorboard", type=Path, default=None, help="TensorBoard log folder")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument(
-        "--workers", type=int, default=None, help="sweep: processes (default: all cores), Ray tasks in flight"
-    )
-    _add_backend(p, "one run in this process; a sweep on local processes")
-    p.set_defaults(func=_run_train)
-
-
-def _hyperparameter_grid(specs: list[str]) -> dict[str, list]:
-    """``--hp NAME=V1,V2`` options as ``{NAME: [V1, V2]}``: each value JSON (else a
-    string), or the whole list one JSON list (``NAME=[{"a": 1, "b": 2}, ...]``)."""
-    import json
-
-    grid: dict[str, list] = {}
-    for spec in specs:
-        name, sep, values = spec.partition("=")
-        if not sep or not name or not values:
-            raise UsageError(f"--hp {spec!r}: expected NAME=V1,V2,... or NAME=[JSON values]")
-        if name in grid:
-            raise UsageError(f"--hp {name} given twice")
-        try:
-            parsed = json.loads(values) if values.startswith("[") else None
-        except ValueError as exc:
-            raise UsageError(f"--hp {spec!r}: not a JSON list ({exc})") from exc
-        if not isinstance(parsed, list):
-            parsed = []
-            for text in values.split(","):
-                try:
-                    parsed.append(json.loads(text))
-                except ValueError:
-                    parsed.append(text)
-        grid[name] = parsed
-    return grid
-
-
-def _run_train(args: argparse.Namespace) -> int:
-    try:
-        from agents.rl.config import TrainConfig
-        from agents.rl.train import train
-    except ImportError as exc:
-        raise UsageError(f'training needs the rl extra: pip install "cuf_gym[rl]" ({exc})') from exc
-    from .executor import MissingRay
-
-    grid = _hyperparameter_grid(args.hp)
-    sweep = bool(args.seeds or grid) or args.backend != "local"
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be >= 1, got {args.workers}")
-    if sweep and args.tensorboard is not None:
-        raise UsageError("--tensorboard is for one run, not a sweep")
-    try:
-        config = TrainConfig(
-            algo=args.algo,
-            env=args.env,
-            steps=args.steps,
-            seed=args.seed,
-            n_envs=args.n_envs,
-            obs_mode=args.obs_mode,
-            shield=args.shield,
-            cu_range=tuple(args.cu_range),
-            eval_every=args.eval_every,
-        )
-        if sweep:
-            return _train_sweep(args, config, grid)
-        out = train(config, args.out, progress_bar=not args.no_progress, tensorboard=args.tensorboard)
-    except (ValueError, MissingRay, ConnectionError) as exc:
-        raise UsageError(str(exc)) from exc
-    except OSError as exc:
-        raise UsageError(f"cannot write {args.out}: {exc}") from exc
-    print(f"policy written to {out} (load it with agents.load_policy({str(out)!r}))")
-    return 0
-
-
-def _train_sweep(args: argparse.Namespace, config, grid: dict[str, list]) -> int:
-    """``cuf-gym train`` with ``--seeds``, ``--hp`` or ``--backend ray``."""
-    from agents.rl.sweep import run_sweep, sweep_points
-
-    points = sweep_points(config, args.seeds or [args.seed], grid)
-    t0 = time.perf_counter()
-    result = run_sweep(
-        points,
-        args.out,
-        backend=args.backend,
-        workers=args.workers,
-        address=args.address,
-        progress=not args.no_progress,
-    )
-    print(
-        f"{len(result.trained)} policies trained, {len(result.skipped)} already in {args.out} "
-        f"({time.perf_counter() - t0:.0f} s); load one with agents.load_policy(FOLDER)"
-    )
-    for folder in sorted(result.trained + result.skipped):
-        print(f"  {folder}")
-    if result.errors:
-        print(f"{len(result.errors)} runs raised (a rerun tries them again):")
-        for name, error in result.errors.items():
-            print(f"  {name}: {error.strip().splitlines()[-1]}")
-        return 1
-    return 0
-
-
 # ---------------------------------------------------------------------- templates
 def _add_templates(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -392,7 +197,7 @@ def _add_templates(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cache", type=Path, default=None, help="cache folder (default: the user cache)")
     p.add_argument("--coarse", action="store_true", help="the quick coarse templates only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    _add_backend(p, "in this process, on all cores; ray: one task per chunk of rows")
+    add_backend_options(p, "in this process, on all cores; ray: one task per chunk of rows")
     p.set_defaults(func=_run_templates)
 
 
@@ -428,16 +233,42 @@ def _run_templates(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Subcommands of :mod:`agents.cli` and their help lines; their arguments are parsed there.
+AGENT_COMMANDS = {
+    "bench": "benchmark the agents and policies (episodes, summary.md, plots)",
+    "train": "train stable-baselines3 policies on random corridors (extra rl), one or a sweep",
+}
+
+
+def _add_agent_commands(sub: argparse._SubParsersAction) -> None:
+    """List :data:`AGENT_COMMANDS`, without their arguments (``--help`` included): :func:`main`
+    passes what follows the command to ``agents.cli``."""
+    for name, text in AGENT_COMMANDS.items():
+        sub.add_parser(name, help=text, add_help=False)
+
+
 #: Functions that each add one subcommand (see the module docstring).
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     _add_demo,
-    _add_bench,
-    _add_train,
+    _add_agent_commands,
     _add_templates,
 )
 
 
 # ---------------------------------------------------------------------- main
+def _run_agent_command(command: str, argv: list[str]) -> int:
+    """``cuf-gym <command> argv...`` by :func:`agents.cli.main` (imported now)."""
+    try:
+        from agents.cli import main as agents_main
+    except ImportError as exc:
+        print(
+            f"cuf-gym: error: {command} needs the agents package, installed with cuf_gym ({exc})",
+            file=sys.stderr,
+        )
+        return 2
+    return agents_main([command, *argv])
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand of :data:`_COMMANDS`."""
     parser = argparse.ArgumentParser(
@@ -457,7 +288,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ``--help`` and argument errors raise ``SystemExit`` as in :mod:`argparse`.
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, rest = parser.parse_known_args(argv)
+    if args.command in AGENT_COMMANDS:
+        return _run_agent_command(args.command, rest)
+    if rest:
+        parser.parse_args(argv)  # argparse's error for the unknown arguments (exits)
     try:
         return int(args.func(args))
     except UsageError as exc:

@@ -64,7 +64,8 @@ class TrainConfig:
     :param shield: train through :class:`cuf_gym.wrappers.SafetyShield`.
     :param shield_penalty: the shield's reward penalty per unit of action change.
     :param cu_range: ``cu_robot`` drawn uniformly in this range at every reset.
-    :param eval_every: environment steps between evaluations.
+    :param eval_every: environment steps between evaluations, at most ``steps`` (the
+        policy folder holds at least one evaluation).
     :param eval_episodes: episodes per evaluation (fixed training-range corridors).
     :param hyperparameters: overrides of :func:`default_hyperparameters`.
     :param normalize_reward: scale rewards by the running std of the return
@@ -94,6 +95,11 @@ class TrainConfig:
             raise ValueError(f"unknown env {self.env!r}; known: {sorted(ENV_IDS)}")
         if self.steps <= 0 or self.n_envs <= 0 or self.eval_every <= 0 or self.eval_episodes <= 0:
             raise ValueError("steps, n_envs, eval_every and eval_episodes must be positive")
+        if self.steps < self.eval_every:
+            raise ValueError(
+                f"steps ({self.steps}) < eval_every ({self.eval_every}): no evaluation would run; "
+                "give --eval-every at most --steps"
+            )
         if self.obs_mode not in PRESETS:
             raise ValueError(f"unknown obs_mode {self.obs_mode!r}: use one of {sorted(PRESETS)}")
         lo, hi = self.cu_range

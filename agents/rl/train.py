@@ -12,13 +12,20 @@ at run time), ``meta.json`` (config, command, steps, seed, wall time, library
 versions, last evaluation, what loads the network as data and the files' checksums,
 :mod:`.policy_format`; the commit, env fingerprint and templates hash,
 :func:`.policies.provenance`) and optionally TensorBoard logs.
+
+The folder is written under a temporary name beside ``out`` and renamed to ``out`` when
+complete, so an interrupted run leaves no folder under that name (and removes its
+temporary one). An ``out`` that holds files is refused unless ``force`` replaces it.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import secrets
 import shlex
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -102,33 +109,96 @@ def _command_line() -> str:
     return " ".join([Path(sys.argv[0]).name] + [shlex.quote(a) for a in sys.argv[1:]])
 
 
+def _check_out(out: Path, force: bool) -> None:
+    """Refuse an ``out`` that is a file, or a folder holding files without ``force``."""
+    if out.is_file():
+        raise ValueError(f"--out {str(out)!r} is a file; give a folder for the policy")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise ValueError(
+            f"--out {str(out)!r} exists and holds files: give another folder, or --force "
+            "(train(..., force=True)) to replace it"
+        )
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Rename the finished folder ``tmp`` to ``out``, replacing a folder already there."""
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    old = _new_folder_beside(out, "old")
+    os.replace(out, old / out.name)
+    os.replace(tmp, out)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _new_folder_beside(out: Path, kind: str) -> Path:
+    """A new empty folder ``.<name>.<kind>-<random>`` beside ``out`` (the umask's mode)."""
+    for _ in range(100):
+        folder = out.with_name(f".{out.name}.{kind}-{secrets.token_hex(4)}")
+        try:
+            folder.mkdir()
+            return folder
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary name beside {out}")
+
+
 def train(
     config: TrainConfig,
     out: str | Path,
     *,
+    force: bool = False,
     progress_bar: bool = True,
     tensorboard: str | Path | None = None,
     command: str | None = None,
 ) -> Path:
-    """Train a policy with ``config`` and save it into the folder ``out`` (created).
+    """Train a policy with ``config`` and save it as the folder ``out``.
 
+    The files are written into a temporary folder beside ``out``, renamed to ``out`` at
+    the end: an interrupted or failed run leaves no ``out`` and removes the temporary one.
+
+    :param force: replace an ``out`` that holds files (refused otherwise; an empty folder
+        is replaced).
     :param progress_bar: SB3's progress bar (needs ``rich``).
     :param tensorboard: a folder for TensorBoard logs (needs ``tensorboard``).
     :param command: the command line recorded in ``meta.json`` (default ``sys.argv``).
     :returns: the folder.
+    :raises ValueError: ``out`` is a file or holds files (without ``force``), or
+        ``tensorboard`` without the package.
     """
-    import stable_baselines3 as sb3
-    import torch
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    _check_out(out, force)
     if tensorboard is not None:
         try:
             import tensorboard as _  # noqa: F401
         except ImportError:
             raise ValueError("--tensorboard needs the tensorboard package: pip install tensorboard") from None
+    target = Path(os.path.abspath(out))  # a name to put a temporary folder beside, also for "."
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _new_folder_beside(target, "partial")
+    try:
+        _train_into(config, tmp, progress_bar, tensorboard, command)
+        _move_into_place(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _train_into(
+    config: TrainConfig,
+    folder: Path,
+    progress_bar: bool,
+    tensorboard: str | Path | None,
+    command: str | None,
+) -> None:
+    """The body of :func:`train`: train and write every file into ``folder`` (empty),
+    ``meta.json`` last."""
+    import stable_baselines3 as sb3
+    import torch
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
     torch.set_num_threads(1)
     kwargs = config.model_kwargs()
     gamma = float(kwargs.get("gamma", 0.99))
@@ -154,19 +224,19 @@ def train(
             eval_env,
             n_eval_episodes=config.eval_episodes,
             eval_freq=every,
-            log_path=str(out),
+            log_path=str(folder),
             best_model_save_path=None,
             deterministic=True,
             verbose=0,
         ),
-        CheckpointCallback(every, str(out / "checkpoints"), name_prefix="model", save_vecnormalize=True),
+        CheckpointCallback(every, str(folder / "checkpoints"), name_prefix="model", save_vecnormalize=True),
     ]
     t0 = time.perf_counter()
     model.learn(config.steps, callback=callbacks, progress_bar=progress_bar)
     wall = time.perf_counter() - t0
-    model.save(out / "model.zip")
-    (out / "normalize.json").write_text(json.dumps(ObsNormalization.from_vec_normalize(venv).to_dict()))
-    with np.load(out / "evaluations.npz") as evals:
+    model.save(folder / "model.zip")
+    (folder / "normalize.json").write_text(json.dumps(ObsNormalization.from_vec_normalize(venv).to_dict()))
+    with np.load(folder / "evaluations.npz") as evals:
         results = evals["results"]
     env_kwargs = {"obs_mode": config.obs_mode}
     meta = {
@@ -187,6 +257,5 @@ def train(
     }
     venv.close()
     eval_env.close()
-    meta["files"] = file_checksums(out)
-    (out / META_NAME).write_text(json.dumps(meta, indent=2))
-    return out
+    meta["files"] = file_checksums(folder)
+    (folder / META_NAME).write_text(json.dumps(meta, indent=2))
