@@ -109,7 +109,7 @@ RECOVER = -2
 
 @njit(cache=True)
 def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin, table, path, field,
-                 head, body, tail):  # fmt: skip  # pragma: no cover - numba
+                 check):  # fmt: skip  # pragma: no cover - numba
     """One following period of :class:`agents.RobustFollower` at the sensed pose ``(x, y,
     th)`` [unit, rad]: :func:`sense` (the path's ``ReferencePath._samples`` ``path``, its
     arc-length window ``[lo, hi]``, field arrays ``field``), then, unless the LCU is below
@@ -117,9 +117,10 @@ def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin,
     :func:`~agents.control_law.follow_command` capped by :func:`end_cap` at the path's end
     (``length`` [unit] long), :func:`limited_candidates` from the last command ``(v_prev,
     w_prev)`` into ``table`` ``(4, 2)``, and the command check of them
-    (:func:`~cuf_gym._command_kernels.first_braking_safe` with its arguments ``head``, the
-    growth ``margin`` [unit], ``body`` and ``tail``). ``law``: the constants named by
-    :data:`LAW`.
+    (:func:`~cuf_gym._command_kernels.first_braking_safe` with the growth ``margin``
+    [unit] and ``check``, the plain tuple of the check's
+    :meth:`~cuf_gym.command_check.CommandCheck.kernel_args`). ``law``: the constants named
+    by :data:`LAW`.
 
     Returns ``(s, y_e, theta_e, kappa_R, lcu, row, v, w)``: the sensing, the row of
     ``table`` that the check verified (-1: none, the caller brakes; :data:`RECOVER`: not a
@@ -133,5 +134,5 @@ def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin,
                           law[L_WHEELBASE], law[L_CU], law[L_LCU_V], law[L_SF], law[L_V], cap,
                           law[L_ALPHA])  # fmt: skip
     limited_candidates(v, w, v_prev, w_prev, law[L_DV], law[L_DW], law[L_V_MAX], law[L_W_MAX], table)
-    row = first_braking_safe(*head, x, y, th, table, *body, margin, *tail)
+    row = first_braking_safe(check, x, y, th, table, margin)
     return s, y_e, theta_e, kappa_r, lcu, row, v, w

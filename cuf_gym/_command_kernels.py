@@ -6,16 +6,22 @@ The check: the first period with its whole perturbation box (as one step of
 :func:`~cuf_gym.geometry._kernels.error_hull` of all deviations, the stopped robot
 statically. The gap of the robot to a wall is computed exactly only where a verdict can
 depend on it (the broad phase of :func:`_period_gaps`), and every array lives in the
-caller's scratch (:class:`BrakingScratch`), so the kernels run without reference counting
+caller's work arrays (:class:`BrakingArgs`), so the kernels run without reference counting
 (:func:`cuf_gym._jit.kernel`). ``tests/test_command_kernels.py`` compares the verdicts
 with a plain version that computes every gap exactly. Frames and units as in :mod:`cuf_gym.geometry._kernels`:
 body-frame polygons, world-frame segments and poses [unit, rad], commands [unit/s, rad/s].
+
+The entry kernels take the check's :class:`BrakingArgs` as the plain tuple of its fields
+and rebuild the record (``BrakingArgs(*args)``, free in compiled code) to read it by
+name: Numba's dispatcher types a ``NamedTuple`` argument several microseconds slower per
+call than a plain tuple (it fingerprints the class and its field names), which would
+cost the follower's period a tenth of its time.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,13 +43,32 @@ from .geometry._kernels import (
     sweep_hits_segment,
 )
 
-__all__ = ["BrakingScratch", "braking_safe", "first_braking_safe"]
+if TYPE_CHECKING:
+    from .geometry import Robot
+
+__all__ = ["BrakingArgs", "braking_safe", "first_braking_safe"]
 
 
-class BrakingScratch(NamedTuple):
-    """Work arrays of one :class:`~cuf_gym.command_check.CommandCheck`, overwritten by
-    every check (so one check runs at a time).
+class BrakingArgs(NamedTuple):
+    """What the compiled check of one :class:`~cuf_gym.command_check.CommandCheck` reads
+    besides the sensed pose, the command(s) and the first period's growth: the robot and
+    the walls, the constants of the check, and its work arrays (overwritten by every check:
+    one check at a time). Built by :meth:`for_check`; a Python caller hands it to
+    :func:`braking_safe` and :func:`first_braking_safe` as ``tuple(args)``, the plain tuple
+    of its fields, which they read back by name (see the module docstring).
 
+    :ivar verts: ``(M, 2)`` the robot polygon, body frame [unit].
+    :ivar dirs: ``(M, 2)`` its offset directions (:attr:`cuf_gym.geometry.Robot.offset_directions`).
+    :ivar segs: ``(N, 2, 2)`` the wall segments, world frame [unit].
+    :ivar cu: bound of the multiplicative wheel-speed error.
+    :ivar T: control period [s].
+    :ivar B: wheelbase [unit].
+    :ivar params: ``(P, 2)`` the box-boundary samples (:func:`cuf_gym.lcu.exact.box_params`).
+    :ivar a_max: linear acceleration limit [unit/s^2].
+    :ivar alpha_max: angular acceleration limit [rad/s^2].
+    :ivar v_max: speed limit [unit/s].
+    :ivar w_max: turn-rate limit [rad/s].
+    :ivar max_periods: longest braking sequence checked.
     :ivar seq: ``(5, max_periods + 1)``: per braking period the command ``v`` [unit/s] and
         ``w`` [rad/s], the position [unit] and heading [rad] growth of the robot, and the
         travel bound of the periods from there on [unit].
@@ -59,6 +84,18 @@ class BrakingScratch(NamedTuple):
         segment that last came within reach (its gap computed first).
     """
 
+    verts: NDArray[np.float64]
+    dirs: NDArray[np.float64]
+    segs: NDArray[np.float64]
+    cu: float
+    T: float
+    B: float
+    params: NDArray[np.float64]
+    a_max: float
+    alpha_max: float
+    v_max: float
+    w_max: float
+    max_periods: int
     seq: NDArray[np.float64]
     grown: NDArray[np.float64]
     poly: NDArray[np.float64]
@@ -69,18 +106,40 @@ class BrakingScratch(NamedTuple):
     state: NDArray[np.int64]
 
     @classmethod
-    def for_check(cls, n_vertices: int, n_segments: int, max_periods: int) -> BrakingScratch:
-        """Scratch for a robot of ``n_vertices``, ``n_segments`` walls and braking sequences
-        of at most ``max_periods``."""
+    def for_check(
+        cls,
+        robot: Robot,
+        segs: NDArray[np.float64],
+        cu: float,
+        T: float,
+        params: NDArray[np.float64],
+        max_periods: int,
+    ) -> BrakingArgs:
+        """The arguments for ``robot`` among the wall segments ``segs``, the wheel-speed
+        error bound ``cu``, the period ``T`` [s], the box samples ``params`` and braking
+        sequences of at most ``max_periods``, with new work arrays."""
+        m, n = len(robot.vertices), len(segs)
         return cls(
-            np.empty((5, max_periods + 1)),
-            np.empty((n_vertices, 2)),
-            np.empty((n_vertices, 2)),
-            np.empty((n_vertices, 2)),
-            np.empty(n_segments),
-            np.empty(n_segments),
-            np.empty(n_segments, dtype=np.int64),
-            np.zeros(2, dtype=np.int64),
+            verts=robot.vertices,
+            dirs=robot.offset_directions,
+            segs=segs,
+            cu=float(cu),
+            T=float(T),
+            B=float(robot.wheelbase),
+            params=params,
+            a_max=float(robot.a_max),
+            alpha_max=float(robot.alpha_max),
+            v_max=float(robot.v_max),
+            w_max=float(robot.w_max),
+            max_periods=int(max_periods),
+            seq=np.empty((5, max_periods + 1)),
+            grown=np.empty((m, 2)),
+            poly=np.empty((m, 2)),
+            moved=np.empty((m, 2)),
+            dist0=np.empty(n),
+            gaps=np.empty(n),
+            near=np.empty(n, dtype=np.int64),
+            state=np.zeros(2, dtype=np.int64),
         )
 
 
@@ -289,26 +348,25 @@ def _touches(gaps, near, count) -> bool:
 
 
 @kernel
-def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods,
-                 seq, grown, poly, moved, dist0, gaps, near, state) -> bool:  # fmt: skip
+def braking_safe(args, x, y, th, v, w, margin) -> bool:
     """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
     [unit] (plus the deviation that wheel-speed errors up to ``cu`` can accumulate) free of
-    the segments, on the scratch arrays of :class:`BrakingScratch`; ``limits`` =
-    ``(a_max, alpha_max, v_max, w_max)``, ``dirs`` the polygon's offset directions. See
-    :class:`cuf_gym.command_check.CommandCheck`.
+    the segments, from the pose ``(x, y, th)``; ``args``: :class:`BrakingArgs` (the plain
+    tuple of its fields). See :class:`cuf_gym.command_check.CommandCheck`.
 
     Early exit: the robot checked at period ``k`` lies within ``R_k`` (what its points can
     travel in periods ``k, k+1, ...`` plus the later growth) of the robot at period ``k``,
     so a robot at least ``R_k`` from every segment is safe for the rest of the sequence."""
-    _centre_distances(segs, x, y, dist0)
-    return _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods,
-                         seq, grown, poly, moved, dist0, gaps, near, state)  # fmt: skip
+    a = BrakingArgs(*args)
+    _centre_distances(a.segs, x, y, a.dist0)
+    return _braking_safe(a, x, y, th, v, w, margin)
 
 
 @kernel
-def _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods,
-                  seq, grown, poly, moved, dist0, gaps, near, state) -> bool:  # fmt: skip
-    """:func:`braking_safe` with ``dist0`` filled at ``(x, y)``."""
+def _braking_safe(a, x, y, th, v, w, margin) -> bool:
+    """:func:`braking_safe` for the :class:`BrakingArgs` ``a`` with ``a.dist0`` filled at
+    ``(x, y)``."""
+    verts, dirs, segs, cu, T, B, seq = a.verts, a.dirs, a.segs, a.cu, a.T, a.B, a.seq
     lc = _radius(verts)
     dmax = _radius(dirs)
     vr0 = v + 0.5 * B * w  # the command's wheel speeds: the centre of the first box
@@ -316,7 +374,7 @@ def _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, l
     e_p = 0.0
     e_th = 0.0
     n = 0
-    for k in range(max_periods):
+    for k in range(a.max_periods):
         seq[0, k] = v
         seq[1, k] = w
         vr = v + 0.5 * B * w
@@ -331,7 +389,7 @@ def _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, l
             break
         e_p += d_p
         e_th += d_th
-        v_lo, v_hi, w_lo, w_hi = _reachable_commands(v, w, limits[0] * T, limits[1] * T, limits[2], limits[3])
+        v_lo, v_hi, w_lo, w_hi = _reachable_commands(v, w, a.a_max * T, a.alpha_max * T, a.v_max, a.w_max)
         v = min(max(0.0, v_lo), v_hi)
         w = min(max(0.0, w_lo), w_hi)
     if seq[0, n - 1] != 0.0 or seq[1, n - 1] != 0.0:
@@ -345,6 +403,7 @@ def _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, l
         else:
             v_b, w_b = abs(seq[0, k]), abs(seq[1, k])
         seq[4, k] = seq[4, k + 1] + (v_b + r_max * w_b) * T
+    grown, poly, moved, gaps, near, state = a.grown, a.poly, a.moved, a.gaps, a.near, a.state
     state[0] = 0
     moved_by = 0.0  # how far the axle centre has moved [unit]
     for k in range(n):
@@ -357,7 +416,7 @@ def _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, l
         else:
             v_b, w_b = abs(seq[0, k]), abs(seq[1, k])
         step = (v_b + lc_k * w_b) * T
-        done, count = _period_gaps(poly, segs, dist0, moved_by, x, y, lc_k, reach, step, gaps, near, state)
+        done, count = _period_gaps(poly, segs, a.dist0, moved_by, x, y, lc_k, reach, step, gaps, near, state)
         if done:
             return True
         if _touches(gaps, near, count) or _sweep_hit(
@@ -365,7 +424,7 @@ def _braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, l
         ):
             return False
         if k == 0 and not _box_safe(
-            poly, moved, segs, gaps, near, count, x, y, th, vr0, vl0, cu, T, B, lc_k, params, state
+            poly, moved, segs, gaps, near, count, x, y, th, vr0, vl0, cu, T, B, lc_k, a.params, state
         ):
             return False
         x, y, th = arc_step(x, y, th, seq[0, k], seq[1, k], T)
@@ -389,15 +448,14 @@ def repeats(cands, i) -> bool:
 
 
 @kernel
-def first_braking_safe(verts, dirs, segs, x, y, th, cands, cu, T, B, params, margin, limits, max_periods,
-                       seq, grown, poly, moved, dist0, gaps, near, state) -> int:  # fmt: skip
+def first_braking_safe(args, x, y, th, cands, margin) -> int:
     """Index of the first row ``(v, w)`` of ``cands`` that :func:`braking_safe` accepts, or
     -1; a row that :func:`repeats` an earlier (rejected) one is not checked again."""
-    _centre_distances(segs, x, y, dist0)
+    a = BrakingArgs(*args)
+    _centre_distances(a.segs, x, y, a.dist0)
     for i in range(cands.shape[0]):
         if repeats(cands, i):
             continue
-        if _braking_safe(verts, dirs, segs, x, y, th, cands[i, 0], cands[i, 1], cu, T, B, params, margin,
-                         limits, max_periods, seq, grown, poly, moved, dist0, gaps, near, state):  # fmt: skip
+        if _braking_safe(a, x, y, th, cands[i, 0], cands[i, 1], margin):
             return i
     return -1

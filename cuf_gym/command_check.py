@@ -85,16 +85,10 @@ class CommandCheck:
             max_periods = max(stop_v, stop_w) + 1
         self.max_periods = int(max_periods)
         self.strict = bool(strict)
-        self._dirs = robot.offset_directions
-        self._params = box_params(int(n_side))
-        self._limits = np.array([robot.a_max, robot.alpha_max, robot.v_max, robot.w_max])
-        scratch = _kernels.BrakingScratch.for_check(
-            len(robot.vertices), len(workspace.segments), self.max_periods
+        self._args = _kernels.BrakingArgs.for_check(
+            robot, workspace.segments, self.cu_robot, self.T, box_params(int(n_side)), self.max_periods
         )
-        # the kernels' arguments before the pose, between it and the margin, and after
-        self._head = (robot.vertices, self._dirs, workspace.segments)
-        self._body = (self.cu_robot, self.T, robot.wheelbase, self._params)
-        self._tail = (self._limits, self.max_periods, *scratch)
+        self._packed = tuple(self._args)  # the form the kernels take (module _command_kernels)
 
     @classmethod
     def for_task(
@@ -117,9 +111,16 @@ class CommandCheck:
         x, y, th = (float(c) for c in pose)  # type: ignore[union-attr, arg-type]
         if margin is None:
             margin = self.first_margin((x, y, th))
-        return bool(
-            _kernels.braking_safe(*self._head, x, y, th, float(v), float(w), *self._body, margin, *self._tail)
-        )
+        return bool(_kernels.braking_safe(self._packed, x, y, th, float(v), float(w), margin))
+
+    def kernel_args(self) -> _kernels.BrakingArgs:
+        """The check's arguments of the compiled check
+        (:func:`cuf_gym._command_kernels.first_braking_safe`, :func:`~cuf_gym._command_kernels.braking_safe`,
+        and the follower's cycle that calls it): its robot, walls and constants and its work
+        arrays, which every check overwrites (one check at a time). Hand it to a kernel as
+        ``tuple(args)``: the kernels read it back by name (module
+        :mod:`cuf_gym._command_kernels`)."""
+        return self._args
 
     def first_margin(self, pose: ArrayLike) -> float:
         """Growth of the robot for the first period at the sensed ``pose`` [unit]."""
@@ -141,5 +142,5 @@ class CommandCheck:
             table = np.array(list(candidates), dtype=np.float64).reshape(-1, 2)
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])  # type: ignore[index, arg-type]
         margin = float(self.first_margin((x, y, th)))
-        i = _kernels.first_braking_safe(*self._head, x, y, th, table, *self._body, margin, *self._tail)
+        i = _kernels.first_braking_safe(self._packed, x, y, th, table, margin)
         return None if i < 0 else (float(table[i, 0]), float(table[i, 1]))

@@ -45,16 +45,16 @@ def test_braking_check_decides_as_the_reference_kernel(scenario, cu, sensing, wa
     for sc, q, v, w in _samples(scenario, 600, 3):
         if check is None:
             check = CommandCheck(sc.robot, sc.workspace, cu, sensing, 0.5, wall_margin=wall)
-        head, body, tail = check._head, check._body, check._tail
+        args = check.kernel_args()
         x, y, th = (float(c) for c in q)
         margin = check.first_margin((x, y, th))
-        got = _command_kernels.braking_safe(*head, x, y, th, v, w, *body, margin, *tail)
-        want = reference_safe(*head, x, y, th, v, w, *body, margin, *tail[:2])
+        got = _command_kernels.braking_safe(tuple(args), x, y, th, v, w, margin)
+        want = reference_safe(args, x, y, th, v, w, margin)
         assert got == want, (q, v, w)
         verdicts.append(got)
         table = np.array([(v, w), (0.5 * v, 0.5 * w), (0.5 * v, 0.5 * w), (-0.0, w), (0.0, 0.0)])
-        got_i = _command_kernels.first_braking_safe(*head, x, y, th, table, *body, margin, *tail)
-        assert got_i == reference_first(*head, x, y, th, table, *body, margin, *tail[:2])
+        got_i = _command_kernels.first_braking_safe(tuple(args), x, y, th, table, margin)
+        assert got_i == reference_first(args, x, y, th, table, margin)
     assert 0.1 < np.mean(verdicts) < 0.9
 
 

@@ -35,22 +35,24 @@ from cuf_gym.lcu.exact import box_params
 
 
 @njit
-def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods) -> bool:
+def braking_safe(args, x, y, th, v, w, margin) -> bool:
     """``(v, w)`` and then the hardest braking to a stop keep the robot grown by ``margin``
     (plus the deviation that wheel-speed errors up to ``cu`` can accumulate) free of the
     segments: the first period with its whole perturbation box (as one step of
     :func:`ccu_one`), the braking periods as nominal sweeps of the :func:`error_hull` of
-    all deviations, the stopped robot statically. ``limits`` = ``(a_max, alpha_max, v_max,
-    w_max)``; ``dirs`` are the polygon's offset directions. See
+    all deviations, the stopped robot statically. ``args``: the check's
+    :class:`~cuf_gym._command_kernels.BrakingArgs` (its work arrays unused). See
     :class:`cuf_gym.command_check.CommandCheck`.
 
     Early exit: the robot checked at period ``k`` lies within ``R_k`` (what its points can
     travel in periods ``k, k+1, ...`` plus the later growth) of the robot at period ``k``,
     so a robot at least ``R_k`` from every segment is safe for the rest of the sequence."""
+    verts, dirs, segs, cu, T, B = args.verts, args.dirs, args.segs, args.cu, args.T, args.B
     lc = _radius(verts)
     dmax = _radius(dirs)
     vr0 = v + 0.5 * B * w  # the command's wheel speeds: the centre of the first box
     vl0 = v - 0.5 * B * w
+    max_periods = args.max_periods
     vs = np.empty(max_periods)
     ws = np.empty(max_periods)
     ms_p = np.empty(max_periods)  # position part of the growth, margin included [unit]
@@ -76,7 +78,9 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
         e_p += d_p
         e_th += d_th
         # the hardest braking: the reachable command closest to a stop
-        v_lo, v_hi, w_lo, w_hi = _reachable_commands(v, w, limits[0] * T, limits[1] * T, limits[2], limits[3])
+        v_lo, v_hi, w_lo, w_hi = _reachable_commands(
+            v, w, args.a_max * T, args.alpha_max * T, args.v_max, args.w_max
+        )
         v = min(max(0.0, v_lo), v_hi)
         w = min(max(0.0, w_lo), w_hi)
     if vs[n - 1] != 0.0 or ws[n - 1] != 0.0:
@@ -106,16 +110,14 @@ def braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, li
             return False
         if k == 0:
             first = np.zeros(1, dtype=np.int64)
-            if not _box_safe(poly, segs, gaps, x, y, th, vr0, vl0, cu, T, B, params, first):
+            if not _box_safe(poly, segs, gaps, x, y, th, vr0, vl0, cu, T, B, args.params, first):
                 return False
         x, y, th = arc_step(x, y, th, vs[k], ws[k], T)
     return True
 
 
 @njit
-def first_braking_safe(
-    verts, dirs, segs, x, y, th, cands, cu, T, B, params, margin, limits, max_periods
-) -> int:
+def first_braking_safe(args, x, y, th, cands, margin) -> int:
     """Index of the first row ``(v, w)`` of ``cands`` that :func:`braking_safe` accepts, or
     -1; a row that repeats an earlier (rejected) one is not checked again (the same test as
     the fast check's, :func:`cuf_gym._command_kernels.repeats`)."""
@@ -123,7 +125,7 @@ def first_braking_safe(
         if repeats(cands, i):
             continue
         v, w = cands[i, 0], cands[i, 1]
-        if braking_safe(verts, dirs, segs, x, y, th, v, w, cu, T, B, params, margin, limits, max_periods):
+        if braking_safe(args, x, y, th, v, w, margin):
             return i
     return -1
 
