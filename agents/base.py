@@ -81,7 +81,9 @@ class ClassicalAgent(Agent):
                     "or None and give the task to reset()"
                 )
             self._env = base
-        self.given_params = replace(params or self.Params(), **overrides)
+        if params is not None and not issubclass(type(params), self.Params):  # (keeps the type of params)
+            raise TypeError(f"params must be a {self.Params.__name__} or None, got {type(params).__name__}")
+        self.given_params = replace(params if params is not None else self.Params(), **overrides)
         self.params = self.given_params
         self._task: Task | None = None
 

@@ -17,7 +17,7 @@ from cuf_gym.geometry import limit_command
 
 from .base import ClassicalAgent
 from .control_law import commanded_curvature
-from .params import check_positive, fill_from_task
+from .params import check_direction, check_positive, fill_from_task
 
 __all__ = ["ConventionalFollower", "ConventionalFollowerParams"]
 
@@ -37,8 +37,7 @@ class ConventionalFollowerParams:
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "l_c", "V"):
             check_positive(self, name)
-        if self.direction not in (None, 1, -1):
-            raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
+        check_direction(self)
 
 
 class ConventionalFollower(ClassicalAgent):

@@ -2,33 +2,44 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import fields, replace
 from typing import Any, TypeVar
 
+from cuf_gym.arguments import integer, positive
+from cuf_gym.envs.config import check_cu_robot
 from cuf_gym.envs.task import Task
 
-__all__ = ["check_fraction", "check_positive", "fill_from_task"]
+__all__ = ["check_direction", "check_fraction", "check_positive", "fill_from_task"]
 
 P = TypeVar("P")
 
 
 def check_positive(params: Any, name: str) -> None:
-    """``ValueError`` unless ``params.<name>`` is ``None`` or a finite number > 0."""
+    """Unless ``params.<name>`` is ``None``: ``TypeError`` if it is not a number (numpy
+    scalars are; bools are not), ``ValueError`` unless finite and > 0; stored as a float."""
     value = getattr(params, name)
-    if value is not None and not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{type(params).__name__}.{name} must be a finite number > 0, got {value!r}")
+    if value is not None:
+        object.__setattr__(params, name, positive(value, f"{type(params).__name__}.{name}"))
 
 
 def check_fraction(params: Any, name: str) -> None:
-    """``ValueError`` unless ``params.<name>`` is ``None`` or a finite number >= 0 (a
-    fraction of the wheel speeds, such as ``cu_robot``)."""
+    """Unless ``params.<name>`` is ``None`` (the env's): a control-uncertainty fraction of
+    the wheel speeds in ``[0, 1)`` such as ``cu_robot``
+    (:func:`~cuf_gym.envs.config.check_cu_robot`); stored as a float."""
     value = getattr(params, name)
-    if value is not None and not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-        raise ValueError(
-            f"{type(params).__name__}.{name} must be a finite fraction >= 0 (e.g. 0.2), got {value!r}; "
-            "leave it None to use the env's"
-        )
+    if value is not None:
+        object.__setattr__(params, name, check_cu_robot(value, f"{type(params).__name__}.{name}"))
+
+
+def check_direction(params: Any) -> None:
+    """Unless ``params.direction`` is ``None`` (the env's): ``+1`` or ``-1`` (an integer, or
+    a float that holds one), stored as an int; ``TypeError``/``ValueError`` otherwise."""
+    value = params.direction
+    if value is not None:
+        direction = integer(value, f"{type(params).__name__}.direction")
+        if direction not in (1, -1):
+            raise ValueError(f"{type(params).__name__}.direction must be +1, -1 or None, got {value!r}")
+        object.__setattr__(params, "direction", direction)
 
 
 def fill_from_task(params: P, task: Task) -> P:

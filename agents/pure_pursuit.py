@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from cuf_gym.geometry import clearance, limit_command
 
 from .base import ClassicalAgent
-from .params import check_positive
+from .params import check_direction, check_positive
 
 __all__ = ["RegulatedPurePursuit", "RegulatedPurePursuitParams"]
 
@@ -60,8 +60,7 @@ class RegulatedPurePursuitParams:
             raise ValueError(
                 f"need min_lookahead <= max_lookahead, got {self.min_lookahead} > {self.max_lookahead}"
             )
-        if self.direction not in (None, 1, -1):
-            raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
+        check_direction(self)
 
 
 class RegulatedPurePursuit(ClassicalAgent):

@@ -38,6 +38,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from cuf_gym.arguments import flag, integer, non_negative, number, positive, vector
 from cuf_gym.command_check import CommandCheck
 from cuf_gym.envs.task import Task
 from cuf_gym.geometry import command_bounds, integrate_arc, wrap
@@ -66,7 +67,7 @@ from .control_law import (
     safe_speed,
     stoppable_rate,
 )
-from .params import check_fraction, check_positive, fill_from_task
+from .params import check_direction, check_fraction, check_positive, fill_from_task
 
 __all__ = ["Mode", "RobustFollower", "RobustFollowerParams"]
 
@@ -155,28 +156,31 @@ class RobustFollowerParams:
         for name in ("k1", "k2", "k1_recov", "k2_recov", "V", "l_c"):
             check_positive(self, name)
         check_fraction(self, "cu_robot")
-        if not (math.isfinite(self.k3) and self.k3 >= 0):
-            raise ValueError(f"k3 must be a finite number >= 0, got {self.k3!r}")
-        if not 0 < self.lcu_min < self.lcu_max < math.inf:
-            raise ValueError(
-                f"need 0 < lcu_min < lcu_max (finite), got {self.lcu_min!r} and {self.lcu_max!r}"
-            )
-        if not (self.safety_factor > 1 and math.isfinite(self.safety_factor)):
-            raise ValueError(f"safety_factor must be a finite number > 1, got {self.safety_factor!r}")
-        if self.sensing_margin is not None and not (
-            math.isfinite(self.sensing_margin) and self.sensing_margin >= 0
-        ):
-            raise ValueError(
-                f"sensing_margin must be a finite distance >= 0 [unit], got {self.sensing_margin!r}"
-            )
-        if self.direction not in (None, 1, -1):
-            raise ValueError(f"direction must be +1, -1 or None, got {self.direction!r}")
-        if self.end_speed is not None and not (math.isfinite(self.end_speed) and self.end_speed >= 0):
-            raise ValueError(f"end_speed must be a finite speed >= 0 [unit/s] or None: {self.end_speed!r}")
-        stall = self.stall_periods
-        if stall is not None and not (isinstance(stall, int) and stall >= 1):
-            raise ValueError(f"stall_periods must be an integer >= 1 or None, got {self.stall_periods!r}")
-        if self.recovery_target not in ("gradient", "geometric"):
+        checked: dict[str, Any] = {
+            "k3": non_negative(self.k3, "k3"),
+            "lcu_min": positive(self.lcu_min, "lcu_min"),
+            "lcu_max": positive(self.lcu_max, "lcu_max"),
+            "safety_factor": number(self.safety_factor, "safety_factor", low=1.0, low_open=True),
+            "turn_tolerance": positive(self.turn_tolerance, "turn_tolerance", "rad"),
+            "verify_commands": flag(self.verify_commands, "verify_commands"),
+        }
+        for name in ("max_turn_periods", "leg_periods", "recovery_cycles"):
+            checked[name] = integer(getattr(self, name), name, low=1)
+        if self.sensing is not None:
+            dy, dth = vector(self.sensing, "sensing", 2, "(Dy [unit], Dtheta [rad])").tolist()
+            checked["sensing"] = (non_negative(dy, "sensing Dy", "unit"), non_negative(dth, "sensing Dtheta"))
+        if self.sensing_margin is not None:
+            checked["sensing_margin"] = non_negative(self.sensing_margin, "sensing_margin", "unit")
+        if self.end_speed is not None:
+            checked["end_speed"] = non_negative(self.end_speed, "end_speed", "unit/s")
+        if self.stall_periods is not None:
+            checked["stall_periods"] = integer(self.stall_periods, "stall_periods", low=1)
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+        if not self.lcu_min < self.lcu_max:
+            raise ValueError(f"need 0 < lcu_min < lcu_max, got {self.lcu_min!r} and {self.lcu_max!r}")
+        check_direction(self)
+        if not isinstance(self.recovery_target, str) or self.recovery_target not in ("gradient", "geometric"):
             raise ValueError(
                 f"recovery_target must be 'gradient' or 'geometric', got {self.recovery_target!r}"
             )
@@ -222,8 +226,6 @@ class RobustFollower(ClassicalAgent):
         self._theta_m = self._y_e = 0.0
         self._periods = self._moving = self._legs = self._stalled = self._at_rest = 0
         self._check: CommandCheck | None = None
-        #: the check's kernel arguments as the compiled cycle takes them (set with the check)
-        self._check_args: tuple[Any, ...] = ()
         #: rows ``(v, w)`` of the command check's candidates, filled every period
         self._candidates = np.empty((4, 2))
         #: the path and, for it, the path samples and the field arrays of the compiled
@@ -251,7 +253,6 @@ class RobustFollower(ClassicalAgent):
         if self._check is None:
             p = self.params
             self._check = CommandCheck.for_task(self.task, p.cu_robot, p.sensing_margin)
-            self._check_args = tuple(self._check.kernel_args())
         return self._check
 
     # -- control -----------------------------------------------------------------------
@@ -332,7 +333,8 @@ class RobustFollower(ClassicalAgent):
         stalled = self._stall_limit_reached()
         s, y_e, theta_e, kappa_r, self.lcu, row, v, w = follow_cycle(
             x, y, th, lo, hi, path.length, self._law, self._v, self._w, stalled,
-            check.first_margin((x, y, th)), self._candidates, samples, field_args, self._check_args,
+            check.first_margin((x, y, th)), self._candidates, samples, field_args,
+            check._head, check._body, check._tail,
         )  # fmt: skip
         self._s_hint, self._y_e = s, y_e
         if row == RECOVER:

@@ -32,9 +32,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._jit import kernel
+from .arguments import array, integer, number, positive
 from .geometry.kinematics import wrap, wrap_angle
 
-__all__ = ["DEFAULT_SPACING", "DEFAULT_WINDOW", "Projection", "ReferencePath"]
+__all__ = ["DEFAULT_SPACING", "DEFAULT_WINDOW", "MAX_PATH_SAMPLES", "Projection", "ReferencePath"]
 
 #: Default arc-length spacing of the stored samples [unit].
 DEFAULT_SPACING = 0.02
@@ -43,6 +44,10 @@ DEFAULT_SPACING = 0.02
 #: 5 units (10 periods, a quarter of the robot's length) follows any realistic motion
 #: between two calls while excluding far branches of the path that pass nearby.
 DEFAULT_WINDOW = 5.0
+#: Most samples a path's construction may take (the stored ones, or the fine polyline of
+#: :meth:`ReferencePath.from_waypoints`, 8 per ``spacing``): 80 MB per float64 array. A
+#: longer path or a finer spacing is refused before anything is allocated.
+MAX_PATH_SAMPLES = 10_000_000
 
 _FORMAT_WAYPOINTS = "waypoints"
 _FORMAT_SAMPLES = "samples"
@@ -196,8 +201,19 @@ def _finite_difference_heading_curvature(
     return theta, kappa
 
 
+def _check_samples(length: float, step: float, what: str) -> None:
+    """``ValueError`` (``what`` names the call) when ``length`` [unit] sampled every ``step``
+    [unit] would take more than :data:`MAX_PATH_SAMPLES` samples."""
+    n = length / step
+    if n > MAX_PATH_SAMPLES:
+        raise ValueError(
+            f"{what} on a path of {length:.4g} unit would need {n:.3g} samples (one every {step:.3g} unit), "
+            f"above MAX_PATH_SAMPLES = {MAX_PATH_SAMPLES:.3g}"
+        )
+
+
 def _as_points(points: ArrayLike, what: str, minimum: int = 2) -> NDArray[np.float64]:
-    pts = np.array(points, dtype=np.float64)
+    pts = array(points, what, "a (P, 2) array of numbers")
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < minimum:
         raise ValueError(f"{what} must have shape (P, 2) with P >= {minimum}, got {pts.shape}")
     if not np.all(np.isfinite(pts)):
@@ -256,9 +272,9 @@ class ReferencePath:
         from scipy.interpolate import make_interp_spline
 
         pts = _as_points(points, "waypoints")
-        if not (np.isfinite(spacing) and spacing > 0):
-            raise ValueError(f"spacing must be a positive length [unit], got {spacing}")
+        spacing = positive(spacing, "spacing", "unit")
         chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        _check_samples(chord[-1], spacing / 8.0, f"spacing={spacing:g} [unit]")
         spline = make_interp_spline(chord, pts, k=min(3, len(pts) - 1))
         # Arc length by a fine polyline in the spline parameter (error O(h^2), h = spacing/8).
         n_fine = int(np.ceil(chord[-1] / (spacing / 8.0))) + 1
@@ -301,11 +317,18 @@ class ReferencePath:
         """Parametric curve ``func(t) -> (len(t), 2)`` [unit] for ``t`` in ``[t0, t1]``,
         sampled at ``n_fine`` parameters, resampled every ~``spacing`` unit of arc length
         and then treated as :meth:`from_samples` (so :meth:`to_dict` stores the samples)."""
-        t = np.linspace(float(t0), float(t1), int(n_fine))
+        if not callable(func):
+            raise TypeError(f"func must be callable, got {type(func).__name__}")
+        t0, t1 = number(t0, "t0"), number(t1, "t1")
+        spacing = positive(spacing, "spacing", "unit")
+        t = np.linspace(t0, t1, integer(n_fine, "n_fine", low=2, high=MAX_PATH_SAMPLES))
         fine = np.asarray(func(t), dtype=np.float64)
         if fine.shape != (len(t), 2):
             raise ValueError(f"func(t) must return shape ({len(t)}, 2), got {fine.shape}")
         s_fine = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(fine, axis=0).T))])
+        if not np.isfinite(s_fine[-1]):
+            raise ValueError("func(t) must return finite points (found NaN or inf)")
+        _check_samples(s_fine[-1], spacing, f"spacing={spacing:g} [unit]")
         n = max(int(np.ceil(s_fine[-1] / spacing)), 1) + 1
         t_s = np.interp(np.linspace(0.0, s_fine[-1], n), s_fine, t)
         return cls.from_samples(np.asarray(func(t_s), dtype=np.float64))
@@ -349,8 +372,8 @@ class ReferencePath:
     def sample_every(self, ds: float) -> NDArray[np.float64]:
         """Poses ``(K, 3)`` at ``s = 0, ds, 2 ds, ...`` and finally ``s = length``
         (the end is always included; a last gap shorter than ``1e-9 ds`` is dropped)."""
-        if not (np.isfinite(ds) and ds > 0):
-            raise ValueError(f"ds must be a positive length [unit], got {ds}")
+        ds = positive(ds, "ds", "unit")
+        _check_samples(self.length, ds, f"ds={ds:g} [unit]")
         s = np.arange(0.0, self.length, ds)
         if self.length - s[-1] > 1e-9 * ds:
             s = np.append(s, self.length)
@@ -439,7 +462,7 @@ class ReferencePath:
             raise ValueError("a path needs a 'type' ('waypoints' or 'samples')")
         try:
             if data["type"] == _FORMAT_WAYPOINTS:
-                return cls.from_waypoints(data["points"], float(data.get("spacing", DEFAULT_SPACING)))
+                return cls.from_waypoints(data["points"], data.get("spacing", DEFAULT_SPACING))
             if data["type"] == _FORMAT_SAMPLES:
                 return cls.from_samples(data["xy"])
         except (KeyError, TypeError) as exc:

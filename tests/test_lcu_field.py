@@ -393,5 +393,6 @@ def test_concurrent_builds_build_once(robot, templates, tmp_path, monkeypatch):
 def test_template_spec_validates():
     robot = Robot.default()
     for bad in (dict(V=0.0), dict(V=-1.0), dict(T=np.nan), dict(u_max=0.0), dict(n_side=0)):
-        with pytest.raises(ValueError, match="need"):
+        (name,) = bad
+        with pytest.raises(ValueError, match=f"^{name}"):
             TemplateSpec(robot, **bad)

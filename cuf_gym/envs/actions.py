@@ -9,6 +9,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import positive
 from ..geometry.robot import Robot
 
 __all__ = ["ActionMap"]
@@ -30,10 +31,11 @@ class ActionMap:
     wheel_max: float = 1.0
 
     def __post_init__(self) -> None:
-        if self.mode not in ("vw", "wheels"):
+        if not isinstance(self.robot, Robot):
+            raise TypeError(f"robot must be a Robot, got {type(self.robot).__name__}")
+        if not isinstance(self.mode, str) or self.mode not in ("vw", "wheels"):
             raise ValueError(f"action_mode must be 'vw' or 'wheels', got {self.mode!r}")
-        if not (math.isfinite(self.wheel_max) and self.wheel_max > 0):
-            raise ValueError(f"wheel_max must be a positive speed [unit/s], got {self.wheel_max}")
+        object.__setattr__(self, "wheel_max", positive(self.wheel_max, "wheel_max", "unit/s"))
 
     def to_vw(self, action: ArrayLike) -> tuple[float, float]:
         """The target ``(v, w)`` [unit/s, rad/s] of ``action`` (clipped to ``[-1, 1]``).

@@ -28,12 +28,15 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from .. import scenarios
+from ..arguments import flag, integer, non_negative, positive, vector
 from ..geometry.kinematics import limit_command, wrap
+from ..geometry.limits import MAX_COORDINATE
 from ..geometry.robot import Robot
 from ..lcu.field import LCUField
+from ..lcu.templates import TemplateSpec
 from ..scenarios import Pose, Scenario
 from .actions import ActionMap
-from .config import GoalTolerance, RewardWeights
+from .config import MAX_RAYS, GoalTolerance, RewardWeights, check_cu_robot, check_sensor_noise
 from .observation import ObservationCodec, ObservationLayout, resolve_parts
 from .simulation import DEFAULT_SAFETY_BUFFER, Simulation, n_substeps
 from .starts import draw_start
@@ -45,13 +48,16 @@ _COMMON_OPTIONS = frozenset({"start", "direction", "command"})
 
 
 def _resolve_scenario(scenario: str | os.PathLike | Scenario) -> Scenario | None:
+    """The env's fixed scenario (``None`` for ``"random"``); a name is always a shipped
+    scenario's (:func:`cuf_gym.scenarios.load`)."""
     if isinstance(scenario, Scenario):
         return scenario
     if isinstance(scenario, str) and scenario == "random":
         return None
     if isinstance(scenario, str | os.PathLike):
         return scenarios.load(scenario)
-    raise TypeError(f"scenario must be a name, a JSON path, a Scenario or 'random', not {type(scenario)}")
+    got = f"{type(scenario).__name__} {scenario!r}"
+    raise TypeError(f"scenario must be a name, a JSON path, a Scenario or 'random', got {got}")
 
 
 class RobotEnv(gym.Env):
@@ -110,35 +116,35 @@ class RobotEnv(gym.Env):
         self.scenario_spec = "random" if self._fixed_scenario is None else self._fixed_scenario.name
         self.robot: Robot = Robot.default() if self._fixed_scenario is None else self._fixed_scenario.robot
         self.l_c = self.robot.characteristic_length
-        self.T = _positive(T, "T", "a period [s]")
+        self.T = positive(T, "T", "s")
         r = self.robot
-        self.actions = ActionMap(r, action_mode, r.v_max if wheel_max is None else float(wheel_max))
-        self.cu_robot = float(cu_robot)
-        if not (math.isfinite(self.cu_robot) and self.cu_robot >= 0):
-            raise ValueError(f"cu_robot must be a finite fraction >= 0, got {cu_robot}")
-        self.noise_per_substep = bool(noise_per_substep)
-        sn = np.broadcast_to(np.asarray(sensor_noise, dtype=np.float64), (3,))
-        if not (np.all(np.isfinite(sn)) and np.all(sn >= 0)):
-            raise ValueError(f"sensor_noise must be 3 finite bounds >= 0 (dx, dy, dtheta), got {sn}")
-        self.sensor_noise = (float(sn[0]), float(sn[1]), float(sn[2]))
-        self.n_rays = int(n_rays)
-        self.lidar_range = float(lidar_range)
-        if self.n_rays < 0 or not (self.lidar_range > 0):
-            raise ValueError(f"need n_rays >= 0 and lidar_range > 0, got {n_rays} and {lidar_range}")
-        self.safety_buffer = float(safety_buffer)
-        if not (math.isfinite(self.safety_buffer) and self.safety_buffer >= 0):
-            raise ValueError(f"safety_buffer must be a finite distance >= 0 [unit], got {safety_buffer}")
+        self.actions = ActionMap(r, action_mode, r.v_max if wheel_max is None else wheel_max)
+        self.cu_robot = check_cu_robot(cu_robot)
+        self.noise_per_substep = flag(noise_per_substep, "noise_per_substep")
+        self.sensor_noise = check_sensor_noise(sensor_noise, self.l_c)
+        self.n_rays = integer(n_rays, "n_rays", low=0, high=MAX_RAYS)
+        self.lidar_range = positive(lidar_range, "lidar_range", "unit", high=MAX_COORDINATE)
+        self.safety_buffer = non_negative(safety_buffer, "safety_buffer", "unit", high=self.l_c)
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
         self.tolerance = tolerance if tolerance is not None else GoalTolerance()
         if not (isinstance(self.reward_weights, RewardWeights) and isinstance(self.tolerance, GoalTolerance)):
             raise TypeError("reward_weights must be RewardWeights and tolerance GoalTolerance")
-        self.time_limit_arg = None if time_limit is None else _positive(time_limit, "time_limit", "[s]")
-        self.lcu_V = _positive(lcu_V, "lcu_V", "a speed [unit/s]")
+        self.time_limit_arg = None if time_limit is None else positive(time_limit, "time_limit", "s")
+        self.lcu_V = positive(lcu_V, "lcu_V", "unit/s")
+        try:  # the field's templates (built at the first reset) must be of a size that can be built
+            TemplateSpec(r, self.lcu_V, self.T)
+        except ValueError as exc:
+            raise ValueError(f"T={T!r} [s] with lcu_V={lcu_V!r} [unit/s]: {exc}") from None
         if starts not in ("scenario", "random"):
             raise ValueError(f"starts must be 'scenario' or 'random', got {starts!r}")
+        if not (isinstance(obs_mode, str) or (
+            isinstance(obs_mode, Sequence) and all(isinstance(part, str) for part in obs_mode)
+        )):  # fmt: skip
+            raise TypeError(f"obs_mode must be a preset name or a sequence of part names, got {obs_mode!r}")
+        dict_obs = flag(dict_obs, "dict_obs")
         self.starts = starts
         self.render_mode = render_mode
-        self.render_lcu = bool(render_lcu)
+        self.render_lcu = flag(render_lcu, "render_lcu")
 
         self.obs_parts = resolve_parts(obs_mode, self.TASK_PART, self.n_rays)
         self._lcu_observed = "lcu" in self.obs_parts
@@ -246,14 +252,19 @@ class RobotEnv(gym.Env):
             self._field = None
         sc = self.scenario
         start, direction = self._start_pose(options.get("start"))
-        direction = int(options.get("direction", direction))
+        if "direction" in options:
+            direction = integer(options["direction"], "options['direction']")
         if direction not in (-1, 1):
-            raise ValueError(f"direction must be +1 or -1, got {direction}")
+            raise ValueError(f"options['direction'] must be +1 or -1, got {direction}")
         self._direction = direction
-        v0, w0 = (float(c) for c in options.get("command", (0.0, 0.0)))
+        v0, w0 = (0.0, 0.0)
+        if "command" in options:
+            v0, w0 = vector(options["command"], "options['command']", 2, "(v, w) [unit/s, rad/s]").tolist()
         r = self.robot
         if not (abs(v0) <= r.v_max and abs(w0) <= r.w_max):
-            raise ValueError(f"initial command {(v0, w0)} exceeds |v| <= {r.v_max}, |w| <= {r.w_max}")
+            raise ValueError(
+                f"options['command'] {(v0, w0)} exceeds |v| <= {r.v_max} [unit/s], |w| <= {r.w_max} [rad/s]"
+            )
         self._v_cmd, self._w_cmd = v0, w0
 
         if self._sim is None or self._sim.workspace is not sc.workspace:
@@ -327,15 +338,15 @@ class RobotEnv(gym.Env):
             return sc.start, 1
         if isinstance(start, str):
             return sc.start_pose(start), sc.direction(start)
-        q = np.asarray(start, dtype=np.float64)
-        if q.shape != (3,) or not np.all(np.isfinite(q)):
-            raise ValueError(f"options['start'] must be a finite pose (x, y, theta) or a name: {start!r}")
-        return (float(q[0]), float(q[1]), float(q[2])), 1
+        x, y, th = vector(start, "options['start']", 3, "(a pose (x, y, theta) or a start's name)").tolist()
+        return (x, y, th), 1
 
     def _check_start(self, q: Pose) -> None:
-        """Raise ``ValueError`` if the start is outside the workspace bounds or the robot
-        there touches or overlaps a wall (exact test). A start within the safety buffer
-        is allowed."""
+        """Raise ``ValueError`` if the start is outside the workspace bounds, the robot
+        there touches or overlaps a wall (exact test), or it is clear of the walls but
+        inside an obstacle (a vertex on their closed side:
+        :meth:`~cuf_gym.geometry.Workspace.closed_side`, the planners' rule). A start
+        within the safety buffer is allowed."""
         assert self._sim is not None
         x0, y0, x1, y1 = self._bounds
         if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
@@ -347,6 +358,11 @@ class RobotEnv(gym.Env):
         if self._sim.in_collision():
             where = self._where(q)
             raise ValueError(f"{where} is in collision: the robot polygon overlaps or touches a wall")
+        if self.scenario.workspace.closed_side(self.robot.footprint(q)[:1])[0]:  # clear: one vertex tells
+            raise ValueError(
+                f"{self._where(q)} is inside an obstacle (on the closed side of the walls): pick a start in "
+                "free space"
+            )
 
     def _where(self, q: Pose) -> str:
         """The start pose ``q`` (rounded) and the scenario, for error messages."""
@@ -620,10 +636,3 @@ class RobotEnv(gym.Env):
         state["_renderer"] = None
         return state
 
-
-def _positive(value: float, name: str, what: str) -> float:
-    """``value`` as a float, or ``ValueError`` naming it unless finite and positive."""
-    x = float(value)
-    if not (math.isfinite(x) and x > 0):
-        raise ValueError(f"{name} must be a positive number, {what}, got {value!r}")
-    return x

@@ -1,19 +1,59 @@
-"""Parameters of the environments: reward weights and episode-end tolerances."""
+"""Parameters of the environments: reward weights, episode-end tolerances, and the checks
+and limits of the other arguments (docs/following.md for their meaning).
+
+Limits (generous: far beyond any setting the envs were designed for, and each one is
+where a value stops making sense or starts to cost unbounded memory or time):
+
+- ``cu_robot`` in ``[0, 1)``: each wheel speed is multiplied by ``1 + U[-cu_robot,
+  cu_robot]``, which must stay positive (a factor of 0 or less stops or reverses a wheel);
+- ``sensor_noise`` ``(dx, dy, dtheta)``: ``dx, dy`` at most ``l_c`` [unit] (the robot's
+  characteristic length: a position error beyond the robot's size), ``dtheta`` at most
+  ``pi`` [rad];
+- ``safety_buffer`` at most ``l_c`` [unit] (a near miss farther than the robot's size from
+  a wall is none);
+- ``n_rays`` at most :data:`MAX_RAYS`, ``lidar_range`` at most
+  :data:`~cuf_gym.geometry.limits.MAX_COORDINATE` [unit].
+"""
 
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 
-__all__ = ["GoalTolerance", "RewardWeights"]
+from ..arguments import non_negative, number, vector
+
+__all__ = ["MAX_RAYS", "GoalTolerance", "RewardWeights", "check_cu_robot", "check_sensor_noise"]
+
+#: Most lidar rays of an observation (``n_rays``): every step casts each one.
+MAX_RAYS = 1024
+
+
+def check_cu_robot(value: object, name: str = "cu_robot") -> float:
+    """``value`` as a control-uncertainty fraction of the wheel speeds in ``[0, 1)`` (module
+    docstring); ``TypeError``/``ValueError`` naming ``name`` otherwise."""
+    return number(value, name, low=0.0, high=1.0, high_open=True)
+
+
+def check_sensor_noise(value: object, l_c: float) -> tuple[float, float, float]:
+    """``sensor_noise`` (one bound for all three, or ``(dx, dy, dtheta)`` [unit, unit, rad])
+    as three bounds within the module docstring's limits (``l_c`` [unit] the robot's
+    characteristic length)."""
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        bounds = (value, value, value)
+    else:
+        bounds = tuple(vector(value, "sensor_noise", 3, "(dx, dy, dtheta) [unit, unit, rad]"))
+    return (
+        non_negative(bounds[0], "sensor_noise dx", "unit", high=l_c),
+        non_negative(bounds[1], "sensor_noise dy", "unit", high=l_c),
+        non_negative(bounds[2], "sensor_noise dtheta", "rad", high=math.pi),
+    )
 
 
 def _check_non_negative(obj: object) -> None:
     for f in fields(obj):  # type: ignore[arg-type]
-        value = getattr(obj, f.name)
-        if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-            raise ValueError(f"{type(obj).__name__}.{f.name} must be a finite number >= 0, got {value!r}")
-        object.__setattr__(obj, f.name, float(value))
+        value = non_negative(getattr(obj, f.name), f"{type(obj).__name__}.{f.name}")
+        object.__setattr__(obj, f.name, value)
 
 
 @dataclass(frozen=True)

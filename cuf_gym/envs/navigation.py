@@ -6,8 +6,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
+from ..arguments import vector
 from ..geometry.collision import collides
 from ..geometry.kinematics import wrap
 from .base import RobotEnv
@@ -107,19 +106,22 @@ class NavigationEnv(RobotEnv):
         return self._goal
 
     def _task_reset(self, options: dict[str, Any]) -> None:
-        goal = options.get("goal", self.scenario.goal)
-        g = np.asarray(goal, dtype=np.float64)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise ValueError(f"options['goal'] must be a finite pose (x, y, theta), got {goal!r}")
-        x0, y0, x1, y1 = self.scenario.workspace.bounds
+        g = vector(options.get("goal", self.scenario.goal), "options['goal']", 3, "(a pose (x, y, theta))")
+        ws = self.scenario.workspace
+        x0, y0, x1, y1 = ws.bounds
         pose = tuple(round(float(v), 4) for v in g)
         if not (x0 <= g[0] <= x1 and y0 <= g[1] <= y1):
             raise ValueError(
                 f"goal pose {pose} is outside the map: x must lie in [{x0:g}, {x1:g}] "
                 f"and y in [{y0:g}, {y1:g}]"
             )
-        if collides(self.robot, self.scenario.workspace, g):
+        if collides(self.robot, ws, g):
             raise ValueError(f"goal pose {pose} is in collision with a wall; move it into free space")
+        if ws.closed_side(self.robot.footprint(g)[:1])[0]:  # clear of the walls: one vertex tells
+            raise ValueError(
+                f"goal pose {pose} is inside an obstacle (on the closed side of the walls); move it into "
+                "free space"
+            )
         self._goal = (float(g[0]), float(g[1]), float(g[2]))
         self._diagonal = max(math.hypot(x1 - x0, y1 - y0), 1.0)
         self._d: float | None = None

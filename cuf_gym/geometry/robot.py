@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import array, positive
 from . import _kernels
 from .limits import check_coordinates
 
@@ -51,6 +52,12 @@ def _convexity_problem(vertices: NDArray[np.float64]) -> str | None:
     return None
 
 
+#: The robot's scalar parameters and their units.
+_LIMIT_UNITS = {
+    "wheelbase": "unit", "v_max": "unit/s", "w_max": "rad/s", "a_max": "unit/s^2", "alpha_max": "rad/s^2"
+}
+
+
 def _signed_area(vertices: NDArray[np.float64]) -> float:
     x, y = vertices[:, 0], vertices[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
@@ -79,7 +86,7 @@ class Robot:
     _key: str = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        verts = np.array(self.vertices, dtype=np.float64)
+        verts = array(self.vertices, "robot vertices", "an (M, 2) array of numbers")
         if verts.ndim != 2 or verts.shape[1] != 2:
             raise ValueError(f"robot vertices must have shape (M, 2), got {verts.shape}")
         if verts.shape[0] < 3:
@@ -93,11 +100,8 @@ class Robot:
                 f"robot polygon is not strictly convex: {problem}; "
                 "use Robot.from_hull(points, ...) to take the convex hull"
             )
-        for name in ("wheelbase", "v_max", "w_max", "a_max", "alpha_max"):
-            value = float(getattr(self, name))
-            if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a positive finite number, got {value}")
-            object.__setattr__(self, name, value)
+        for name, unit in _LIMIT_UNITS.items():
+            object.__setattr__(self, name, positive(getattr(self, name), name, unit))
         verts.setflags(write=False)
         object.__setattr__(self, "vertices", verts)
         key = np.concatenate([verts.ravel(), [self.wheelbase]]).round(12)
@@ -109,7 +113,7 @@ class Robot:
         [unit]; ``ValueError`` for fewer than 3 distinct or collinear points."""
         from scipy.spatial import ConvexHull, QhullError
 
-        pts = np.asarray(points, dtype=np.float64)
+        pts = array(points, "points", "a (P, 2) array of numbers")
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ValueError(f"points must have shape (P, 2), got shape {pts.shape}")
         check_coordinates(pts, "point")

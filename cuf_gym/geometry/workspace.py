@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import array
 from ..jsonio import read_json, write_json_atomic
 from .limits import check_coordinates
 
@@ -33,7 +34,7 @@ class Workspace:
     segments: NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        segs = np.array(self.segments, dtype=np.float64)
+        segs = array(self.segments, "segments", "an (N, 2, 2) array of numbers")
         if segs.size == 0:
             segs = segs.reshape(0, 2, 2)
         if segs.ndim != 3 or segs.shape[1:] != (2, 2):

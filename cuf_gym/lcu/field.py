@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..arguments import flag, positive
 from ..geometry.collision import as_configs
 from ..geometry.limits import check_coordinates, check_pose
 from ..geometry.robot import Robot
@@ -118,9 +119,19 @@ class LCUField:
         u_max: float = 10.0,
         missing: str = "coarse",
     ) -> None:
+        if not isinstance(robot, Robot):
+            raise TypeError(f"robot must be a Robot, got {type(robot).__name__}")
+        if not isinstance(workspace, Workspace):
+            raise TypeError(f"workspace must be a Workspace, got {type(workspace).__name__}")
+        V, T, u_max = positive(V, "V", "unit/s"), positive(T, "T", "s"), positive(u_max, "u_max")
+        conservative = flag(conservative, "conservative")
         if templates is None:
+            if grid is not None and not isinstance(grid, TemplateGrid):
+                raise TypeError(f"grid must be a TemplateGrid or None, got {type(grid).__name__}")
             spec = TemplateSpec(robot, V, T, u_max=u_max, grid=grid or TemplateGrid())
             templates = load_templates(spec, cache=cache, missing=missing)
+        elif not isinstance(templates, TemplateSet):
+            raise TypeError(f"templates must be a TemplateSet or None, got {type(templates).__name__}")
         elif not (math.isclose(templates.V, V) and math.isclose(templates.T, T)):
             raise ValueError(f"templates were built for V={templates.V}, T={templates.T}")
         self.robot = robot

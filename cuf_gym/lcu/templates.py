@@ -55,6 +55,7 @@ from filelock import FileLock, Timeout
 from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
+from ..arguments import integer, positive
 from ..executor import Executor, LocalExecutor
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
@@ -68,6 +69,7 @@ __all__ = [
     "COARSE_GRID",
     "build_templates",
     "coarse_spec",
+    "MAX_TEMPLATE_NODES",
     "spec_from_dict",
     "spec_to_dict",
     "start_background_build",
@@ -75,6 +77,7 @@ __all__ = [
     "load_templates",
     "shipped_templates_hash",
     "template_key",
+    "template_nodes",
     "values_hash",
 ]
 
@@ -93,6 +96,10 @@ _MEMO: dict[tuple[str, str], TemplateSet] = {}
 _HALF_LINE = 1.0e4
 #: Distance bins of :func:`lower_bounds` [unit] (derived data: not part of the cache key).
 LOWER_BOUND_STEP = 0.25  # [unit] length standing in for "infinite" in Line and End templates
+#: Most grid nodes (both directions, every template) a :class:`TemplateSpec` may have: about
+#: five times the 9.5 million of :meth:`TemplateSpec.default` (a build of minutes and a
+#: few GB of memory). The count grows with the square of the reach ``l_c + (1 + u_max) V T``.
+MAX_TEMPLATE_NODES = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -115,13 +122,17 @@ class TemplateGrid:
     piece_lengths: tuple[float, ...] = (1.5, 4.5, 13.5)
 
     def __post_init__(self) -> None:
-        if min(self.dx, self.dy, self.line_dy) <= 0 or min(self.n_theta, self.line_n_theta) < 4:
-            raise ValueError("grid spacings must be positive and n_theta >= 4")
-        if not self.piece_lengths or any(
-            b <= a for a, b in zip(self.piece_lengths[:-1], self.piece_lengths[1:], strict=True)
-        ):
+        for name in ("dx", "dy", "line_dy"):
+            object.__setattr__(self, name, positive(getattr(self, name), f"TemplateGrid.{name}", "unit"))
+        for name in ("n_theta", "line_n_theta"):
+            object.__setattr__(self, name, integer(getattr(self, name), f"TemplateGrid.{name}", low=4))
+        if isinstance(self.piece_lengths, str) or not isinstance(self.piece_lengths, Sequence):
+            got = repr(self.piece_lengths)
+            raise TypeError(f"TemplateGrid.piece_lengths must be a tuple of lengths [unit], got {got}")
+        lengths = tuple(positive(v, "TemplateGrid.piece_lengths", "unit") for v in self.piece_lengths)
+        if not lengths or any(b <= a for a, b in zip(lengths[:-1], lengths[1:], strict=True)):
             raise ValueError("piece_lengths must be a non-empty increasing tuple")
-        object.__setattr__(self, "piece_lengths", tuple(float(v) for v in self.piece_lengths))
+        object.__setattr__(self, "piece_lengths", lengths)
 
 
 @dataclass(frozen=True)
@@ -146,11 +157,22 @@ class TemplateSpec:
     grid: TemplateGrid = field(default_factory=TemplateGrid)
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.V) and self.V > 0 and np.isfinite(self.T) and self.T > 0):
-            raise ValueError(f"need V > 0 [unit/s] and T > 0 [s], got V={self.V}, T={self.T}")
-        if not (np.isfinite(self.u_max) and self.u_max > 0 and self.tol > 0 and self.n_side >= 1):
+        """Check the values, and refuse a spec of more than :data:`MAX_TEMPLATE_NODES` grid
+        nodes before anything is allocated."""
+        if not isinstance(self.robot, Robot):
+            raise TypeError(f"robot must be a Robot, got {type(self.robot).__name__}")
+        if not isinstance(self.grid, TemplateGrid):
+            raise TypeError(f"grid must be a TemplateGrid, got {type(self.grid).__name__}")
+        for name, unit in (("V", "unit/s"), ("T", "s"), ("u_max", ""), ("tol", "")):
+            object.__setattr__(self, name, positive(getattr(self, name), name, unit))
+        object.__setattr__(self, "n_side", integer(self.n_side, "n_side", low=1))
+        nodes = template_nodes(self.grid, self.reach)
+        if nodes > MAX_TEMPLATE_NODES:
             raise ValueError(
-                f"need u_max > 0, tol > 0 and n_side >= 1, got {self.u_max}, {self.tol}, {self.n_side}"
+                f"LCU templates for V={self.V:g} [unit/s], T={self.T:g} [s], u_max={self.u_max:g} would have "
+                f"{nodes:.3g} grid nodes (reach l_c + (1 + u_max) V T = {self.reach:.4g} unit), above "
+                f"MAX_TEMPLATE_NODES = {MAX_TEMPLATE_NODES:.3g}: lower V, T or u_max, use a smaller robot "
+                "or a coarser grid"
             )
 
     @classmethod
@@ -211,10 +233,15 @@ def reach_radius(robot: Robot, V: float, T: float, u_max: float) -> float:
     return robot.characteristic_length + (1.0 + u_max) * abs(V) * T
 
 
+def _half_count(half: float, step: float) -> int:
+    """``n = ceil(half / step)`` of :func:`_axis` (its length is ``2 n + 1``)."""
+    return int(math.ceil(half / step - 1e-9))
+
+
 def _axis(half: float, step: float) -> NDArray[np.float64]:
     """Grid ``step * (-n..n)`` with ``n = ceil(half / step)``: covers ``[-half, half]`` and
     puts nodes on multiples of ``step`` from the template origin."""
-    n = int(math.ceil(half / step - 1e-9))
+    n = _half_count(half, step)
     return step * np.arange(-n, n + 1)  # type: ignore[return-value]  # float64; the stubs say floating[Any]
 
 
@@ -259,13 +286,23 @@ def axes(grid: TemplateGrid, reach: float) -> dict[str, NDArray[np.float64]]:
 
 
 def _shapes(grid: TemplateGrid, reach: float) -> dict[str, tuple[int, ...]]:
-    ax = axes(grid, reach)
-    ny, nt = len(ax["y"]), grid.n_theta
-    shapes = {"line": (2, len(ax["line_y"]), grid.line_n_theta), "left": (2, len(ax["end_x"]), ny, nt)}
-    shapes["right"] = shapes["left"]
-    for j in range(len(grid.piece_lengths)):
-        shapes[f"piece{j}"] = (2, len(ax[f"piece{j}_x"]), ny, nt)
+    """The shape of each template array (the lengths of :func:`axes`, computed without them)."""
+
+    def size(half: float, step: float) -> int:
+        return 2 * _half_count(half, step) + 1
+
+    ny, nt = size(reach, grid.dy), grid.n_theta
+    shapes: dict[str, tuple[int, ...]] = {"line": (2, size(reach, grid.line_dy), grid.line_n_theta)}
+    shapes["left"] = shapes["right"] = (2, size(reach, grid.dx), ny, nt)
+    for j, length in enumerate(grid.piece_lengths):
+        shapes[f"piece{j}"] = (2, size(length / 2 + reach, grid.dx), ny, nt)
     return shapes
+
+
+def template_nodes(grid: TemplateGrid, reach: float) -> int:
+    """Grid nodes of all the templates of ``grid`` at ``reach`` [unit] (both directions),
+    counted without allocating them."""
+    return sum(math.prod(shape) for shape in _shapes(grid, reach).values())
 
 
 def _jobs(grid: TemplateGrid, reach: float) -> Iterator[tuple[str, Workspace, NDArray[np.float64]]]:

@@ -25,19 +25,27 @@ forward, ``v > 0``). A backward run (``-1``) follows the same ``path`` with ``v 
 the robot keeps its heading aligned with the path tangent (``theta_e -> 0``) and moves
 toward decreasing ``s``, i.e. toward ``path.start``.
 
-Loading validates the content and that the start, goal and every named start are
-collision-free; problems raise ``ValueError`` naming the file.
+Loading validates the content, that the start, goal and every named start are in free
+space (the robot touches no wall and is not inside an obstacle) and that the path stays
+inside the map; problems raise ``ValueError`` naming the file.
+
+:func:`load` takes a shipped scenario's name (:func:`names`) or a path: a
+:class:`pathlib.Path`, or a string that looks like one (it has a suffix such as ``.json``
+or a folder separator). A shipped name always means the shipped scenario, whatever files
+the current directory holds.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
+from ..arguments import integer, vector
 from ..geometry.collision import collides
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
@@ -53,13 +61,21 @@ _VERSION = 1
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
 Pose = tuple[float, float, float]
+_T = TypeVar("_T")
 
 
 def _pose(value: Any, what: str) -> Pose:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what} must be a finite pose [x, y, theta], got {value!r}")
+    arr = vector(value, what, 3, "(a pose [x, y, theta] [unit, unit, rad])")
     return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+def _field(name: str, build: Callable[[], _T]) -> _T:
+    """``build()``; its ``TypeError``/``ValueError``/``KeyError`` as a ``ValueError`` that
+    names the scenario field ``name``."""
+    try:
+        return build()
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ValueError(f"scenario field {name!r}: {exc}") from exc
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,7 +110,7 @@ class Scenario:
         object.__setattr__(
             self, "starts", {str(k): _pose(v, f"starts[{k!r}]") for k, v in dict(self.starts).items()}
         )
-        dirs = {str(k): int(v) for k, v in dict(self.directions).items()}
+        dirs = {str(k): integer(v, f"directions[{k!r}]") for k, v in dict(self.directions).items()}
         for k, v in dirs.items():
             if v not in (-1, 1):
                 raise ValueError(f"directions[{k!r}] must be +1 or -1, got {v}")
@@ -115,16 +131,53 @@ class Scenario:
         return self.starts[start_name]
 
     def check(self) -> None:
-        """Raise ``ValueError`` if the start, goal or a named start is in collision."""
+        """Raise ``ValueError`` if the start, goal or a named start is not in free space
+        (the robot touches a wall, or it is clear of the walls but inside an obstacle:
+        one of its vertices on the closed side, the planners' rule,
+        :func:`agents.planning.plan.check_pose`), or if the path leaves the map (a sample
+        outside the walls' bounding box or on their closed side)."""
         poses = {"start": self.start, "goal": self.goal}
         poses.update({f"starts[{k!r}]": v for k, v in self.starts.items()})
-        hits = collides(self.robot, self.workspace, np.array(list(poses.values())))
+        q = np.array(list(poses.values()))
+        hits = collides(self.robot, self.workspace, q)
         assert isinstance(hits, np.ndarray)  # (K, 3) poses: one result per pose
         bad = [name for name, hit in zip(poses, hits, strict=True) if hit]
         if bad:
             raise ValueError(
                 f"scenario {self.name!r}: robot in collision at {', '.join(bad)} "
                 f"({', '.join(str(poses[b]) for b in bad)})"
+            )
+        inside = self.workspace.closed_side(self.robot.footprint(q)[:, 0])  # clear: one vertex tells
+        bad = [name for name, hit in zip(poses, inside, strict=True) if hit]
+        if bad:
+            raise ValueError(
+                f"scenario {self.name!r}: robot inside an obstacle (on the closed side of the walls) at "
+                f"{', '.join(bad)} ({', '.join(str(poses[b]) for b in bad)})"
+            )
+        self._check_path()
+
+    def _check_path(self) -> None:
+        """``ValueError`` unless the path's samples lie inside the walls' bounding box and
+        its poses every 1 unit of arc length on their free side (no check without walls)."""
+        if len(self.workspace) == 0:
+            return
+        x0, y0, x1, y1 = self.workspace.bounds
+        p = self.path
+        out = (p.x < x0) | (p.x > x1) | (p.y < y0) | (p.y > y1)
+        if np.any(out):
+            k = int(np.argmax(out))
+            raise ValueError(
+                f"scenario {self.name!r}: the path leaves the map at s = {p.s[k]:.4g} unit "
+                f"(x, y) = ({p.x[k]:.4g}, {p.y[k]:.4g}); the walls span x in [{x0:g}, {x1:g}], "
+                f"y in [{y0:g}, {y1:g}]"
+            )
+        every = p.sample_every(1.0)
+        closed = self.workspace.closed_side(every[:, :2])
+        if np.any(closed):
+            x, y, _ = every[int(np.argmax(closed))]
+            raise ValueError(
+                f"scenario {self.name!r}: the path runs inside an obstacle (on the closed side of the "
+                f"walls) at (x, y) = ({x:.4g}, {y:.4g})"
             )
 
     def to_dict(self) -> dict[str, Any]:
@@ -154,27 +207,23 @@ class Scenario:
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"unknown scenario fields {unknown}")
+        for key in ("starts", "directions"):
+            if not isinstance(data.get(key) or {}, dict):
+                raise ValueError(f"scenario field {key!r} must be a JSON object, got {data[key]!r}")
         try:
-            segs = np.asarray(data["segments"], dtype=np.float64)
-            if segs.size == 0:
-                segs = segs.reshape(0, 2, 2)
-            starts = data.get("starts", {}) or {}
-            directions = data.get("directions", {}) or {}
-            if not isinstance(starts, dict) or not isinstance(directions, dict):
-                raise ValueError("'starts' and 'directions' must be JSON objects")
             scenario = cls(
                 name=str(data["name"]),
-                robot=Robot.from_dict(data["robot"]),
-                workspace=Workspace(segs),
-                path=ReferencePath.from_dict(data["path"]),
+                robot=_field("robot", lambda: Robot.from_dict(data["robot"])),
+                workspace=_field("segments", lambda: Workspace(data["segments"])),
+                path=_field("path", lambda: ReferencePath.from_dict(data["path"])),
                 start=data["start"],
                 goal=data["goal"],
                 description=str(data.get("description", "")),
-                starts=starts,
-                directions=directions,
+                starts=data.get("starts") or {},
+                directions=data.get("directions") or {},
             )
-        except (TypeError, KeyError) as exc:
-            raise ValueError(f"malformed scenario ({exc!r})") from exc
+        except TypeError as exc:  # a start, goal or direction that is not numbers (the message names it)
+            raise ValueError(str(exc)) from exc
         if validate:
             scenario.check()
         return scenario
@@ -193,15 +242,25 @@ def names() -> list[str]:
 
 
 def _resolve(name_or_path: str | os.PathLike) -> Path:
-    text = os.fspath(name_or_path)
-    candidate = Path(text)
-    if candidate.suffix == ".json" or os.sep in text or candidate.exists():
-        if not candidate.is_file():
-            raise ValueError(f"{candidate}: no such scenario file")
-        return candidate
-    if text in names():
-        return DATA_DIR / f"{text}.json"
-    raise ValueError(f"unknown scenario {text!r}; available: {', '.join(names())} (or a .json path)")
+    """The file of a shipped name, or the given path (see the module docstring)."""
+    if isinstance(name_or_path, str):
+        if name_or_path in names():
+            return DATA_DIR / f"{name_or_path}.json"
+        separators = {os.sep, "/"} | ({os.altsep} if os.altsep else set())
+        if not (Path(name_or_path).suffix or any(sep in name_or_path for sep in separators)):
+            raise ValueError(
+                f"unknown scenario {name_or_path!r}; available: {', '.join(names())} "
+                "(or a path: a .json file name, a name with a folder, or a pathlib.Path)"
+            )
+    elif not isinstance(name_or_path, os.PathLike):
+        raise TypeError(
+            f"name_or_path must be a scenario name or a path, got {type(name_or_path).__name__} "
+            f"{name_or_path!r}"
+        )
+    candidate = Path(name_or_path)
+    if not candidate.is_file():
+        raise ValueError(f"{candidate}: no such scenario file")
+    return candidate
 
 
 def load(name_or_path: str | os.PathLike) -> Scenario:

@@ -18,17 +18,26 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..arguments import integer, positive
 from ..geometry.collision import collides
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from ..path import ReferencePath
 from . import Scenario
 
-__all__ = ["random_corridor"]
+__all__ = ["MAX_BENDS", "MAX_LENGTH", "MAX_WALL_SEGMENTS", "random_corridor"]
 
 _BACK_EXTENSION = 8.0
 _FRONT_EXTENSION = 17.0
 _MAX_TRIES = 20
+#: Largest ``length`` and ``width`` [unit] of :func:`random_corridor` (the centre line is
+#: drawn every 0.1 unit: 10^5 points at this length).
+MAX_LENGTH = 10_000.0
+#: Most bends of :func:`random_corridor`.
+MAX_BENDS = 1000
+#: Most segments per wall that :func:`random_corridor` may draw (each at least ``0.3
+#: wall_segment_length`` long).
+MAX_WALL_SEGMENTS = 100_000
 
 
 def _centre_line(rng: np.random.Generator, length: float, width: float, n_bends: int) -> NDArray:
@@ -91,8 +100,19 @@ def random_corridor(
     :returns: a :class:`Scenario` named ``corridor-<seed>``, start at the path start,
         goal at the path end.
     """
-    if not (length > 0 and width > 0 and wall_segment_length > 0 and n_bends >= 0):
-        raise ValueError("need length > 0, width > 0, wall_segment_length > 0, n_bends >= 0")
+    seed = integer(seed, "seed", low=0)
+    length = positive(length, "length", "unit", high=MAX_LENGTH)
+    width = positive(width, "width", "unit", high=MAX_LENGTH)
+    n_bends = integer(n_bends, "n_bends", low=0, high=MAX_BENDS)
+    wall_segment_length = positive(wall_segment_length, "wall_segment_length", "unit")
+    stations = (length + _BACK_EXTENSION + _FRONT_EXTENSION) / (0.3 * wall_segment_length)
+    if stations > MAX_WALL_SEGMENTS:
+        raise ValueError(
+            f"wall_segment_length={wall_segment_length:g} [unit] along {length:g} unit would draw up to "
+            f"{stations:.3g} segments per wall, above MAX_WALL_SEGMENTS = {MAX_WALL_SEGMENTS}"
+        )
+    if robot is not None and not isinstance(robot, Robot):
+        raise TypeError(f"robot must be a Robot or None, got {type(robot).__name__}")
     robot = Robot.default() if robot is None else robot
     rng = np.random.default_rng(seed)
     for _ in range(_MAX_TRIES):
