@@ -17,10 +17,18 @@ the workspace bounds):
 
 A kind that finds no pose in ``_TRIES`` draws falls back to ``"path"``, then to the
 scenario's start.
+
+:func:`keyed_start` is the same draw for a sweep of episodes (the benchmark): the
+generator is keyed by the episode (so every key has a stream of its own, the same on
+every machine) and the kind is stratified by the episode's index (:data:`STRATIFIED_KINDS`
+in turn), so any three consecutive indices hold every kind. It reports the kind it
+actually drew (a fallback's kind, or ``"scenario"`` for the scenario's start).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from typing import Literal
 
@@ -30,9 +38,24 @@ from ..geometry.collision import clearance
 from ..lcu.field import LCUField
 from ..scenarios import Pose, Scenario
 
-__all__ = ["KINDS", "StartKind", "draw_start"]
+__all__ = [
+    "DRAWN_KINDS",
+    "KINDS",
+    "STRATIFIED_KINDS",
+    "DrawnKind",
+    "StartKind",
+    "draw_start",
+    "keyed_generator",
+    "keyed_start",
+]
 
 StartKind = Literal["path", "wall", "backward", "named"]
+#: The kind a draw ended with: a :data:`StartKind`, or ``"scenario"`` (the scenario's start,
+#: when no kind found a pose).
+DrawnKind = Literal["path", "wall", "backward", "named", "scenario"]
+DRAWN_KINDS: tuple[DrawnKind, ...] = ("path", "wall", "backward", "named", "scenario")
+#: The kinds of :func:`keyed_start`, index 0, 1, 2, 3, ... in turn.
+STRATIFIED_KINDS: tuple[StartKind, ...] = ("path", "wall", "backward")
 #: Kinds and their probabilities.
 KINDS: dict[StartKind, float] = {"path": 0.35, "wall": 0.3, "backward": 0.2, "named": 0.15}
 _CLEARANCE = 0.05  # [unit] beyond the collision margin
@@ -79,6 +102,18 @@ def draw_start(
     :param margin: the env's safety buffer [unit] (starts keep outside it).
     :param kind: draw this kind instead of a random one.
     """
+    pose, direction, _ = _draw(scenario, rng, field, margin, kind)
+    return pose, direction
+
+
+def _draw(
+    scenario: Scenario,
+    rng: np.random.Generator,
+    field: LCUField | None,
+    margin: float,
+    kind: StartKind | None,
+) -> tuple[Pose, int, DrawnKind]:
+    """:func:`draw_start`, and the kind the pose is of."""
     if kind is None:
         names = list(KINDS)
         kind = names[int(rng.choice(len(names), p=list(KINDS.values())))]
@@ -87,7 +122,7 @@ def draw_start(
             name = sorted(scenario.starts)[int(rng.integers(len(scenario.starts)))]
             pose = scenario.starts[name]
             if _acceptable(scenario, pose, margin):
-                return pose, scenario.direction(name)
+                return pose, scenario.direction(name), "named"
         kind = "path"
     for _ in range(_TRIES):
         pose, direction = _candidate(scenario, rng, kind)
@@ -97,7 +132,51 @@ def draw_start(
             field = field if field is not None else LCUField(scenario.robot, scenario.workspace)
             if not 0.1 <= field.pair(*pose)[0] <= 0.4:
                 continue
-        return pose, direction
+        return pose, direction, kind
     if kind != "path":
-        return draw_start(scenario, rng, field, margin, "path")
-    return scenario.start, 1
+        return _draw(scenario, rng, field, margin, "path")
+    return scenario.start, 1, "scenario"
+
+
+def keyed_generator(*key: str | int | float) -> np.random.Generator:
+    """A generator of its own for ``key`` (strings and numbers): seeded with the SHA-256 of
+    the key's JSON text, so equal keys give the same stream on every machine and different
+    keys (``("general", 0, 0.1)`` and ``("general", 0, 0.2)``) unrelated streams.
+
+    :raises TypeError: a part of ``key`` is not a string or a number.
+    """
+    for part in key:
+        if isinstance(part, bool) or not isinstance(part, str | int | float):
+            raise TypeError(f"key parts must be strings or numbers, got {type(part).__name__} {part!r}")
+    digest = hashlib.sha256(json.dumps(list(key)).encode()).digest()
+    return np.random.default_rng(int.from_bytes(digest[:16], "little"))
+
+
+def keyed_start(
+    scenario: Scenario,
+    key: tuple[str | int | float, ...],
+    index: int,
+    field: LCUField | None = None,
+    margin: float = 0.2,
+) -> tuple[Pose, int, DrawnKind]:
+    """The start of episode ``index`` of a sweep: :func:`draw_start` of the kind
+    ``STRATIFIED_KINDS[index % 3]`` from :func:`keyed_generator` of ``key``.
+
+    :param scenario: the scenario.
+    :param key: what the start is for (e.g. scenario label, seed, noise level); it alone
+        fixes the generator.
+    :param index: the episode's index (``>= 0``), which picks the kind.
+    :param field: its estimated LCU field (``"wall"`` starts; built when ``None``).
+    :param margin: the env's safety buffer [unit] (starts keep outside it).
+    :returns: the pose ``(x, y, theta)`` [unit, unit, rad] (world frame), the direction of
+        motion (``+1``/``-1``) and the kind drawn (the stratified kind, or its fallback).
+    :raises TypeError: ``index`` is not an integer, or a part of ``key`` not a string or
+        a number.
+    :raises ValueError: ``index < 0``.
+    """
+    if isinstance(index, bool) or not isinstance(index, int | np.integer):
+        raise TypeError(f"index must be an integer, got {type(index).__name__}")
+    if index < 0:
+        raise ValueError(f"index must be >= 0, got {index}")
+    kind = STRATIFIED_KINDS[int(index) % len(STRATIFIED_KINDS)]
+    return _draw(scenario, keyed_generator(*key), field, margin, kind)
