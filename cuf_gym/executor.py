@@ -26,12 +26,20 @@ future (``BrokenProcessPool``): the local backend then reruns the items that wer
 flight each in a fresh one-process pool of its own (so a crash is pinned on its item),
 and goes on with the rest on a fresh pool. It keeps at most ``workers`` items in flight,
 so a crash costs at most the items that were running.
+
+A local worker process does not outlive the process that started it: a daemon thread
+polls its parent (every :data:`PARENT_POLL_S`) and ends the worker when the parent is
+gone, so a parent killed with ``SIGKILL`` (which runs no clean-up) leaves no orphan
+workers, nor (once they are gone) a ``multiprocessing`` resource tracker.
 """
 
 from __future__ import annotations
 
 import functools
+import multiprocessing
 import os
+import threading
+import time
 import traceback
 from abc import ABC, abstractmethod
 from collections import deque
@@ -51,6 +59,7 @@ __all__ = [
     "LocalExecutor",
     "MissingRay",
     "Outcome",
+    "PARENT_POLL_S",
     "RayExecutor",
     "make_executor",
     "single_thread",
@@ -65,6 +74,8 @@ BACKENDS = ("local", "ray")
 INSTALL_HINT = 'pip install "cuf_gym[distributed]"'
 #: Reruns of an item whose worker process died, before it is reported as an error.
 DEFAULT_RETRIES = 2
+#: How often [s] a local worker process checks that its parent is alive.
+PARENT_POLL_S = 0.5
 
 
 class MissingRay(ImportError):
@@ -96,6 +107,24 @@ def single_thread() -> None:
     except ImportError:
         return
     torch.set_num_threads(1)
+
+
+def _exit_with(parent: int) -> None:
+    """Poll until this process's parent is no longer the process ``parent`` (it died and
+    this one was handed to another), then end this process at once."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
+
+
+def _start_worker(initializer: Callable[[], None] | None) -> None:
+    """Set-up of a local worker process: a daemon thread that ends it when the process
+    that started it dies (:func:`_exit_with`), then ``initializer``."""
+    parent = multiprocessing.parent_process()
+    if parent is not None and parent.pid is not None:
+        threading.Thread(target=_exit_with, args=(parent.pid,), name="parent-watch", daemon=True).start()
+    if initializer is not None:
+        initializer()
 
 
 def _died(retries: int) -> str:
@@ -154,7 +183,8 @@ class LocalExecutor(Executor):
         """Nothing to release: every pool ends with its :meth:`imap`."""
 
     def _pool(self, workers: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=self.initializer)
+        setup = functools.partial(_start_worker, self.initializer)
+        return ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=setup)
 
     def imap(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[Outcome[T, R]]:
         if self.workers == 1:
