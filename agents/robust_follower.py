@@ -328,7 +328,7 @@ class RobustFollower(ClassicalAgent):
         path, samples, field_args = args
         x, y, th = q.tolist()
         check_pose(x, y, th)
-        lo, hi = path._window(self._s_hint)
+        lo, hi = path.window(self._s_hint)
         check = self._checker()
         stalled = self._stall_limit_reached()
         s, y_e, theta_e, kappa_r, self.lcu, row, v, w = follow_cycle(
@@ -352,7 +352,7 @@ class RobustFollower(ClassicalAgent):
             return (*path.errors(q, self._s_hint), self._lcu_at(q, self.direction))
         x, y, th = q.tolist()
         check_pose(x, y, th)
-        lo, hi = path._window(self._s_hint)
+        lo, hi = path.window(self._s_hint)
         s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, args[1], *args[2])
         return s, y_e, theta_e, kappa_r, lcu
 

@@ -404,8 +404,16 @@ class ReferencePath:
         s_r, y_e, th, ka, xr, yr = _project_kernel(self._samples, px, py, lo, hi)
         return Projection(float(s_r), float(y_e), wrap(th), float(ka), np.array([xr, yr]))
 
-    def _window(self, s_hint: float | None) -> tuple[float, float]:
-        """The arc-length window of :meth:`project` with the default ``window``."""
+    @property
+    def samples(self) -> NDArray[np.float64]:
+        """The path's samples as the rows ``s, x, y, theta, kappa, chord`` of one read-only
+        ``(6, N)`` array [unit, unit, unit, rad, 1/unit, unit]: what the compiled projections
+        read (the hand-over to kernels that span several objects)."""
+        return self._samples
+
+    def window(self, s_hint: float | None) -> tuple[float, float]:
+        """The arc-length window [unit] of :meth:`project` with the default ``window``
+        around ``s_hint`` (the whole path when ``None``), for the compiled projections."""
         length = self._length
         if s_hint is None:
             return -1.0, length + 1.0
@@ -419,8 +427,8 @@ class ReferencePath:
         """``(s, y_e, theta_R, kappa_R)`` of :meth:`project` (default window) of two
         positions, the same values from one compiled call (for environments), flat: those
         of ``xy_a`` then those of ``xy_b``."""
-        lo_a, hi_a = self._window(hint_a)
-        lo_b, hi_b = self._window(hint_b)
+        lo_a, hi_a = self.window(hint_a)
+        lo_b, hi_b = self.window(hint_b)
         sa, ea, ta, ka, sb, eb, tb, kb = _project_two_kernel(
             self._samples, xy_a[0], xy_a[1], lo_a, hi_a, xy_b[0], xy_b[1], lo_b, hi_b
         )  # the kernel returns Python floats

@@ -31,7 +31,7 @@ def test_projection_equals_the_plain_scan(k: int) -> None:
         s0 = rng.uniform(0.0, path.length)
         px, py = path.point(s0) + rng.normal(size=2) * rng.choice([0.0, 0.05, 1.0, 10.0])
         hint = None if rng.random() < 0.3 else float(np.clip(s0 + rng.normal() * 3.0, 0.0, path.length))
-        lo, hi = path._window(hint)
+        lo, hi = path.window(hint)
         bi, bt = reference.nearest_piece(path, px, py, lo, hi)
         want = path.s[bi] + bt * (path.s[bi + 1] - path.s[bi])
         p = path.project((px, py), hint)

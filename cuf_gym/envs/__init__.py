@@ -31,23 +31,27 @@ __all__ = [
     "register_envs",
 ]
 
-#: Registered environment ids.
-ENV_IDS = ("cuf_gym/PathFollowing-v0", "cuf_gym/Navigation-v0")
+#: Registered environment ids; ``-v0`` keeps version 0's observation presets
+#: (the ``obs_version`` argument), ``-v1`` is the current version.
+ENV_IDS = (
+    "cuf_gym/PathFollowing-v1",
+    "cuf_gym/Navigation-v1",
+    "cuf_gym/PathFollowing-v0",
+    "cuf_gym/Navigation-v0",
+)
+_ENTRY_POINTS = {
+    "PathFollowing": "cuf_gym.envs.path_following:PathFollowingEnv",
+    "Navigation": "cuf_gym.envs.navigation:NavigationEnv",
+}
 
 
 def register_envs() -> None:
     """Register :data:`ENV_IDS` with Gymnasium (idempotent). No ``max_episode_steps``:
     an episode ends by time only through the env's own ``time_limit`` [s]."""
-    if "cuf_gym/PathFollowing-v0" not in registry:
-        register(
-            id="cuf_gym/PathFollowing-v0",
-            entry_point="cuf_gym.envs.path_following:PathFollowingEnv",
-        )
-    if "cuf_gym/Navigation-v0" not in registry:
-        register(
-            id="cuf_gym/Navigation-v0",
-            entry_point="cuf_gym.envs.navigation:NavigationEnv",
-        )
+    for env_id in ENV_IDS:
+        if env_id not in registry:
+            name, version = env_id.split("/")[1].split("-v")
+            register(id=env_id, entry_point=_ENTRY_POINTS[name], kwargs={"obs_version": int(version)})
 
 
 register_envs()

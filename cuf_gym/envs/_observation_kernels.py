@@ -1,6 +1,6 @@
 """Compiled encoding of observations: the one implementation of the entries of each part
 (:mod:`.observation`'s table), called by :meth:`.observation.ObservationCodec.encode`
-and, inside the env step's one compiled call, by :mod:`._step_kernels`.
+and, inside the env's one compiled observation call, by :mod:`._observe_kernel`.
 
 An encoding is described by a *spec* vector (float64, :func:`spec_vector`), read through
 the indices ``S_*`` below, followed by the codes ``PART_*`` of its parts in order; the
@@ -20,6 +20,7 @@ from .._jit import kernel
 __all__ = [
     "GRAD_SCALE",
     "LCU_SCALE",
+    "AHEAD_TIMES",
     "PART_CODES",
     "QUANTITY_COUNTS",
     "Y_E_SCALE",
@@ -34,11 +35,29 @@ LCU_SCALE = 1.0
 #: Scale of the LCU gradient in the lcu part [1/unit].
 GRAD_SCALE = 1.0
 
-PART_POSE, PART_VELOCITY, PART_PATH, PART_GOAL, PART_LCU, PART_TIME, PART_LIDAR = range(7)
+#: The parts in observation order, each with its code in a spec (its index here) and its
+#: number of physical quantities (lidar: one per ray, ``-1`` here).
+PARTS: tuple[tuple[str, int], ...] = (
+    ("pose", 3),
+    ("velocity", 2),
+    ("path", 5),
+    ("goal", 3),
+    ("lcu", 6),
+    ("lcu_robot", 6),
+    ("lcu_ahead", 3),
+    ("noise", 1),
+    ("time", 1),
+    ("lidar", -1),
+)
 #: The code of each part in a spec.
-PART_CODES = {"pose": 0, "velocity": 1, "path": 2, "goal": 3, "lcu": 4, "time": 5, "lidar": 6}
-#: Physical quantities of each fixed-size part (lidar: one per ray).
-QUANTITY_COUNTS = {"pose": 3, "velocity": 2, "path": 5, "goal": 3, "lcu": 6, "time": 1}
+PART_CODES = {name: code for code, (name, _) in enumerate(PARTS)}
+#: Physical quantities of each fixed-size part.
+QUANTITY_COUNTS = {name: n for name, n in PARTS if n >= 0}
+(PART_POSE, PART_VELOCITY, PART_PATH, PART_GOAL, PART_LCU, PART_LCU_ROBOT, PART_LCU_AHEAD, PART_NOISE,
+ PART_TIME, PART_LIDAR) = (PART_CODES[name] for name, _ in PARTS)  # fmt: skip
+#: Look-ahead of the ``lcu_ahead`` part: the arc lengths ahead on the path are these times
+#: at the speed limit, ``t v_max`` [s].
+AHEAD_TIMES = (2.5, 5.0, 10.0)
 
 # Indices of the spec vector (compile-time constants in the kernels).
 S_CX, S_CY, S_HX, S_HY = 0, 1, 2, 3  #: workspace centre and half extents [unit]
@@ -112,7 +131,8 @@ def encode_into(spec, q, out):  # pragma: no cover - numba
             out[k + 4] = math.sin(q[i + 2])
             i += 3
             k += 5
-        elif code == PART_LCU:  # forward, backward, d/dx, d/dy, max over heading, relative heading
+        elif code == PART_LCU or code == PART_LCU_ROBOT:
+            # forward, backward, gradient (world or robot frame), max over heading, relative heading
             for e in range(5):
                 x = q[i + e]
                 out[k + e] = x / (abs(x) + (GRAD_SCALE if e == 2 or e == 3 else LCU_SCALE))
@@ -120,6 +140,15 @@ def encode_into(spec, q, out):  # pragma: no cover - numba
             out[k + 6] = math.sin(q[i + 5])
             i += 6
             k += 7
+        elif code == PART_LCU_AHEAD:
+            for e in range(3):
+                out[k + e] = q[i + e] / (abs(q[i + e]) + LCU_SCALE)
+            i += 3
+            k += 3
+        elif code == PART_NOISE:
+            out[k] = _clip(q[i], 0.0, 1.0)
+            i += 1
+            k += 1
         elif code == PART_TIME:
             out[k] = _clip(q[i] / spec[S_TIME_LIMIT], 0.0, 1.0)
             i += 1

@@ -32,9 +32,10 @@ from ..arguments import flag, integer, non_negative, positive, vector
 from ..geometry.kinematics import limit_command, wrap
 from ..geometry.limits import MAX_COORDINATE
 from ..geometry.robot import Robot
-from ..lcu.field import LCUField
+from ..lcu.field import OBSERVATION_SEARCH, LCUField
 from ..lcu.templates import TemplateSpec
 from ..scenarios import Pose, Scenario
+from ._observe_kernel import ObservedState, observe
 from .actions import ActionMap
 from .config import MAX_RAYS, GoalTolerance, RewardWeights, check_cu_robot, check_sensor_noise
 from .observation import ObservationCodec, ObservationLayout, resolve_parts
@@ -45,6 +46,7 @@ from .task import Task
 __all__ = ["RobotEnv"]
 
 _COMMON_OPTIONS = frozenset({"start", "direction", "command"})
+_NONE = np.empty(0)  # no lidar ranges, no field profile
 
 
 def _resolve_scenario(scenario: str | os.PathLike | Scenario) -> Scenario | None:
@@ -66,7 +68,7 @@ class RobotEnv(gym.Env):
 
     Hooks for tasks: :attr:`TASK_PART` (name of the task's observation part),
     :attr:`TASK_OPTIONS` (extra ``reset`` options), :meth:`_task_reset`,
-    :meth:`_task_true`, :meth:`_task_quantities`, :meth:`_reward_terms`,
+    :meth:`_task_true`, :meth:`_reward_terms`,
     :meth:`_is_success`, :meth:`_episode_progress`, :meth:`_task_info`.
     """
 
@@ -84,6 +86,18 @@ class RobotEnv(gym.Env):
         "collision",
         "success",
     )
+    #: The keys of ``info`` (a task adds :attr:`TASK_INFO_KEYS`).
+    COMMON_INFO_KEYS: ClassVar[tuple[str, ...]] = (
+        *(f"reward_{name}" for name in REWARD_TERMS),
+        "cost", "collision", "near_miss", "clearance", "success", "true_pose", "observed_pose", "command",
+        "lcu_true", "lcu_true_forward", "lcu_true_backward", "s", "y_e", "theta_e", "t", "n_substeps",
+    )  # fmt: skip
+    TASK_INFO_KEYS: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def info_key_names(cls) -> tuple[str, ...]:
+        """Every key of this env's ``info`` (the choices of ``info_keys``)."""
+        return cls.COMMON_INFO_KEYS + cls.TASK_INFO_KEYS
 
     def __init__(
         self,
@@ -107,6 +121,8 @@ class RobotEnv(gym.Env):
         lcu_V: float = 1.0,
         starts: Literal["scenario", "random"] = "scenario",
         render_lcu: bool = False,
+        obs_version: int = 1,
+        info_keys: Sequence[str] | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -142,17 +158,16 @@ class RobotEnv(gym.Env):
         )):  # fmt: skip
             raise TypeError(f"obs_mode must be a preset name or a sequence of part names, got {obs_mode!r}")
         dict_obs = flag(dict_obs, "dict_obs")
+        obs_version = integer(obs_version, "obs_version")
         self.starts = starts
         self.render_mode = render_mode
         self.render_lcu = flag(render_lcu, "render_lcu")
 
-        self.obs_parts = resolve_parts(obs_mode, self.TASK_PART, self.n_rays)
-        self._lcu_observed = "lcu" in self.obs_parts
-        #: :meth:`cuf_gym.lcu.LCUField._observation` of this step when the task's
-        #: :meth:`_update_paths` computed it (in the same compiled call as its projections)
-        self._field_values: list[float] | None = None
-        #: this step's observation, flat, when the task's :meth:`_update_paths` encoded it
-        self._encoded: NDArray[np.float32] | None = None
+        #: The ``info`` keys of every reset and step (``None``: all).
+        self._info_keys = None if info_keys is None else self._check_info_keys(info_keys)
+        #: Version of the ``obs_mode`` presets (the registered id's ``-vN``).
+        self.obs_version = obs_version
+        self.obs_parts = resolve_parts(obs_mode, self.TASK_PART, self.n_rays, obs_version)
         #: ``info`` key of each reward term.
         self._reward_keys = {name: f"reward_{name}" for name in self.REWARD_TERMS}
         self.layout = ObservationLayout(self.obs_parts, self.n_rays, dict_obs)
@@ -282,12 +297,11 @@ class RobotEnv(gym.Env):
         self._clearance = math.inf
         self._ended = None
         self._trail = [self._q[:2]]
-        self._field_values = None
-        self._encoded = None
-        self._s: float | None = None
-        self._update_true_path()
+        self._s: float | None = None  # arc length of the true position's projection [unit]
+        self._s_obs: float | None = None  # that of the sensed position
         self._task_reset(options)
         self._task = self._make_task()
+        self._sense()
         obs = self._observe()
         info = self._info(dict.fromkeys(self.REWARD_TERMS, 0.0), False)
         if self.render_mode == "human":
@@ -305,6 +319,8 @@ class RobotEnv(gym.Env):
         if kept is not None and all(map(is_, objects, kept[0])) and values == kept[1]:
             return self._task  # type: ignore[return-value]
         self._task_inputs = (objects, values)
+        ahead = "lcu_ahead" in self.obs_parts
+        self._profile_step, self._profile = self._lcu_profile(field) if ahead else (1.0, _NONE)
         codec = ObservationCodec(
             self.layout,
             self._bounds,
@@ -329,6 +345,16 @@ class RobotEnv(gym.Env):
             goal=goal,
             _field=field,
         )
+
+    def _lcu_profile(self, field: LCUField) -> tuple[float, NDArray[np.float64]]:
+        """The estimated LCU along the reference path in the episode's direction (at the
+        path's poses, heading ``theta_R``), every ``v_max T`` [unit] of arc length from 0:
+        that spacing and the values (the ``lcu_ahead`` part)."""
+        path = self.scenario.path
+        step = self.robot.v_max * self.T
+        s = np.linspace(0.0, path.length, max(2, math.ceil(path.length / step) + 1))
+        values, _ = field.evaluate(path.pose(s), self._direction)
+        return float(s[1] - s[0]), values
 
     def _start_pose(self, start: Any) -> tuple[Pose, int]:
         sc = self.scenario
@@ -394,9 +420,8 @@ class RobotEnv(gym.Env):
             self._trail.append((x, y))
 
         self._sense(sensing or None)
-        self._update_paths()
+        obs = self._observe()
         self._task_true()
-        obs = self._observe(sense=False)
         success = (not collided) and self._is_success()
         terms = self._reward_terms(collided, success)
         reward = 0.0
@@ -453,19 +478,6 @@ class RobotEnv(gym.Env):
         return step.x, step.y, step.theta, step.collided, draws[len(draws) - extra :] if draws else []
 
     # ------------------------------------------------------------------ internals
-    def _update_true_path(self) -> None:
-        """Path errors of the true pose (for rewards and ``info``), hinted by the last s."""
-        x, y, th = self._q
-        p = self.scenario.path.project((x, y), self._s)
-        self._s_prev = p.s if self._s is None else self._s
-        self._s, self._y_e, self._kappa = p.s, p.y_e, p.kappa_R
-        self._theta_e = wrap(th - p.theta_R)
-
-    def _update_paths(self) -> None:
-        """After a step's :meth:`_sense`: :meth:`_update_true_path` (a task may also
-        project the sensed pose here, in the same call)."""
-        self._update_true_path()
-
     def _sense(self, draws: Sequence[float] | None = None) -> None:
         """Draw the sensor noise: the sensed pose of this reset or step (``draws``: its
         three uniforms in ``[0, 1)`` when the caller drew them, see :meth:`_move`)."""
@@ -481,50 +493,37 @@ class RobotEnv(gym.Env):
             xo, yo, tho = x, y, th
         self._q_obs = (xo, yo, tho)
 
-    def _observe(self, sense: bool = True):
-        """Draw the sensor noise (unless ``sense`` is False: :meth:`_sense` was called),
-        compute the observed quantities and encode them."""
-        if sense:
-            self._sense()
-        elif self._encoded is not None:  # made with the field values by _update_paths
-            obs, f_obs = self._encoded, self._field_values
-            self._encoded = self._field_values = None
-            self._lcu_true = (f_obs[6], f_obs[7])  # type: ignore[index]
-            return self.layout.pack(obs)
-        q, q_obs = self._q, self._q_obs
-        xo, yo, tho = q_obs
-        field = self.field
-        quantities: dict[str, Sequence[float]] = {}
-        if not self._lcu_observed:  # forward and backward LCU at the true pose only
-            self._lcu_true = field.pair(*q)
-        else:
-            if q_obs == q:
-                f_obs = field.features(q_obs).tolist()
-                self._lcu_true = (f_obs[0], f_obs[1])
-            else:  # features at the sensed pose and the pair at the true one, in one call
-                # (a task's _update_paths may have made it, see _field_values)
-                f_obs = self._field_values or field._observation(q_obs, q)
-                self._field_values = None
-                self._lcu_true = (f_obs[6], f_obs[7])
-            quantities["lcu"] = (f_obs[0], f_obs[1], f_obs[2], f_obs[3], f_obs[4], wrap(f_obs[5] - tho))
-        for part in self.obs_parts:
-            if part == "pose":
-                quantities["pose"] = q_obs
-            elif part == "velocity":
-                quantities["velocity"] = (self._v_cmd, self._w_cmd)
-            elif part == self.TASK_PART:
-                quantities[part] = self._task_quantities(xo, yo, tho)
-            elif part == "time":
-                quantities["time"] = (self._time_limit - self._t,)
-            elif part == "lidar":
-                quantities["lidar"] = self._sim.lidar(self.n_rays, self.lidar_range)  # type: ignore[union-attr]
-        return self.task.codec.encode(quantities)
+    def _observe(self):
+        """The observation of the current true and sensed pose, from one compiled call
+        (:func:`~._observe_kernel.observe`, at reset and at every step alike): it also
+        projects both positions on the path (the true one's errors for rewards and
+        ``info``, each hinted by its own last ``s``) and sets the estimated LCU at the true
+        pose."""
+        path, field, sim = self.scenario.path, self.field, self._sim
+        assert sim is not None
+        lidar = np.array(sim.lidar(self.n_rays, self.lidar_range)) if self.n_rays else _NONE
+        f, deciders = field.search_state()
+        obs = np.empty(self.layout.size, dtype=np.float32)
+        gx, gy, gth = self.task.goal
+        state = ObservedState(
+            *self._q, *self._q_obs, *path.window(self._s), *path.window(self._s_obs), self._v_cmd,
+            self._w_cmd, self._time_limit - self._t, float(self._direction), self.cu_robot, gx, gy, gth,
+        )  # fmt: skip
+        s, y_e, theta_r, kappa, s_o, _, _, _ = observe(
+            self.task.codec.kernel_args(), path.samples, lidar, self._profile, self._profile_step,
+            *OBSERVATION_SEARCH, deciders, f, obs, *state, *field.kernel_args(),
+        )  # fmt: skip
+        self._s_prev = s if self._s is None else self._s
+        self._s, self._y_e, self._kappa, self._s_obs = s, y_e, kappa, s_o
+        self._theta_e = wrap(self._q[2] - wrap(theta_r))
+        self._lcu_true = (float(f[6]), float(f[7]))
+        return self.layout.pack(obs)
 
     def _info(self, terms: dict[str, float], collided: bool, success: bool = False) -> dict[str, Any]:
         keys = self._reward_keys
         info: dict[str, Any] = {keys[k]: v for k, v in terms.items()}
         near = self._clearance < self.safety_buffer
-        lcu_forward, lcu_backward = self._lcu_true  # floats from the field's compiled calls
+        lcu_forward, lcu_backward = self._lcu_true
         info["cost"] = 1.0 if collided or near else 0.0
         info["collision"] = collided
         info["near_miss"] = (not collided) and near
@@ -542,7 +541,19 @@ class RobotEnv(gym.Env):
         info["t"] = self._t
         info["n_substeps"] = self._n_sub
         self._task_info(info)
-        return info
+        lean = self._info_keys
+        return info if lean is None else {k: info[k] for k in lean}
+
+    @classmethod
+    def _check_info_keys(cls, info_keys: Sequence[str]) -> tuple[str, ...]:
+        """``info_keys`` as a tuple, or ``ValueError``/``TypeError`` naming what is wrong."""
+        if isinstance(info_keys, str) or not all(isinstance(k, str) for k in info_keys):
+            raise TypeError(f"info_keys must be a sequence of key names, got {info_keys!r}")
+        known = cls.info_key_names()
+        unknown = [k for k in info_keys if k not in known]
+        if unknown:
+            raise ValueError(f"unknown info_keys {unknown}; known: {list(known)}")
+        return tuple(info_keys)
 
     def _lcu_direction(self) -> int:
         """Direction whose LCU ``info['lcu_true']`` reports."""
@@ -579,11 +590,6 @@ class RobotEnv(gym.Env):
     def _episode_progress(self) -> float:
         """The ``progress`` reward of a whole episode at this reset (in periods at
         ``v_max``): what a collision costs."""
-        raise NotImplementedError
-
-    def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
-        """Physical quantities of the task's observation part at the observed pose
-        (see :meth:`~.observation.ObservationCodec.encode`)."""
         raise NotImplementedError
 
     def _reward_terms(self, collided: bool, success: bool) -> dict[str, float]:

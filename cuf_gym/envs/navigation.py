@@ -33,7 +33,8 @@ class NavigationEnv(RobotEnv):
 
     ## Observation Space
 
-    A flat ``Box`` (float32), shape ``(19,)`` with the defaults (or a ``Dict`` with
+    A flat ``Box`` (float32), shape ``(20,)`` with the defaults (``(19,)`` in ``-v0``,
+    without 18; or a ``Dict`` with
     ``dict_obs=True``), all at the **observed** pose; ``d`` is the distance to the goal
     and ``b`` the goal bearing in the robot frame:
 
@@ -46,12 +47,13 @@ class NavigationEnv(RobotEnv):
     | 7-8   | ``cos b``, ``sin b``, goal bearing            | rad    | -1  | 1   |
     | 9-10  | ``cos``, ``sin`` of ``theta - theta_goal``    | rad    | -1  | 1   |
     | 11-17 | LCU part (as PathFollowing 11-17)             | -      | see | PF  |
-    | 18    | time left ``/ time_limit``                    | s      | 0   | 1   |
-    | 19... | ``n_rays`` lidar ranges ``/ lidar_range``     | unit   | 0   | 1   |
+    | 18    | ``cu_robot``, the wheel-speed noise bound     | -      | 0   | 1   |
+    | 19    | time left ``/ time_limit``                    | s      | 0   | 1   |
+    | 20... | ``n_rays`` lidar ranges ``/ lidar_range``     | unit   | 0   | 1   |
 
     ``obs_mode``: ``"full"``, ``"no_lcu"``, ``"policy"``, ``"policy_no_lcu"`` (as
-    PathFollowing) or a tuple from ``("pose", "velocity", "goal", "lcu", "time",
-    "lidar")``.
+    PathFollowing, without ``lcu_ahead``: there is no path to follow) or a tuple from
+    ``("pose", "velocity", "goal", "lcu", "lcu_robot", "noise", "time", "lidar")``.
 
     ## Rewards
 
@@ -85,13 +87,16 @@ class NavigationEnv(RobotEnv):
 
     >>> import gymnasium as gym
     >>> import cuf_gym
-    >>> env = gym.make("cuf_gym/Navigation-v0", scenario="general", sensor_noise=0.0)
+    >>> env = gym.make("cuf_gym/Navigation-v1", scenario="general", sensor_noise=0.0)
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape
-    (19,)
+    (20,)
 
     ## Version History
 
+    - v1: the presets gain the part ``noise`` (``cu_robot``); ``"policy"`` sees the field's
+      gradient in the robot frame (``lcu_robot``). Dynamics, rewards and ``info`` are those
+      of v0, whose presets stay available as ``Navigation-v0``.
     - v0: initial version. A collision is touching; before the ``safety_buffer`` argument the
       robot collided within 0.2 unit of a wall (that distance is now a near miss, a cost in
       ``info``).
@@ -99,6 +104,7 @@ class NavigationEnv(RobotEnv):
 
     TASK_PART = "goal"
     TASK_OPTIONS = frozenset({"goal"})
+    TASK_INFO_KEYS = ("goal_distance", "goal_heading_error")
 
     @property
     def goal(self) -> tuple[float, float, float]:
@@ -137,11 +143,6 @@ class NavigationEnv(RobotEnv):
 
     def _episode_goal(self) -> tuple[float, float, float]:
         return self._goal
-
-    def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
-        gx, gy, gth = self._goal
-        d = math.hypot(gx - xo, gy - yo)
-        return (d, math.atan2(gy - yo, gx - xo) - tho, tho - gth)
 
     def _episode_progress(self) -> float:
         assert self._d_start is not None  # set at reset

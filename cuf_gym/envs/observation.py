@@ -22,6 +22,12 @@ lcu        ``sq(LCU, 1)`` forward and backward (in ``[0, 1)``; 0.2 reads 0.17,
            1/unit, world frame], ``sq(max over heading, 1)``, ``cos``/``sin`` of
            ``theta_m - theta`` (the heading of that maximum relative to the robot's),
            all at the observed pose
+lcu_robot  as ``lcu``, with the gradient in the robot frame: ``sq(dLCU/dx_r, 1)``
+           along the heading, ``sq(dLCU/dy_r, 1)`` to the left
+lcu_ahead  ``sq(min LCU, 1)`` over the path ahead (in ``[0, 1)``): the estimated LCU in
+           the direction of motion at the path's poses from the sensed ``s`` to
+           ``s + direction t v_max`` for ``t`` in :data:`AHEAD_TIMES` (2.5, 5, 10 s)
+noise      ``cu_robot``, the bound of the wheel-speed noise (in ``[0, 1]``)
 time       time left ``/ time_limit`` (in ``[0, 1]``)
 lidar      ``n_rays`` ranges ``/ max_range`` (in ``[0, 1]``)
 ========== ====================================================================
@@ -42,13 +48,25 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from ._observation_kernels import GRAD_SCALE, LCU_SCALE, QUANTITY_COUNTS, Y_E_SCALE, encode_into, spec_vector
+from ._observation_kernels import (
+    AHEAD_TIMES,
+    GRAD_SCALE,
+    LCU_SCALE,
+    PARTS,
+    QUANTITY_COUNTS,
+    Y_E_SCALE,
+    encode_into,
+    spec_vector,
+)
 
 __all__ = [
     "GRAD_SCALE",
     "LCU_SCALE",
+    "AHEAD_TIMES",
+    "LCU_PARTS",
     "PART_ENTRIES",
     "PRESETS",
+    "PRESETS_BY_VERSION",
     "Y_E_SCALE",
     "ObservationCodec",
     "ObservationLayout",
@@ -77,17 +95,38 @@ PART_ENTRIES: dict[str, tuple[tuple[str, ...], tuple[float, ...], tuple[float, .
         (0.0, 0.0, -1.0, -1.0, 0.0, -1.0, -1.0),
         (1.0,) * 7,
     ),
+    "lcu_robot": (
+        ("lcu_forward", "lcu_backward", "grad_forward", "grad_left", "lcu_max", "cos_theta_m", "sin_theta_m"),
+        (0.0, 0.0, -1.0, -1.0, 0.0, -1.0, -1.0),
+        (1.0,) * 7,
+    ),
+    "lcu_ahead": (("ahead_near", "ahead_mid", "ahead_far"), (0.0,) * 3, (1.0,) * 3),
+    "noise": (("cu_robot",), (0.0,), (1.0,)),
     "time": (("time_left",), (0.0,), (1.0,)),
 }
-#: Parts in observation order; ``path``/``goal`` exist in one task each, ``lidar`` with rays.
-PART_ORDER = ("pose", "velocity", "path", "goal", "lcu", "time", "lidar")
-#: ``obs_mode`` presets: the parts each leaves out of all available ones.
-PRESETS: dict[str, tuple[str, ...]] = {
-    "full": (),
-    "no_lcu": ("lcu",),
-    "policy": ("pose",),
-    "policy_no_lcu": ("pose", "lcu"),
+#: Parts in observation order; ``path``/``goal`` exist in one task each (``lcu_ahead``
+#: with ``path``), ``lidar`` with rays.
+PART_ORDER = tuple(name for name, _ in PARTS)
+#: Parts made of the estimated field.
+LCU_PARTS = frozenset({"lcu", "lcu_robot", "lcu_ahead"})
+#: ``obs_mode`` presets of each observation version: the parts each takes, in
+#: observation order, of those the env has (``"task"`` is ``path`` or ``goal``).
+PRESETS_BY_VERSION: dict[int, dict[str, tuple[str, ...]]] = {
+    0: {
+        "full": ("pose", "velocity", "task", "lcu", "time", "lidar"),
+        "no_lcu": ("pose", "velocity", "task", "time", "lidar"),
+        "policy": ("velocity", "task", "lcu", "time", "lidar"),
+        "policy_no_lcu": ("velocity", "task", "time", "lidar"),
+    },
+    1: {
+        "full": ("pose", "velocity", "task", "lcu", "lcu_ahead", "noise", "time", "lidar"),
+        "no_lcu": ("pose", "velocity", "task", "noise", "time", "lidar"),
+        "policy": ("velocity", "task", "lcu_robot", "lcu_ahead", "noise", "time", "lidar"),
+        "policy_no_lcu": ("velocity", "task", "noise", "time", "lidar"),
+    },
 }
+#: The newest version's presets.
+PRESETS = PRESETS_BY_VERSION[max(PRESETS_BY_VERSION)]
 
 
 def squash(x: float, c: float) -> float:
@@ -100,22 +139,34 @@ def unsquash(u: float, c: float) -> float:
     return c * u / (1.0 - abs(u))
 
 
-def resolve_parts(obs_mode: str | Sequence[str], task_part: str, n_rays: int) -> tuple[str, ...]:
+def resolve_parts(
+    obs_mode: str | Sequence[str], task_part: str, n_rays: int, version: int = max(PRESETS_BY_VERSION)
+) -> tuple[str, ...]:
     """The parts selected by ``obs_mode``, in observation order.
 
-    Presets (:data:`PRESETS`): ``"full"`` (pose, velocity, the task part, lcu, time, and
-    lidar if ``n_rays > 0``), ``"no_lcu"`` (``"full"`` without lcu), ``"policy"`` (without
-    the map-frame pose, whose meaning changes from map to map: what a learned policy
-    should see), ``"policy_no_lcu"``. Or a sequence of part names.
+    Presets (:data:`PRESETS_BY_VERSION` of ``version``; version 1): ``"full"`` (pose,
+    velocity, the task part, lcu, lcu_ahead with the path, noise, time, and lidar if
+    ``n_rays > 0``), ``"no_lcu"`` (``"full"`` without the field's parts), ``"policy"``
+    (velocity, the task part, lcu_robot, lcu_ahead, noise, time, lidar: no map-frame pose or
+    direction, whose meaning changes from map to map: what a learned policy should see),
+    ``"policy_no_lcu"`` (``"policy"`` without the field's parts). Version 0's presets have
+    neither ``lcu_ahead``, ``lcu_robot`` nor ``noise`` (``"policy"``: velocity, the task
+    part, lcu, time). Or a sequence of part names.
     """
-    available = ["pose", "velocity", task_part, "lcu", "time"] + (["lidar"] if n_rays > 0 else [])
+    available = ["pose", "velocity", task_part, "lcu", "lcu_robot"]
+    available += (["lcu_ahead"] if task_part == "path" else []) + ["noise", "time"]
+    available += ["lidar"] if n_rays > 0 else []
+    if version not in PRESETS_BY_VERSION:
+        raise ValueError(f"unknown observation version {version!r}; known: {sorted(PRESETS_BY_VERSION)}")
+    presets = PRESETS_BY_VERSION[version]
     if isinstance(obs_mode, str):
-        if obs_mode not in PRESETS:
+        if obs_mode not in presets:
             raise ValueError(
-                f"unknown obs_mode {obs_mode!r}: use a preset {sorted(PRESETS)} or a tuple of "
+                f"unknown obs_mode {obs_mode!r}: use a preset {sorted(presets)} or a tuple of "
                 f"part names from {available}"
             )
-        chosen = [p for p in available if p not in PRESETS[obs_mode]]
+        wanted = [task_part if p == "task" else p for p in presets[obs_mode]]
+        chosen = [p for p in available if p in wanted]
     else:
         chosen = list(obs_mode)
         unknown = [p for p in chosen if p not in available]
@@ -230,7 +281,9 @@ class ObservationCodec:
         rad/s]; ``path``: ``(y_e, theta_e, kappa_R, s, direction)`` [unit, rad, 1/unit,
         unit, +-1]; ``goal``: ``(d, bearing, heading_error)`` [unit, rad, rad];
         ``lcu``: ``(forward, backward, dLCU/dx, dLCU/dy, max over heading, theta_m -
-        theta)`` [-, -, 1/unit, 1/unit, -, rad]; ``time``: ``(time_left,)`` [s];
+        theta)`` [-, -, 1/unit, 1/unit, -, rad]; ``lcu_robot``: the same with the gradient
+        in the robot frame (along the heading, to the left); ``lcu_ahead``: the three minima
+        ahead [-]; ``noise``: ``(cu_robot,)``; ``time``: ``(time_left,)`` [s];
         ``lidar``: ranges [unit].
 
         :raises ValueError: a part with another number of quantities.
@@ -243,12 +296,16 @@ class ObservationCodec:
                 raise ValueError(f"the {part} part takes {count} quantities, got {len(values)}")
             q += values
         out = np.empty(self.layout.size, dtype=np.float32)
-        encode_into(self._spec, np.array(q, dtype=np.float64), out)
+        encode_into(self.kernel_args(), np.array(q, dtype=np.float64), out)
         return self.layout.pack(out)
+
+    def kernel_args(self) -> NDArray[np.float64]:
+        """The spec of this codec's compiled encoding
+        (:func:`~._observation_kernels.spec_vector`; built once)."""
+        return self._spec
 
     @cached_property
     def _spec(self) -> NDArray[np.float64]:
-        """The spec of :func:`~._observation_kernels.encode_into` for this codec."""
         return spec_vector(
             self.layout.parts, self._scales, self.v_max, self.w_max, self.l_c, self.path_length,
             self.time_limit, self.lidar_range, self.layout.n_rays,
@@ -270,9 +327,11 @@ class ObservationCodec:
         """Physical quantities carried by ``obs``; keys for the parts present: ``pose``
         (observed ``(x, y, theta)``), ``v``, ``w`` (current command); path: ``y_e``,
         ``theta_e``, ``kappa_R``, ``s``, ``direction``; goal: ``goal_distance``,
-        ``goal_bearing``, ``goal_heading_error``; lcu: ``lcu_forward``, ``lcu_backward``,
-        ``lcu_gradient`` ``(2,)``, ``lcu_max``, ``theta_m_relative`` (and ``theta_m``, world
-        frame, when the pose is present); time: ``time_left`` [s]; lidar: ``lidar`` ranges
+        ``goal_bearing``, ``goal_heading_error``; lcu (and lcu_robot): ``lcu_forward``,
+        ``lcu_backward``, ``lcu_gradient`` ``(2,)`` (lcu_robot: ``lcu_gradient_robot``, robot
+        frame), ``lcu_max``, ``theta_m_relative`` (and ``theta_m``, world frame, when the pose
+        is present); lcu_ahead: ``lcu_ahead`` ``(3,)``; noise: ``cu_robot``; time:
+        ``time_left`` [s]; lidar: ``lidar`` ranges
         [unit]. Values are float32 round-offs of the env's float64 quantities."""
         parts = self.layout.unpack(obs)
         out: dict[str, Any] = {}
@@ -297,18 +356,24 @@ class ObservationCodec:
                 goal_bearing=math.atan2(sb, cb),
                 goal_heading_error=math.atan2(sh, ch),
             )
-        if "lcu" in parts:
-            f, b, gx, gy, m, c, s = parts["lcu"]
+        for part, key in (("lcu", "lcu_gradient"), ("lcu_robot", "lcu_gradient_robot")):
+            if part not in parts:
+                continue
+            f, b, gx, gy, m, c, s = parts[part]
             rel = math.atan2(s, c)
             out.update(
+                {key: np.array([unsquash(gx, GRAD_SCALE), unsquash(gy, GRAD_SCALE)])},
                 lcu_forward=unsquash(f, LCU_SCALE),
                 lcu_backward=unsquash(b, LCU_SCALE),
                 lcu_max=unsquash(m, LCU_SCALE),
                 theta_m_relative=rel,
-                lcu_gradient=np.array([unsquash(gx, GRAD_SCALE), unsquash(gy, GRAD_SCALE)]),
             )
             if "pose" in out:
                 out["theta_m"] = math.remainder(out["pose"][2] + rel, 2.0 * math.pi)
+        if "lcu_ahead" in parts:
+            out["lcu_ahead"] = np.array([unsquash(u, LCU_SCALE) for u in parts["lcu_ahead"]])
+        if "noise" in parts:
+            out["cu_robot"] = float(parts["noise"][0])
         if "time" in parts:
             out["time_left"] = float(parts["time"][0]) * self.time_limit
         if "lidar" in parts:

@@ -3,18 +3,8 @@
 from __future__ import annotations
 
 import math
-from functools import cached_property
-from typing import Any
 
-import numpy as np
-
-from ..geometry.kinematics import wrap
-from ..geometry.limits import check_pose
-from ..lcu.field import OBSERVATION_SEARCH
-from ._step_kernels import STEP_ENCODED_PARTS, project_and_observe
 from .base import RobotEnv
-
-_NO_OBSERVATION = np.empty(0, dtype=np.float32)  # project_and_observe: do not encode
 
 __all__ = ["PathFollowingEnv"]
 
@@ -53,10 +43,10 @@ class PathFollowingEnv(RobotEnv):
 
     A flat ``Box`` (float32) of the parts chosen by ``obs_mode``, in this order (or a
     ``Dict`` of the same parts with ``dict_obs=True``); with the default ``"full"`` and
-    ``n_rays=0`` its shape is ``(19,)``. ``l_c`` is the robot's characteristic length,
-    ``sq(x, c) = x / (|x| + c)`` (linear with slope ``1 / c`` near 0, so an LCU of 0.2
-    reads 0.17 and 1 reads 0.5). Pose, path errors and LCU are those of the **observed**
-    (noisy) pose. ``task.codec.decode`` (or :meth:`decode_observation`) inverts it.
+    ``n_rays=0`` its shape is ``(23,)`` (``(19,)`` in ``-v0``, without 18-21). ``l_c`` is the
+    robot's characteristic length, ``sq(x, c) = x / (|x| + c)`` (linear with slope ``1 / c``
+    near 0, so an LCU of 0.2 reads 0.17 and 1 reads 0.5). Pose, path errors and LCU are those
+    of the **observed** (noisy) pose. ``task.codec.decode`` (or :meth:`decode_observation`) inverts it.
 
     | Num   | Observation                                          | Unit   | Min | Max |
     |-------|------------------------------------------------------|--------|-----|-----|
@@ -78,13 +68,23 @@ class PathFollowingEnv(RobotEnv):
     | 15    | ``sq(maximum of LCU over heading, 1)``               | -      | 0   | 1   |
     | 16    | ``cos(theta_m - theta)`` (heading of that maximum)   | -      | -1  | 1   |
     | 17    | ``sin(theta_m - theta)``                             | -      | -1  | 1   |
-    | 18    | time left ``/ time_limit``                           | s      | 0   | 1   |
-    | 19... | ``n_rays`` lidar ranges ``/ lidar_range``            | unit   | 0   | 1   |
+    | 18-20 | ``sq(min LCU ahead, 1)`` over 2.5, 5, 10 s at v_max  | -      | 0   | 1   |
+    | 21    | ``cu_robot``, the wheel-speed noise bound            | -      | 0   | 1   |
+    | 22    | time left ``/ time_limit``                           | s      | 0   | 1   |
+    | 23... | ``n_rays`` lidar ranges ``/ lidar_range``            | unit   | 0   | 1   |
 
-    ``obs_mode`` presets: ``"full"``; ``"no_lcu"`` drops 11-17; ``"policy"`` drops the
-    map-frame pose 0-3 (its meaning changes from map to map: what a learned policy should
-    see); ``"policy_no_lcu"`` drops both. Or a tuple of part names from ``("pose",
-    "velocity", "path", "lcu", "time", "lidar")``. The projection on the path uses the
+    18-20 (part ``lcu_ahead``): the minimum of the estimated LCU in the direction of motion at
+    the path's poses (heading ``theta_R``) from the sensed ``s`` to ``s + direction t v_max``,
+    for ``t`` = 2.5, 5 and 10 s (computed along the path every ``v_max T`` at reset).
+
+    ``obs_mode`` presets: ``"full"``; ``"no_lcu"`` drops the field's parts 11-20;
+    ``"policy"``: velocity, path, ``lcu_robot`` (11-17 with the gradient in the robot frame:
+    along the heading and to the left), ``lcu_ahead``, noise and time, without the map-frame
+    pose 0-3 (its meaning changes from map to map: what a learned policy should see);
+    ``"policy_no_lcu"``: velocity, path, noise and time. Or a tuple of part names from
+    ``("pose", "velocity", "path", "lcu", "lcu_robot", "lcu_ahead", "noise", "time",
+    "lidar")``. The policy presets' entries are bounded, so a policy needs no observation
+    normalization. The projection on the path uses the
     previous ``s`` as a hint (window 5 unit), so ``s`` does not jump to a nearby branch
     of the path.
 
@@ -149,7 +149,12 @@ class PathFollowingEnv(RobotEnv):
     ``safety_buffer`` [unit] (0.2: near-miss distance, a cost, not a collision), ``reward_weights``
     (:class:`RewardWeights`), ``tolerance`` (:class:`GoalTolerance`), ``time_limit`` [s] (> 0),
     ``lcu_V`` [unit/s] (1, nominal speed of the LCU field), ``starts`` (``"scenario"`` or
-    ``"random"``), ``render_lcu`` (False: heat map of the maximum LCU over heading).
+    ``"random"``), ``render_lcu`` (False: heat map of the maximum LCU over heading),
+    ``obs_version`` (the presets' version, set by the registered id: 1, or 0 for ``-v0``),
+    ``info_keys`` (``None``: every key above; or a sequence of them, the only ones ``info``
+    then holds: a vector env merges every key of every env at every step, so a lean ``info``
+    such as ``("success", "cost")`` keeps it near the speed of its envs; ``env.unwrapped.
+    info_key_names()`` lists them).
 
     What a model-based agent may know (robot, map, path, ``T``, ``cu_robot``, noise
     bounds, safety buffer, time limit, codec, field) is ``env.unwrapped.task``
@@ -157,78 +162,24 @@ class PathFollowingEnv(RobotEnv):
 
     >>> import gymnasium as gym
     >>> import cuf_gym
-    >>> env = gym.make("cuf_gym/PathFollowing-v0", scenario="general", cu_robot=0.2)
+    >>> env = gym.make("cuf_gym/PathFollowing-v1", scenario="general", cu_robot=0.2)
     >>> obs, info = env.reset(seed=0, options={"start": "sim2"})
     >>> obs.shape
-    (19,)
+    (23,)
     >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
     ## Version History
 
+    - v1: the presets gain the parts ``lcu_ahead`` (the field ahead on the path) and
+      ``noise`` (``cu_robot``); ``"policy"`` sees the field's gradient in the robot frame
+      (``lcu_robot``). Dynamics, rewards and ``info`` are those of v0; v0's presets stay
+      available as ``PathFollowing-v0``.
     - v0: initial version (observations, rewards and the time limit as above). A collision is
       touching; before the ``safety_buffer`` argument the robot collided within 0.2 unit of a
       wall (that distance is now a near miss, a cost in ``info``).
     """
 
     TASK_PART = "path"
-
-    def _task_reset(self, options: dict[str, Any]) -> None:
-        self._s_obs: float | None = None
-        self._p_obs: tuple[float, float, float, float, float, float] | None = None
-
-    @cached_property
-    def _step_encodes(self) -> bool:
-        """Whether :meth:`_update_paths`' compiled call can encode this env's observations
-        (every part is one of :data:`~._step_kernels.STEP_ENCODED_PARTS`)."""
-        return set(self.obs_parts) <= STEP_ENCODED_PARTS
-
-    def _update_paths(self) -> None:
-        """The true and the sensed position projected in one call (each hinted by its own
-        last ``s``, as :meth:`_update_true_path` and :meth:`_task_quantities` do); where
-        the observation has the LCU at a sensed pose that is not the true one, the same
-        call computes :meth:`~cuf_gym.lcu.LCUField._observation` for :meth:`_observe`
-        and, for the parts it can encode, the observation itself (``_encoded``)."""
-        x, y, th = self._q
-        xo, yo, tho = q_obs = self._q_obs
-        path = self.scenario.path
-        if self._lcu_observed and q_obs != self._q:
-            field = self.field
-            check_pose(x, y, th)
-            check_pose(xo, yo, tho)
-            out = field._observe_out
-            codec = self.task.codec
-            obs = np.empty(self.layout.size, dtype=np.float32) if self._step_encodes else _NO_OBSERVATION
-            s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = project_and_observe(
-                path._samples, *path._window(self._s), *path._window(self._s_obs), x, y, th, xo, yo, tho,
-                *OBSERVATION_SEARCH, out[5], field._deciders, out, codec._spec, self._v_cmd, self._w_cmd,
-                self._time_limit - self._t, float(self._direction), obs, *field._both(),
-            )  # fmt: skip
-            theta_r, theta_r_o = wrap(theta_r), wrap(theta_r_o)
-            self._field_values = out.tolist()
-            if self._step_encodes:
-                self._encoded = obs
-        else:
-            s, y_e, theta_r, kappa, s_o, y_e_o, theta_r_o, kappa_o = path._project_two(
-                (x, y), self._s, (xo, yo), self._s_obs
-            )
-        self._s_prev = s if self._s is None else self._s
-        self._s, self._y_e, self._kappa = s, y_e, kappa
-        self._theta_e = wrap(th - theta_r)
-        if self._encoded is None:
-            self._p_obs = (xo, yo, s_o, y_e_o, theta_r_o, kappa_o)
-        else:  # what _task_quantities does for the observation, which is made
-            self._s_obs = s_o
-
-    def _task_quantities(self, xo: float, yo: float, tho: float) -> tuple[float, ...]:
-        p = self._p_obs
-        if p is not None and p[0] == xo and p[1] == yo:
-            _, _, s, y_e, theta_r, kappa_r = p
-        else:
-            pr = self.scenario.path.project((xo, yo), self._s_obs)
-            s, y_e, theta_r, kappa_r = pr.s, pr.y_e, pr.theta_R, pr.kappa_R
-        self._p_obs = None
-        self._s_obs = s
-        return (y_e, wrap(tho - theta_r), kappa_r, s, float(self._direction))
 
     def _is_success(self) -> bool:
         tol = self.tolerance.distance

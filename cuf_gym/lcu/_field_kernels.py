@@ -26,6 +26,7 @@ Layout of the arrays (built by :class:`cuf_gym.lcu.field.LCUField`):
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -670,10 +671,27 @@ def _pose_values(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f
 
 # ------------------------------------------------------------------ entry points
 # One direction: ``(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb)`` with the
-# direction's 3-D templates, flat Line template and bounds. Both directions: ``(seg,
-# starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f, tpl_b, lb_b)`` with ``line``
-# ``(2, ny_line * n_theta)``. The workers above run without reference counting
+# direction's 3-D templates, flat Line template and bounds. Both directions: the fields of
+# :class:`BothDirections`, in its order. The workers above run without reference counting
 # (:func:`cuf_gym._jit.kernel`); the entry points allocate their scratch.
+
+
+class BothDirections(NamedTuple):
+    """What the kernels of both directions read of a field (:meth:`cuf_gym.lcu.LCUField.kernel_args`),
+    in the order of their signatures: pass it as ``*args``."""
+
+    seg: np.ndarray  #: per-segment rows (:func:`cuf_gym.lcu.field._segment_table`)
+    starts: np.ndarray  #: first piece row of each segment
+    centres: np.ndarray  #: piece centres
+    verts: np.ndarray  #: robot vertices ``(n, 2)`` [unit], body frame
+    line: np.ndarray  #: flat Line templates ``(2, ny_line * n_theta)``, forward then backward
+    grid: np.ndarray  #: the grid vector (:func:`grid_vector`)
+    ny: int  #: rows of the 3-D templates in ``y``
+    meta3: np.ndarray  #: layout of the packed 3-D templates
+    tpl_f: np.ndarray  #: packed 3-D templates, forward
+    lb_f: np.ndarray  #: their lower bounds, forward
+    tpl_b: np.ndarray  #: packed 3-D templates, backward
+    lb_b: np.ndarray  #: their lower bounds, backward
 
 
 @njit(cache=True)

@@ -164,7 +164,7 @@ class LCUField:
         self._features_out = np.full(6, np.nan)
         self._observe_out = np.full(8, np.nan)
         self._deciders = np.full(OBSERVATION_SEARCH[0], -1, dtype=np.int64)
-        self._both_args: tuple | None = None
+        self._kernel_args: fk.BothDirections | None = None
 
     def _args(self, direction: int):
         if direction not in (1, -1):
@@ -224,18 +224,29 @@ class LCUField:
     #: Names of the entries of :meth:`features`.
     FEATURES = ("lcu_forward", "lcu_backward", "grad_x", "grad_y", "max_over_theta", "theta_m")
 
-    def _both(self):
-        """The kernels' arguments for both directions (built once)."""
-        if self._both_args is None:
+    def kernel_args(self) -> fk.BothDirections:
+        """What the compiled calls of both directions read of this field (built once): the
+        hand-over to kernels that span several objects, such as the env's observation."""
+        if self._kernel_args is None:
             t, lb = self.templates, self.templates.lower_bound
-            self._both_args = (self._seg, self._starts, self._centres, self._verts, self._line, self._grid,
-                               self._ny, t.packed_meta, t.packed[0], lb[0], t.packed[1], lb[1])  # fmt: skip
-        return self._both_args
+            self._kernel_args = fk.BothDirections(
+                seg=self._seg, starts=self._starts, centres=self._centres, verts=self._verts, line=self._line,
+                grid=self._grid, ny=self._ny, meta3=t.packed_meta, tpl_f=t.packed[0], lb_f=lb[0],
+                tpl_b=t.packed[1], lb_b=lb[1],
+            )  # fmt: skip
+        return self._kernel_args
+
+    def search_state(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+        """The heading search's memory of the observation calls: their output ``(8,)``
+        (entry 5, the last heading of the maximum [rad], hints the next search) and the
+        segment that decided each scanned heading (map indices, -1: none). Any memory gives
+        the same values; it only orders the search."""
+        return self._observe_out, self._deciders
 
     def pair(self, x: float, y: float, theta: float) -> tuple[float, float]:
         """Forward and backward estimated LCU at one pose, as floats, in one compiled call."""
         check_pose(x, y, theta)
-        return fk.pair_point(*self._both(), float(x), float(y), float(theta))  # type: ignore[call-arg]
+        return fk.pair_point(*self.kernel_args(), float(x), float(y), float(theta))  # type: ignore[call-arg]
 
     def features(
         self, q: ArrayLike, n_scan: int = OBSERVATION_SEARCH[0], n_refine: int = OBSERVATION_SEARCH[1]
@@ -248,7 +259,7 @@ class LCUField:
         x, y, th = (float(v) for v in q)  # type: ignore[union-attr, arg-type]
         check_pose(x, y, th)
         out = self._features_out
-        fk.features_point(*self._both(), x, y, th, int(n_scan), int(n_refine), out[5], self._deciders, out)  # type: ignore[call-arg]
+        fk.features_point(*self.kernel_args(), x, y, th, int(n_scan), int(n_refine), out[5], self._deciders, out)  # type: ignore[call-arg]
         return out.copy()
 
     def _observation(
@@ -263,6 +274,6 @@ class LCUField:
         check_pose(xt, yt, tht)
         out = self._observe_out
         fk.observe_point(  # type: ignore[call-arg]
-            *self._both(), x, y, th, xt, yt, tht, *OBSERVATION_SEARCH, out[5], self._deciders, out
+            *self.kernel_args(), x, y, th, xt, yt, tht, *OBSERVATION_SEARCH, out[5], self._deciders, out
         )
         return out.tolist()
