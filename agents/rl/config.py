@@ -18,14 +18,18 @@ from cuf_gym.envs.observation import PRESETS
 __all__ = ["ALGOS", "ENV_IDS", "TrainConfig", "default_hyperparameters"]
 
 #: Algorithms ``cuf-gym train`` knows (stable-baselines3 class names, lower case).
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "ppo_lagrangian", "sac")
 #: Short env names accepted by ``--env`` and their registered ids.
-ENV_IDS = {"PathFollowing-v0": "cuf_gym/PathFollowing-v0", "Navigation-v0": "cuf_gym/Navigation-v0"}
+ENV_IDS = {
+    name: f"cuf_gym/{name}"
+    for name in ("PathFollowing-v1", "Navigation-v1", "PathFollowing-v0", "Navigation-v0")
+}
 
 
 def default_hyperparameters(algo: str) -> dict[str, Any]:
-    """stable-baselines3 keyword arguments of ``algo`` (``"ppo"`` or ``"sac"``)."""
-    if algo == "ppo":
+    """stable-baselines3 keyword arguments of ``algo`` (``"ppo"``, ``"ppo_lagrangian"``:
+    PPO's, or ``"sac"``)."""
+    if algo in ("ppo", "ppo_lagrangian"):
         return {
             "n_steps": 512,
             "batch_size": 256,
@@ -55,8 +59,9 @@ def default_hyperparameters(algo: str) -> dict[str, Any]:
 class TrainConfig:
     """One training run.
 
-    :param algo: ``"ppo"`` or ``"sac"``.
-    :param env: ``"PathFollowing-v0"`` or ``"Navigation-v0"``.
+    :param algo: ``"ppo"``, ``"ppo_lagrangian"`` (PPO on the Lagrangian of the episodic
+        ``info["cost"]``, :mod:`agents.rl.lagrangian`) or ``"sac"``.
+    :param env: ``"PathFollowing-v1"``, ``"Navigation-v1"`` (or their ``-v0``).
     :param steps: environment steps in total (all envs together).
     :param seed: seed of the model, the envs and the evaluation.
     :param n_envs: parallel envs (one process; the env step is cheap).
@@ -72,10 +77,18 @@ class TrainConfig:
         (``VecNormalize``); ``None``: yes for PPO, no for SAC (whose entropy bonus would
         then swamp rewards scaled down by a return std in the hundreds, so SAC stays
         random).
+    :param reward_scale: a constant factor on the rewards (SAC's reward scale; 1 for PPO,
+        whose rewards are normalized).
+    :param normalize_obs: normalize observations by their running statistics
+        (``VecNormalize``). Off by default: the v1 policy presets are bounded in ``[-1, 1]``,
+        and ``VecNormalize``'s clip at 10 standard deviations cut their low-variance entries.
+    :param cost_limit: ``ppo_lagrangian``'s episodic cost limit.
+    :param lagrange_lr: ``ppo_lagrangian``'s multiplier step per rollout.
+    :param checkpoints: save a checkpoint at every evaluation (``checkpoints/``).
     """
 
-    algo: Literal["ppo", "sac"] = "ppo"
-    env: str = "PathFollowing-v0"
+    algo: Literal["ppo", "ppo_lagrangian", "sac"] = "ppo"
+    env: str = "PathFollowing-v1"
     steps: int = 500_000
     seed: int = 0
     n_envs: int = 8
@@ -87,6 +100,11 @@ class TrainConfig:
     eval_episodes: int = 10
     hyperparameters: dict[str, Any] = field(default_factory=dict)
     normalize_reward: bool | None = None
+    reward_scale: float = 1.0
+    normalize_obs: bool = False
+    cost_limit: float = 0.5
+    lagrange_lr: float = 0.05
+    checkpoints: bool = True
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
@@ -120,7 +138,7 @@ class TrainConfig:
     @property
     def reward_normalized(self) -> bool:
         """Whether training rewards are normalized (see ``normalize_reward``)."""
-        return self.algo == "ppo" if self.normalize_reward is None else self.normalize_reward
+        return self.algo != "sac" if self.normalize_reward is None else self.normalize_reward
 
     def model_kwargs(self) -> dict[str, Any]:
         """The algorithm's keyword arguments: defaults, then :attr:`hyperparameters`."""

@@ -41,6 +41,7 @@ from cuf_gym.wrappers import SafetyShield
 
 from ..sb3_policy import ObsNormalization
 from .config import TrainConfig
+from .lagrangian import CostPenalty, LagrangeCallback, LagrangeMultiplier
 from .policies import provenance
 from .policy_format import FORMAT, FORMAT_VERSION, META_NAME, file_checksums, policy_spec
 
@@ -79,8 +80,9 @@ class SuccessInfo(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def make_env(config: TrainConfig) -> Callable[[], gym.Env]:
-    """A function that builds one training env of ``config`` (for a vector env)."""
+def make_env(config: TrainConfig, multiplier: LagrangeMultiplier | None = None) -> Callable[[], gym.Env]:
+    """A function that builds one training env of ``config`` (for a vector env); with a
+    ``multiplier``, its rewards are ``ppo_lagrangian``'s (:class:`.lagrangian.CostPenalty`)."""
 
     def build() -> gym.Env:
         from stable_baselines3.common.monitor import Monitor
@@ -88,7 +90,12 @@ def make_env(config: TrainConfig) -> Callable[[], gym.Env]:
         env: gym.Env = RandomNoise(gym.make(config.env_id, **config.env_kwargs), config.cu_range)
         if config.shield:
             env = SafetyShield(env, penalty=config.shield_penalty)
-        return Monitor(SuccessInfo(env))
+        env = Monitor(SuccessInfo(env))  # episode returns of the env's own rewards
+        if multiplier is not None:
+            env = CostPenalty(env, multiplier)
+        if config.reward_scale != 1.0:
+            env = gym.wrappers.TransformReward(env, lambda r: config.reward_scale * float(r))
+        return env
 
     return build
 
@@ -196,19 +203,24 @@ def _train_into(
     ``meta.json`` last."""
     import stable_baselines3 as sb3
     import torch
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     torch.set_num_threads(1)
     kwargs = config.model_kwargs()
     gamma = float(kwargs.get("gamma", 0.99))
-    venv: VecEnv = DummyVecEnv([make_env(config) for _ in range(config.n_envs)])
+    lagrange = (
+        LagrangeMultiplier(config.cost_limit, config.lagrange_lr) if config.algo == "ppo_lagrangian" else None
+    )
+    venv: VecEnv = DummyVecEnv([make_env(config, lagrange) for _ in range(config.n_envs)])
     venv.seed(config.seed)
-    venv = VecNormalize(venv, norm_obs=True, norm_reward=config.reward_normalized, clip_obs=10.0, gamma=gamma)
+    norm_obs = config.normalize_obs
+    norm_reward = config.reward_normalized
+    venv = VecNormalize(venv, norm_obs=norm_obs, norm_reward=norm_reward, clip_obs=10.0, gamma=gamma)
     eval_env: VecEnv = DummyVecEnv([make_env(config)])
     eval_env.seed(config.seed + 1_000_003)
-    eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0, training=False)
-    algo_cls = getattr(sb3, config.algo.upper())
+    eval_env = VecNormalize(eval_env, norm_obs=norm_obs, norm_reward=False, clip_obs=10.0, training=False)
+    algo_cls = sb3.PPO if config.algo == "ppo_lagrangian" else getattr(sb3, config.algo.upper())
     model = algo_cls(
         "MlpPolicy",
         venv,
@@ -219,7 +231,7 @@ def _train_into(
         **kwargs,
     )
     every = max(1, config.eval_every // config.n_envs)
-    callbacks = [
+    callbacks: list[BaseCallback] = [
         EvalCallback(
             eval_env,
             n_eval_episodes=config.eval_episodes,
@@ -229,13 +241,23 @@ def _train_into(
             deterministic=True,
             verbose=0,
         ),
-        CheckpointCallback(every, str(folder / "checkpoints"), name_prefix="model", save_vecnormalize=True),
     ]
+    if config.checkpoints:
+        checkpoints = str(folder / "checkpoints")
+        callbacks.append(CheckpointCallback(every, checkpoints, name_prefix="model", save_vecnormalize=True))
+    if lagrange is not None:
+        callbacks.append(LagrangeCallback(lagrange))
     t0 = time.perf_counter()
     model.learn(config.steps, callback=callbacks, progress_bar=progress_bar)
     wall = time.perf_counter() - t0
     model.save(folder / "model.zip")
-    (folder / "normalize.json").write_text(json.dumps(ObsNormalization.from_vec_normalize(venv).to_dict()))
+    n_obs = int(np.prod(venv.observation_space.shape or (0,)))
+    normalization = (  # without norm_obs, the identity: the network saw the raw observations
+        ObsNormalization.from_vec_normalize(venv)
+        if norm_obs
+        else ObsNormalization(np.zeros(n_obs), np.ones(n_obs), clip_obs=1e9, epsilon=0.0)
+    )
+    (folder / "normalize.json").write_text(json.dumps(normalization.to_dict()))
     with np.load(folder / "evaluations.npz") as evals:
         results = evals["results"]
     env_kwargs = {"obs_mode": config.obs_mode}
@@ -255,6 +277,8 @@ def _train_into(
         "last_eval_mean_return": float(np.mean(results[-1])) if len(results) else math.nan,
         **provenance(config.env_id, env_kwargs),
     }
+    if lagrange is not None:  # (lambda, mean episodic cost, episodes) after each rollout
+        meta["lagrange"] = [list(row) for row in lagrange.history]
     venv.close()
     eval_env.close()
     meta["files"] = file_checksums(folder)
