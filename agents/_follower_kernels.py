@@ -14,8 +14,11 @@ same values as the follower's Python methods that call them one by one.
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from cuf_gym._command_kernels import first_braking_safe
 from cuf_gym._jit import kernel
@@ -26,7 +29,16 @@ from cuf_gym.path import _project_kernel
 
 from .control_law import follow_command
 
-__all__ = ["LAW", "RECOVER", "end_cap", "follow_cycle", "keep_curvature", "limited_candidates", "sense"]
+__all__ = [
+    "RECOVER",
+    "Law",
+    "end_cap",
+    "follow_cycle",
+    "keep_curvature",
+    "law_vector",
+    "limited_candidates",
+    "sense",
+]
 
 
 @njit(cache=True)
@@ -95,21 +107,56 @@ def end_cap(end_speed: float, a_max: float, left: float) -> float:
     return math.sqrt(end_speed * end_speed + 2.0 * a_max * max(left, 0.0))
 
 
-#: Entries of the ``law`` vector of :func:`follow_cycle` (the episode's constants), in order.
-LAW = (
-    "lcu_min", "direction", "k1", "k2", "l_c", "wheelbase", "cu_robot", "lcu_V", "safety_factor",
-    "V", "alpha_max", "end_speed", "a_max", "dv", "dw", "v_max", "w_max",
-)  # fmt: skip
-# their indices (compile-time constants in the kernel)
-(L_LCU_MIN, L_DIRECTION, L_K1, L_K2, L_LC, L_WHEELBASE, L_CU, L_LCU_V, L_SF, L_V, L_ALPHA,
- L_END_SPEED, L_A_MAX, L_DV, L_DW, L_V_MAX, L_W_MAX) = range(len(LAW))  # fmt: skip
+class Law(IntEnum):
+    """The entries of the ``law`` vector of :func:`follow_cycle`, the episode's constants
+    (:func:`law_vector`): each member is its entry's index, read by name in the kernel (a
+    compile-time constant there)."""
+
+    lcu_min = 0  #: LCU below which recovery starts
+    direction = 1  #: +1 forward along the path, -1 backward
+    k1 = 2  #: lateral gain of (6.6)
+    k2 = 3  #: heading gain of (6.6)
+    l_c = 4  #: characteristic length of (6.6) [unit]
+    wheelbase = 5  #: [unit]
+    cu_robot = 6  #: control uncertainty the safe speed assumes
+    lcu_V = 7  #: the speed the field's LCU is computed for [unit/s]
+    safety_factor = 8  #: ``SF`` of (6.24)
+    V = 9  #: nominal speed magnitude [unit/s]
+    alpha_max = 10  #: angular deceleration every turn must be able to stop with [rad/s^2]
+    end_speed = 11  #: speed magnitude at the path's end [unit/s]; -1: none
+    a_max = 12  #: linear deceleration limit [unit/s^2]
+    dv = 13  #: reachable speed change per period [unit/s]
+    dw = 14  #: reachable turn-rate change per period [rad/s]
+    v_max = 15  #: speed limit [unit/s]
+    w_max = 16  #: turn-rate limit [rad/s]
+
+
+def law_vector(**entries: float) -> NDArray[np.float64]:
+    """The ``law`` vector of :func:`follow_cycle` from its entries by name, each member of
+    :class:`Law` exactly once.
+
+    :raises TypeError: when an entry is missing or not a member of :class:`Law`.
+    """
+    names = set(Law.__members__)
+    if set(entries) != names:
+        raise TypeError(
+            f"law_vector needs the entries {sorted(names)}: missing {sorted(names - set(entries))}, "
+            f"unknown {sorted(set(entries) - names)}"
+        )
+    law = np.empty(len(Law))
+    for member in Law:
+        law[member] = entries[member.name]
+    return law
+
+
 #: :func:`follow_cycle`'s row when the period is not a following one (the caller recovers).
 RECOVER = -2
 
 
 @njit(cache=True)
-def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin, table, path, field,
-                 check):  # fmt: skip  # pragma: no cover - numba
+def follow_cycle(
+    x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin, table, path, field, check
+):  # pragma: no cover - numba
     """One following period of :class:`agents.RobustFollower` at the sensed pose ``(x, y,
     th)`` [unit, rad]: :func:`sense` (the path's ``ReferencePath._samples`` ``path``, its
     arc-length window ``[lo, hi]``, field arrays ``field``), then, unless the LCU is below
@@ -120,19 +167,25 @@ def follow_cycle(x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin,
     (:func:`~cuf_gym._command_kernels.first_braking_safe` with the growth ``margin``
     [unit] and ``check``, the plain tuple of the check's
     :meth:`~cuf_gym.command_check.CommandCheck.kernel_args`). ``law``: the constants named
-    by :data:`LAW`.
+    by :class:`Law`.
 
     Returns ``(s, y_e, theta_e, kappa_R, lcu, row, v, w)``: the sensing, the row of
     ``table`` that the check verified (-1: none, the caller brakes; :data:`RECOVER`: not a
     following period) and the command ``(v, w)`` before the limits."""
     s, y_e, theta_e, kappa_r, lcu = sense(x, y, th, lo, hi, path, *field)
-    if lcu < law[L_LCU_MIN] or stalled:
+    if lcu < law[Law.lcu_min] or stalled:
         return s, y_e, theta_e, kappa_r, lcu, RECOVER, 0.0, 0.0
-    direction = law[L_DIRECTION]
-    cap = end_cap(law[L_END_SPEED], law[L_A_MAX], length - s if direction > 0 else s)
-    v, w = follow_command(y_e, theta_e, kappa_r, lcu, direction, law[L_K1], law[L_K2], law[L_LC],
-                          law[L_WHEELBASE], law[L_CU], law[L_LCU_V], law[L_SF], law[L_V], cap,
-                          law[L_ALPHA])  # fmt: skip
-    limited_candidates(v, w, v_prev, w_prev, law[L_DV], law[L_DW], law[L_V_MAX], law[L_W_MAX], table)
+    direction = law[Law.direction]
+    cap = end_cap(law[Law.end_speed], law[Law.a_max], length - s if direction > 0 else s)
+    v, w = follow_command(
+        y_e=y_e, theta_e=theta_e, kappa_r=kappa_r, lcu=lcu, direction=direction, k1=law[Law.k1],
+        k2=law[Law.k2], l_c=law[Law.l_c], wheelbase=law[Law.wheelbase], cu_robot=law[Law.cu_robot],
+        lcu_V=law[Law.lcu_V], safety_factor=law[Law.safety_factor], V=law[Law.V], v_cap=cap,
+        alpha_max=law[Law.alpha_max],
+    )  # fmt: skip
+    limited_candidates(
+        v, w, v_prev, w_prev, dv=law[Law.dv], dw=law[Law.dw], v_max=law[Law.v_max], w_max=law[Law.w_max],
+        table=table,
+    )  # fmt: skip
     row = first_braking_safe(check, x, y, th, table, margin)
     return s, y_e, theta_e, kappa_r, lcu, row, v, w

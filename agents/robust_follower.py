@@ -47,14 +47,11 @@ from cuf_gym.lcu.field import LCUField
 from cuf_gym.projection import warn_if_not_unique
 
 from ._follower_kernels import (
-    L_DV,
-    L_DW,
-    L_V_MAX,
-    L_W_MAX,
-    LAW,
     RECOVER,
+    Law,
     end_cap,
     follow_cycle,
+    law_vector,
     limited_candidates,
     sense,
 )
@@ -232,22 +229,14 @@ class RobustFollower(ClassicalAgent):
         #: sensing (:mod:`agents._follower_kernels`; for an :class:`~cuf_gym.lcu.LCUField`,
         #: bound again when the followed path changes, e.g. by replanning)
         self._sense_args: tuple[Any, NDArray[np.float64], tuple[Any, ...]] | None = None
-        #: the constants of :func:`~agents._follower_kernels.follow_cycle`, ``LAW`` order
+        #: the constants of :func:`~agents._follower_kernels.follow_cycle`
         p, r = self.params, self.robot
-        constants = {
-            **{name: getattr(p, name, None) for name in LAW},
-            "direction": self.direction,
-            "wheelbase": r.wheelbase,
-            "lcu_V": self.task.lcu_V,
-            "alpha_max": self._stopping_alpha(),
-            "end_speed": -1.0 if p.end_speed is None else p.end_speed,
-            "a_max": r.a_max,
-            "dv": r.a_max * self.T,
-            "dw": r.alpha_max * self.T,
-            "v_max": r.v_max,
-            "w_max": r.w_max,
-        }
-        self._law = np.array([constants[name] for name in LAW], dtype=np.float64)
+        self._law = law_vector(
+            lcu_min=p.lcu_min, direction=self.direction, k1=p.k1, k2=p.k2, l_c=p.l_c, wheelbase=r.wheelbase,
+            cu_robot=p.cu_robot, lcu_V=self.task.lcu_V, safety_factor=p.safety_factor, V=p.V,
+            alpha_max=self._stopping_alpha(), end_speed=-1.0 if p.end_speed is None else p.end_speed,
+            a_max=r.a_max, dv=r.a_max * self.T, dw=r.alpha_max * self.T, v_max=r.v_max, w_max=r.w_max,
+        )  # fmt: skip
 
     def _checker(self) -> CommandCheck:
         if self._check is None:
@@ -514,7 +503,8 @@ class RobustFollower(ClassicalAgent):
         (optionally) the command check of the limited command, half of it, its turn alone
         and the hardest braking: the first verified, the braking when none is."""
         table, law = self._candidates, self._law  # the episode's limits: the law vector's
-        limited_candidates(v, w, self._v, self._w, law[L_DV], law[L_DW], law[L_V_MAX], law[L_W_MAX], table)
+        dv, dw, v_max, w_max = law[Law.dv], law[Law.dw], law[Law.v_max], law[Law.w_max]
+        limited_candidates(v, w, self._v, self._w, dv, dw, v_max, w_max, table)
         if not self.params.verify_commands:
             return float(table[0, 0]), float(table[0, 1])
         safe = self._checker().first_safe(q, table)

@@ -9,7 +9,7 @@ import pytest
 
 import cuf_gym  # noqa: F401  (registers the environments)
 from agents import RobustFollower, run_episode
-from agents._follower_kernels import _keep_curvature, keep_curvature
+from agents._follower_kernels import Law, _keep_curvature, keep_curvature, law_vector
 from cuf_gym import _command_kernels
 from cuf_gym.command_check import CommandCheck
 from tests.reference.command_check import braking_safe as reference_safe
@@ -66,6 +66,17 @@ def test_keep_curvature_compiled_as_in_python():
         w_lo = rng.uniform(-1.0, 1.0)
         bounds = (v_lo, v_lo + rng.uniform(0.0, 0.2), w_lo, w_lo + rng.uniform(0.0, 0.2))
         assert _keep_curvature(v, w, *bounds) == keep_curvature(v, w, *bounds)
+
+
+def test_law_vector_places_each_entry_at_its_index():
+    """law_vector: every entry at its Law index; a missing or unknown entry is refused by name."""
+    entries = {m.name: 0.5 + 3 * i for i, m in enumerate(reversed(Law))}
+    law = law_vector(**entries)
+    assert law.shape == (len(Law),) and all(law[m] == entries[m.name] for m in Law)
+    with pytest.raises(TypeError, match="missing \\['k2'\\]"):
+        law_vector(**{k: v for k, v in entries.items() if k != "k2"})
+    with pytest.raises(TypeError, match="unknown \\['k3'\\]"):
+        law_vector(**entries, k3=1.0)
 
 
 def test_sensing_kernel_gives_the_path_errors_and_the_field_value():
