@@ -223,6 +223,8 @@ class RobustFollower(ClassicalAgent):
         self._theta_m = self._y_e = 0.0
         self._periods = self._moving = self._legs = self._stalled = self._at_rest = 0
         self._check: CommandCheck | None = None
+        #: the check's kernel arguments as the compiled cycle takes them (set with the check)
+        self._check_args: tuple[Any, ...] = ()
         #: rows ``(v, w)`` of the command check's candidates, filled every period
         self._candidates = np.empty((4, 2))
         #: the path and, for it, the path samples and the field arrays of the compiled
@@ -242,6 +244,7 @@ class RobustFollower(ClassicalAgent):
         if self._check is None:
             p = self.params
             self._check = CommandCheck.for_task(self.task, p.cu_robot, p.sensing_margin)
+            self._check_args = tuple(self._check.kernel_args())
         return self._check
 
     # -- control -----------------------------------------------------------------------
@@ -322,8 +325,7 @@ class RobustFollower(ClassicalAgent):
         stalled = self._stall_limit_reached()
         s, y_e, theta_e, kappa_r, self.lcu, row, v, w = follow_cycle(
             x, y, th, lo, hi, path.length, self._law, self._v, self._w, stalled,
-            check.first_margin((x, y, th)), self._candidates, samples, field_args,
-            check._head, check._body, check._tail,
+            check.first_margin((x, y, th)), self._candidates, samples, field_args, self._check_args,
         )  # fmt: skip
         self._s_hint, self._y_e = s, y_e
         if row == RECOVER:
