@@ -11,6 +11,12 @@ planning fails (or the sensed start is one the planners refuse: in a wall, off t
 it follows the scenario's own reference path and says so in :attr:`~PlanThenFollow.plan`
 (``success=False`` and the reason); a start already within the goal tolerance (a plan of
 zero steps) follows the scenario's path too.
+
+Either path ends at the goal (the scenario's goal is its path's end), so the agent always
+follows it forward, whatever direction of motion the env's task carries: a Navigation env
+with ``starts="random"`` keeps the drawn start's direction (``-1`` for a ``"backward"``
+start), which the env itself ignores; followed backward, the plan would take the robot
+away from the goal, to its own start.
 """
 
 from __future__ import annotations
@@ -51,6 +57,8 @@ class PlanThenFollow(RobustFollower):
         per episode).
     :param lcuf: :class:`LCUFParams` of the LCUF planner (the same defaults).
     :param extension: length of the straight extension past the plan's end [unit].
+    :raises ValueError: ``params.direction`` is ``-1`` (the followed path runs from the
+        robot to the goal: it is driven forward).
 
     State: :attr:`plan` (the :class:`Plan` of this episode, None before the first act),
     :attr:`path` (the followed reference path).
@@ -82,6 +90,14 @@ class PlanThenFollow(RobustFollower):
         self.path: ReferencePath | None = None
         self._scenario: Scenario | None = None
         super().__init__(env, params, **overrides)
+        if self.given_params.direction == -1:
+            raise ValueError(
+                "params.direction must be +1 or None: PlanThenFollow drives its path forward, to the goal"
+            )
+
+    def _prepare(self, params: RobustFollowerParams, task: Task) -> RobustFollowerParams:
+        """The follower's parameters for ``task``, forward along the path (module docstring)."""
+        return super()._prepare(replace(params, direction=1), task)
 
     def reset(self, seed: int | None = None, task: Task | None = None) -> None:
         super().reset(seed, task)
