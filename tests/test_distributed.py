@@ -1,16 +1,23 @@
-"""The executors of :mod:`cuf_gym.executor` (issue 11): a tiny benchmark sweep, a
-template build and a training sweep give the same results on a local Ray instance
-(``num_cpus=2``, one per module) as on the local backend; a worker killed mid-sweep
-(``SIGKILL`` of its own process, once, via a marker file) loses nothing and duplicates
-nothing on either backend; a crash on every try is reported after the bounded retries;
-without ray, ``--backend ray`` is a one-line usage error naming the extra."""
+"""The executors of :mod:`cuf_gym.executor`: a tiny benchmark sweep, a template build and
+a training sweep give the same results on a local Ray instance (``num_cpus=2``, one per
+module) as on the local backend; a worker killed mid-sweep (``SIGKILL`` of its own process,
+once, via a marker file) loses nothing and duplicates nothing on either backend; a crash on
+every try is reported after the bounded retries; without ray, ``--backend ray`` is a
+one-line usage error naming the extra.
+
+The module's Ray instance is its own: started with ``address="local"`` (never a cluster
+named by ``RAY_ADDRESS`` or by the ``ray_current_cluster`` file that ``ray start`` leaves
+in Ray's shared temp folder, which may point at a dead cluster) in a temp folder of its
+own, and shut down and removed at the end."""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import sys
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -105,14 +112,21 @@ def _no_markers(markers: Path) -> None:
 
 @pytest.fixture(scope="module")
 def ray_instance(markers: Path):
-    """One local Ray instance for the module (2 CPUs, no dashboard); this module's
-    functions travel by value (its folder is not on the workers' path)."""
+    """A new local Ray instance for the module (2 CPUs, no dashboard), isolated from any
+    other on the machine (module docstring); this module's functions travel by value (its
+    folder is not on the workers' path)."""
     ray = pytest.importorskip("ray")
-    ray.init(num_cpus=2, include_dashboard=False, logging_level="warning")
-    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
-    yield ray
-    ray.cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
-    ray.shutdown()
+    # a short path of its own: Ray's socket paths under it must stay within 107 bytes
+    temp = tempfile.mkdtemp(prefix="cuf-ray-")
+    try:
+        options = {"num_cpus": 2, "include_dashboard": False, "logging_level": "warning"}
+        ray.init(address="local", _temp_dir=temp, **options)
+        ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+        yield ray
+        ray.cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    finally:
+        ray.shutdown()
+        shutil.rmtree(temp, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
