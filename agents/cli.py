@@ -5,7 +5,7 @@ command line).
 hands these two to :func:`main` when they are invoked, importing this module only then,
 so ``cuf_gym`` never imports ``agents`` otherwise. Usage::
 
-    cuf-gym bench [--full] [--out bench_results] [--workers N] [--fresh] [--agents ...]
+    cuf-gym bench [--full] [--out bench_results] [--workers N] [--fresh | --repair] [--agents ...]
                   [--trust-code] [--backend local|ray [--address HOST:PORT]]
     cuf-gym train --out DIR [--force] [--algo ppo] [--seed S | --seeds S ...] [--hp NAME=V1,V2 ...]
                   [--backend local|ray [--address HOST:PORT]] [--workers N]
@@ -39,7 +39,8 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
             "Run every agent x scenario x cu_robot x seed episode (agents.bench), appending each "
             "to DIR/results.jsonl as it finishes (an interrupted run resumes), then write "
             "DIR/summary.md with 95 % intervals and the plots, and print the headline table. "
-            "Default: shipped maps and 2 held-out corridors, cu_robot 0.1/0.2/0.4, 2 seeds."
+            "Default: shipped maps and 2 held-out corridors, cu_robot 0.1/0.2/0.4, 3 seeds. "
+            "One run writes into DIR at a time: a second is refused."
         ),
     )
     p.add_argument("--full", action="store_true", help="the whole sweep (10 corridors, 10 seeds)")
@@ -48,6 +49,11 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         "--workers", type=int, default=None, help="processes (default: all cores), or Ray tasks at a time"
     )
     p.add_argument("--fresh", action="store_true", help="discard DIR/results.jsonl instead of resuming")
+    p.add_argument(
+        "--repair",
+        action="store_true",
+        help="keep the valid records of a damaged DIR/results.jsonl (each episode once), drop the rest",
+    )
     p.add_argument("--agents", nargs="+", metavar="NAME", help="only these agents")
     p.add_argument("--scenarios", nargs="+", metavar="NAME", help="only these (map names, corridor-<seed>)")
     p.add_argument("--seeds", type=int, default=None, help="episodes per cell")
@@ -78,7 +84,8 @@ def _run_bench(args: argparse.Namespace) -> int:
         preset = config.BenchConfig.full() if args.full else config.BenchConfig.default()
         cfg = preset.select(args.agents, args.scenarios, args.seeds)
         result = runner.run(
-            cfg, args.out, workers=args.workers, backend=args.backend, address=args.address, fresh=args.fresh
+            cfg, args.out, workers=args.workers, backend=args.backend, address=args.address, fresh=args.fresh,
+            repair=args.repair,
         )
         t_run = time.perf_counter() - t0
         rep = report.write_report(result.records, args.out, result.header)
@@ -95,8 +102,10 @@ def _run_bench(args: argparse.Namespace) -> int:
     print(report.headline_table(result.records))
     print(
         f"{result.ran} episodes run, {result.skipped} already in {result.path} "
-        f"({t_run:.0f} s; configuration {cfg.fingerprint()})"
+        f"({t_run:.0f} s; configuration {result.header['fingerprint']})"
     )
+    if result.dropped:
+        print(f"repair dropped {len(result.dropped)} lines of {result.path}: {'; '.join(result.dropped)}")
     print(f"summary: {rep.summary}; figures: {', '.join(str(f) for f in rep.figures)}")
     if result.errors:
         log = args.out / "errors.log"

@@ -8,15 +8,19 @@ names them).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from cuf_gym import __version__
 from cuf_gym import scenarios as cuf_scenarios
+from cuf_gym.envs.fingerprint import env_fingerprint
+from cuf_gym.lcu.templates import shipped_templates_hash
 
-from .registry import agent_specs
+from .registry import AgentSpec, agent_specs
 
 __all__ = [
     "CORRIDOR_PREFIX",
@@ -48,7 +52,9 @@ class BenchConfig:
         :data:`FIRST_HELD_OUT_SEED`).
     :param cu_robots: wheel-speed noise levels ``cu_robot`` (fractions, ``>= 0``).
     :param seeds: episodes per cell; cell seeds are ``0 .. seeds - 1`` (each gives the
-        env/agent seed and the start drawn for it, the same for every agent).
+        env/agent seed and, with the scenario and ``cu_robot``, the start drawn for it,
+        the same for every agent; its kind cycles with the seed through near the path,
+        near a wall and backward, so 3 seeds hold every kind).
     :param env_kwargs: keyword arguments for every env (JSON values, e.g.
         ``{"time_limit": 20.0}``); an agent's own (a policy's ``obs_mode``) win.
     :param lcu_stride: the minimum exact LCU of a record is taken over every
@@ -62,7 +68,7 @@ class BenchConfig:
     maps: tuple[str, ...] = ("general", "passage90")
     corridor_seeds: tuple[int, ...] = HELD_OUT_CORRIDOR_SEEDS[:2]
     cu_robots: tuple[float, ...] = (0.1, 0.2, 0.4)
-    seeds: int = 2
+    seeds: int = 3
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     lcu_stride: int = 1
 
@@ -100,8 +106,9 @@ class BenchConfig:
     @classmethod
     def default(cls, agents: tuple[str, ...] | None = None) -> BenchConfig:
         """The quick sweep of ``cuf-gym bench``: both shipped maps and two held-out
-        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 2 seeds (24 episodes per agent),
-        the exact LCU at every 4th pose; ``agents`` default to every registered agent."""
+        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 3 seeds (36 episodes per agent,
+        each start kind 12 times), the exact LCU at every 4th pose; ``agents`` default to
+        every registered agent."""
         return cls(agents=_all_agents() if agents is None else tuple(agents), lcu_stride=4)
 
     @classmethod
@@ -162,21 +169,35 @@ class BenchConfig:
         """The configuration as JSON values (lists for tuples)."""
         return json.loads(json.dumps(asdict(self)))
 
-    def fingerprint(self) -> str:
+    def fingerprint(self, specs: Mapping[str, AgentSpec] | None = None) -> str:
         """A stable 16-hex-digit hash of :meth:`to_dict`, the ``cuf_gym`` version, the
-        agents' :attr:`~.registry.AgentSpec.identity` (a policy's training metadata) and
-        the content of every shipped or file scenario (so an edited map does not resume
-        the old map's results): a results file is only resumed by a run with the same
-        fingerprint. Corridors are fixed by their seed and the version."""
-        specs = agent_specs()
-        identities = {a: specs[a].identity for a in self.agents if a in specs}
+        agents' :attr:`~.registry.AgentSpec.identity` (a policy's training metadata), the
+        content of every shipped or file scenario (so an edited map does not resume the
+        old map's results), the LCU field (the shipped templates' values,
+        :func:`cuf_gym.lcu.templates.shipped_templates_hash`) and the envs the agents run
+        on (each env id and its :func:`cuf_gym.envs.fingerprint.env_fingerprint` with
+        :attr:`env_kwargs`, computed once per process): a results file is only resumed by
+        a run with the same fingerprint. Corridors are fixed by their seed and the version.
+
+        :param specs: the agents by name (default :func:`~.registry.agent_specs`).
+        """
+        specs = agent_specs() if specs is None else specs
+        mine = [specs[a] for a in self.agents if a in specs]
+        kwargs = json.dumps(self.env_kwargs, sort_keys=True)
         maps = {
             label: cuf_scenarios.load(label).to_dict()
             for label in self.scenarios
             if not label.startswith(CORRIDOR_PREFIX)
         }
         blob = json.dumps(
-            {"config": self.to_dict(), "cuf_gym": __version__, "agents": identities, "maps": maps},
+            {
+                "config": self.to_dict(),
+                "cuf_gym": __version__,
+                "agents": {s.name: s.identity for s in mine},
+                "maps": maps,
+                "field": shipped_templates_hash(),
+                "envs": {env_id: _env_version(env_id, kwargs) for env_id in sorted({s.env_id for s in mine})},
+            },
             sort_keys=True,
             default=str,
         )
@@ -185,3 +206,10 @@ class BenchConfig:
 
 def _all_agents() -> tuple[str, ...]:
     return tuple(agent_specs())
+
+
+@functools.cache
+def _env_version(env_id: str, env_kwargs: str) -> str:
+    """:func:`~cuf_gym.envs.fingerprint.env_fingerprint` of ``env_id`` with the JSON
+    ``env_kwargs``, once per process (a scripted rollout of a fraction of a second)."""
+    return env_fingerprint(env_id, json.loads(env_kwargs))

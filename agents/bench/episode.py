@@ -1,8 +1,13 @@
 """One benchmark episode ``(agent, scenario, cu_robot, seed)`` -> one flat JSON record.
 
 The episode runs through :func:`agents.rollout.run_episode` from a start that depends on
-the scenario and the seed only (the same for every agent, :func:`start_for`); the record
-holds the outcome and the metrics below, all from the **true** poses (world frame):
+the scenario, the seed and ``cu_robot`` only (the same for every agent, :func:`start_for`;
+another start per noise level, the kind stratified by the seed); the record holds the
+outcome and the metrics below, all from the **true** poses (world frame):
+
+- ``start`` ``[x, y, theta]`` [unit, unit, rad], ``direction`` (``+1``/``-1``) and
+  ``start_kind`` (``"path"``, ``"wall"``, ``"backward"``, or a fallback's kind, see
+  :func:`cuf_gym.envs.starts.keyed_start`);
 
 - ``success``, ``collision``, ``timeout`` (truncated: time limit or step limit), ``steps``,
   ``time_s`` [s];
@@ -28,6 +33,7 @@ holds the outcome and the metrics below, all from the **true** poses (world fram
 - ``wall_s`` [s]: wall time of the whole record (episode and metrics).
 
 Same key, same record, except the wall-clock fields :data:`TIMING_FIELDS`.
+:data:`RECORD_FIELDS` lists every field and the JSON types it holds (:func:`record_problem`).
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ from numpy.typing import NDArray
 from cuf_gym import scenarios
 from cuf_gym.envs.base import RobotEnv
 from cuf_gym.envs.simulation import DEFAULT_SAFETY_BUFFER
+from cuf_gym.envs.starts import DRAWN_KINDS, DrawnKind, keyed_start
 from cuf_gym.geometry import clearance
 from cuf_gym.lcu import exact_lcu
 from cuf_gym.lcu.field import LCUField
@@ -54,17 +61,19 @@ from cuf_gym.scenarios import Pose, Scenario
 from ..base import Agent
 from ..rollout import Episode, run_episode
 from .config import CORRIDOR_PREFIX
-from .registry import NAVIGATION, agent_specs, shield_wrapper
+from .registry import NAVIGATION, AgentSpec, agent_specs, shield_wrapper
 
 __all__ = [
     "GROUP_CORRIDORS",
     "GROUP_MAPS",
+    "RECORD_FIELDS",
     "TIMING_FIELDS",
     "TRAJECTORY_STRIDE",
     "EpisodeKey",
     "barn_score",
     "load_scenario",
     "optimal_time",
+    "record_problem",
     "run_record",
     "scenario_group",
     "start_for",
@@ -79,6 +88,41 @@ GROUP_MAPS = "shipped maps"
 GROUP_CORRIDORS = "held-out corridors"
 
 Cache = dict[tuple[str, str, float, str], tuple[gym.Env, Agent]]
+
+_NUMBER = (int, float)
+_OPTIONAL_NUMBER = (int, float, type(None))
+#: Every field of a record and the Python types of its JSON value (``int`` and ``float``
+#: for a number; ``bool`` only where listed).
+RECORD_FIELDS: dict[str, tuple[type, ...]] = {
+    "agent": (str,),
+    "scenario": (str,),
+    "cu_robot": _NUMBER,
+    "seed": (int,),
+    "group": (str,),
+    "env_id": (str,),
+    "start": (list,),
+    "direction": (int,),
+    "start_kind": (str,),
+    "success": (bool,),
+    "collision": (bool,),
+    "timeout": (bool,),
+    "steps": (int,),
+    "time_s": _NUMBER,
+    "path_length": _NUMBER,
+    "mean_abs_y_e": _NUMBER,
+    "max_abs_y_e": _NUMBER,
+    "min_clearance": _NUMBER,
+    "min_exact_lcu": _NUMBER,
+    "effort": _NUMBER,
+    "act_us": _NUMBER,
+    "shield_us": _OPTIONAL_NUMBER,
+    "shield_interventions": (int, type(None)),
+    "shield_mean_change": _OPTIONAL_NUMBER,
+    "t_opt_s": _NUMBER,
+    "barn": _NUMBER,
+    "trajectory": (list,),
+    "wall_s": _NUMBER,
+}
 
 
 class EpisodeKey(NamedTuple):
@@ -111,19 +155,36 @@ def _start_field(label: str) -> LCUField:
 
 
 @functools.cache
-def start_for(label: str, seed: int) -> tuple[Pose, int]:
-    """The start pose ``(x, y, theta)`` [unit, unit, rad] and direction of motion
-    (``+1``/``-1``) of the episodes with ``seed`` on scenario ``label``, for every agent:
-    ``cuf_gym.envs.starts.draw_start`` with ``numpy.random.default_rng(seed)`` (the field of
-    the default nominal speed and period, starts outside the default safety buffer), or the
-    scenario's start, forward, where that function does not exist."""
-    sc = load_scenario(label)
-    try:
-        from cuf_gym.envs.starts import draw_start
-    except ImportError:
-        return sc.start, 1
-    pose, direction = draw_start(sc, np.random.default_rng(seed), _start_field(label), DEFAULT_SAFETY_BUFFER)
-    return (float(pose[0]), float(pose[1]), float(pose[2])), int(direction)
+def start_for(label: str, seed: int, cu_robot: float) -> tuple[Pose, int, DrawnKind]:
+    """The start pose ``(x, y, theta)`` [unit, unit, rad] (world frame), direction of motion
+    (``+1``/``-1``) and start kind of the episodes ``(label, cu_robot, seed)``, for every
+    agent: :func:`cuf_gym.envs.starts.keyed_start` keyed by ``(label, seed, cu_robot)``
+    with index ``seed`` (so seeds 0, 1, 2 start near the path, near a wall and backward,
+    and each noise level has starts of its own), on the field of the default nominal
+    speed and period, outside the default safety buffer."""
+    key = (label, int(seed), float(cu_robot))
+    return keyed_start(load_scenario(label), key, int(seed), _start_field(label), DEFAULT_SAFETY_BUFFER)
+
+
+def record_problem(record: Any) -> str | None:
+    """What is wrong with ``record`` as a record of :func:`run_record` (not a JSON object,
+    missing fields, a value of the wrong type, an unknown start kind or direction), or
+    ``None`` when nothing is. Extra fields are allowed."""
+    if not isinstance(record, dict):
+        return f"not a JSON object but {type(record).__name__}"
+    missing = [name for name in RECORD_FIELDS if name not in record]
+    if missing:
+        return f"missing fields {', '.join(missing)}"
+    for name, types in RECORD_FIELDS.items():
+        value = record[name]
+        if (isinstance(value, bool) and bool not in types) or not isinstance(value, types):
+            wanted = " or ".join("null" if t is type(None) else t.__name__ for t in types)
+            return f"field {name!r} is {type(value).__name__} {value!r}, expected {wanted}"
+    if record["start_kind"] not in DRAWN_KINDS:
+        return f"field 'start_kind' is {record['start_kind']!r}, expected one of {', '.join(DRAWN_KINDS)}"
+    if record["direction"] not in (1, -1):
+        return f"field 'direction' is {record['direction']!r}, expected 1 or -1"
+    return None
 
 
 def optimal_time(scenario: Scenario, start: Pose, direction: int, env_id: str, v_max: float) -> float:
@@ -146,11 +207,15 @@ def barn_score(success: bool, t: float, t_opt: float) -> float:
     return t_opt / min(max(t, 2.0 * t_opt), 8.0 * t_opt)
 
 
-def _build(key: EpisodeKey, env_kwargs: Mapping[str, Any]) -> tuple[gym.Env, Agent]:
-    specs = agent_specs()
-    if key.agent not in specs:
-        raise KeyError(f"unknown agent {key.agent!r}; known: {sorted(specs)}")
-    spec = specs[key.agent]
+def _spec(agent: str, specs: Mapping[str, AgentSpec] | None) -> AgentSpec:
+    """The spec of ``agent`` in ``specs`` (default: the registry)."""
+    specs = agent_specs() if specs is None else specs
+    if agent not in specs:
+        raise KeyError(f"unknown agent {agent!r}; known: {sorted(specs)}")
+    return specs[agent]
+
+
+def _build(key: EpisodeKey, env_kwargs: Mapping[str, Any], spec: AgentSpec) -> tuple[gym.Env, Agent]:
     kwargs = {**env_kwargs, **spec.env_kwargs, "cu_robot": key.cu_robot}
     env = gym.make(spec.env_id, scenario=load_scenario(key.scenario), **kwargs)
     if spec.shield:
@@ -187,7 +252,11 @@ def _every(n: int, stride: int) -> NDArray[np.int_]:
 
 
 def run_record(
-    key: EpisodeKey, env_kwargs: Mapping[str, Any], cache: Cache | None = None, lcu_stride: int = 1
+    key: EpisodeKey,
+    env_kwargs: Mapping[str, Any],
+    cache: Cache | None = None,
+    lcu_stride: int = 1,
+    specs: Mapping[str, AgentSpec] | None = None,
 ) -> dict[str, Any]:
     """Run the episode ``key`` and return its record (see the module docstring).
 
@@ -195,18 +264,20 @@ def run_record(
     :param lcu_stride: exact LCU at every ``lcu_stride``-th pose and the last.
     :param cache: ``(env, agent)`` per agent, scenario, ``cu_robot`` and ``env_kwargs``,
         reused across calls (episodes reset both); ``None`` builds them for this call.
+    :param specs: the agents by name (default :func:`~.registry.agent_specs`).
+    :raises KeyError: ``key.agent`` is not in ``specs``.
     """
     t0 = time.perf_counter()
+    spec = _spec(key.agent, specs)
     slot = (key.agent, key.scenario, key.cu_robot, json.dumps(dict(env_kwargs), sort_keys=True))
     if cache is not None and slot in cache:
         env, agent = cache[slot]
     else:
-        env, agent = _build(key, env_kwargs)
+        env, agent = _build(key, env_kwargs, spec)
         if cache is not None:
             cache[slot] = (env, agent)
-    spec = agent_specs()[key.agent]
     navigation = spec.env_id == NAVIGATION
-    start, direction = start_for(key.scenario, key.seed)
+    start, direction, kind = start_for(key.scenario, key.seed, key.cu_robot)
     options: dict[str, Any] = {"start": start} if navigation else {"start": start, "direction": direction}
     ep = run_episode(env, agent, seed=key.seed, options=options)
 
@@ -229,6 +300,7 @@ def run_record(
         "env_id": spec.env_id,
         "start": [round(v, 6) for v in start],
         "direction": direction,
+        "start_kind": kind,
         "success": ep.reached,
         "collision": ep.collided,
         "timeout": ep.truncated and not ep.terminated,

@@ -1,9 +1,12 @@
 """From the records of a run: ``summary.md``, the headline table and the plots.
 
 Statistics per agent x scenario group (:data:`~.episode.GROUP_MAPS`,
-:data:`~.episode.GROUP_CORRIDORS`) x ``cu_robot``, and pooled over everything per agent
-(the headline table). Rates carry Wilson 95 % intervals (:func:`wilson_ci`), means a
-percentile bootstrap 95 % interval (:func:`bootstrap_ci`). ``time`` is the mean over the
+:data:`~.episode.GROUP_CORRIDORS`) x ``cu_robot``, per agent x start kind, and pooled
+over everything per agent (the headline table). Rates carry Wilson 95 % intervals
+(:func:`wilson_ci`), means a percentile bootstrap 95 % interval (:func:`bootstrap_ci`);
+both count every episode as one independent trial, which holds because every episode of
+an agent starts from a start of its own (one per scenario, seed and ``cu_robot``). An
+episode that appears twice is refused, never counted twice. ``time`` is the mean over the
 successful episodes only (a timeout's time is the limit, a collision's is short: neither
 is a time to the goal; BARN scores them 0). Extremes (max ``|y_e|``, min clearance, min
 exact LCU) are over every episode of the row.
@@ -11,12 +14,15 @@ exact LCU) are over every episode of the row.
 Figures (:mod:`.figures`, small multiples by agent family): ``success_vs_time.png``
 (success rate against mean time to the goal per agent, all scenarios pooled, with the
 Wilson intervals, collisions marked) and ``trajectories_<scenario>.png`` (the true
-trajectories of every agent on the map, footprints at the starts and failures).
+trajectories of every agent on the map, footprints at the starts and failures; the
+scenario label made safe as a file name by :func:`file_label`).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import re
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,13 +31,16 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from .episode import GROUP_CORRIDORS, GROUP_MAPS
+from cuf_gym.envs.starts import DRAWN_KINDS
+
+from .episode import GROUP_CORRIDORS, GROUP_MAPS, EpisodeKey
 from .figures import outcomes_figure, trajectory_figure
 
 __all__ = [
     "SUMMARY_NAME",
     "Report",
     "bootstrap_ci",
+    "file_label",
     "headline_table",
     "wilson_ci",
     "write_report",
@@ -41,6 +50,10 @@ __all__ = [
 SUMMARY_NAME = "summary.md"
 _CONFIDENCE = 0.95
 _RESAMPLES = 2000
+#: Characters a :func:`file_label` keeps; any run of others becomes ``_``.
+_UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+|\.{2,}")
+#: Longest label part of a file name (its hash suffix comes on top).
+_LABEL_CHARS = 80
 
 Record = dict[str, Any]
 
@@ -138,8 +151,31 @@ def _agents(records: list[Record]) -> list[str]:
     return list(dict.fromkeys(r["agent"] for r in records))
 
 
+def _check_unique(records: list[Record]) -> None:
+    """Raise ``ValueError`` naming the first episode that appears twice in ``records``."""
+    seen: set[EpisodeKey] = set()
+    for r in records:
+        key = EpisodeKey(r["agent"], r["scenario"], float(r["cu_robot"]), int(r["seed"]))
+        if key in seen:
+            raise ValueError(f"records: episode {tuple(key)} appears twice (a report counts each once)")
+        seen.add(key)
+
+
+def file_label(label: str) -> str:
+    """``label`` (a scenario or agent name) as a part of a file name in one folder: letters,
+    digits, ``_``, ``+``, ``-`` and single dots kept, any run of other characters (path
+    separators, ``..``) replaced by ``_``, no leading dot, at most 80 characters; a label
+    that changed gets 8 hex digits of its SHA-256, so two labels never share a name."""
+    safe = _UNSAFE.sub("_", label).lstrip(".")[:_LABEL_CHARS]
+    if safe and safe == label:
+        return safe
+    return f"{safe}-{hashlib.sha256(label.encode()).hexdigest()[:8]}"
+
+
 def headline_table(records: list[Record]) -> str:
-    """A Markdown table, one row per agent, over every episode of ``records``."""
+    """A Markdown table, one row per agent, over every episode of ``records`` (each
+    episode once: ``ValueError`` for one that appears twice)."""
+    _check_unique(records)
     return _table((((a,), [r for r in records if r["agent"] == a]) for a in _agents(records)), ["agent"])
 
 
@@ -161,20 +197,35 @@ def _cell_tables(records: list[Record]) -> list[str]:
     return out
 
 
+def _kind_table(records: list[Record]) -> list[str]:
+    """The section of results per agent x start kind (every scenario and ``cu_robot``)."""
+    kinds = [k for k in DRAWN_KINDS if any(r["start_kind"] == k for r in records)]
+    cells = (
+        ((a, k), sel)
+        for a in _agents(records)
+        for k in kinds
+        if (sel := [r for r in records if r["agent"] == a and r["start_kind"] == k])
+    )
+    return ["## By start kind (every scenario and cu_robot)", "", _table(cells, ["agent", "start kind"]), ""]
+
+
 def write_report(records: list[Record], out: Path, header: dict[str, Any] | None = None) -> Report:
     """Write ``summary.md`` and the figures into ``out`` (see the module docstring).
 
-    :param records: the run's records (:func:`agents.bench.runner.read_results`).
+    :param records: the run's records (:func:`agents.bench.runner.read_results`), each
+        episode once.
     :param header: the results file's header (its fingerprint and versions are quoted).
+    :raises ValueError: no records, or an episode twice.
     """
     if not records:
         raise ValueError("no records to report")
+    _check_unique(records)
     out = Path(out)
     figures = [outcomes_figure(records, out / "success_vs_time.png")]
     scenarios = list(dict.fromkeys(r["scenario"] for r in records))
     for scenario in scenarios:
         rows = [r for r in records if r["scenario"] == scenario]
-        figures.append(trajectory_figure(rows, scenario, out / f"trajectories_{scenario}.png"))
+        figures.append(trajectory_figure(rows, scenario, out / f"trajectories_{file_label(scenario)}.png"))
     lines = ["# cuf-gym bench", ""]
     if header is not None:
         versions = ", ".join(f"{k} {v}" for k, v in header["environment"]["versions"].items() if v)
@@ -192,12 +243,16 @@ def write_report(records: list[Record], out: Path, header: dict[str, Any] | None
         "(mean over episodes). Distances in unit; clearance, |y_e| and exact LCU "
         "from the true poses (min/max over the row's episodes). shield: interventions per episode, "
         "their mean change and the shield's median time per step.",
+        "Starts: one per scenario, seed and cu_robot (the same for every agent), its kind cycling "
+        "with the seed through near the path, near a wall and backward; so every episode of an agent "
+        "is an independent start, and the intervals count episodes as independent trials.",
         "",
         "## Headline (every episode)",
         "",
         headline_table(records),
         "",
         *_cell_tables(records),
+        *_kind_table(records),
         "## Figures",
         "",
         *(f"![{p.stem}]({p.name})" for p in figures),
