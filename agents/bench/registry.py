@@ -150,6 +150,14 @@ def agent_specs() -> dict[str, AgentSpec]:
         AgentSpec("PlanThenFollow", NAVIGATION, {}, PlanThenFollow),
         AgentSpec("ReplanningFollower", NAVIGATION, {}, ReplanningFollower),
         AgentSpec("RobustFollower" + SHIELD_SUFFIX, PATH_FOLLOWING, {}, RobustFollower, shield=True),
+        # the planner agents by planner (PlanThenFollow's planner argument)
+        *(
+            AgentSpec(f"PlanThenFollow[{p}]", NAVIGATION, {}, functools.partial(PlanThenFollow, planner=p))
+            for p in ("lcuf", "ccuf", "ccuf+lcuf")
+        ),
+        AgentSpec(
+            "ReplanningFollower[lcuf]", NAVIGATION, {}, functools.partial(ReplanningFollower, planner="lcuf")
+        ),
     ]
     for name in _policy_names():
         specs += [_PolicySpec(name, shield=False), _PolicySpec(name, shield=True)]
