@@ -299,10 +299,13 @@ def _shapes(grid: TemplateGrid, reach: float) -> dict[str, tuple[int, ...]]:
     return shapes
 
 
-def template_nodes(grid: TemplateGrid, reach: float) -> int:
+def template_nodes(grid: TemplateGrid, reach: float) -> float:
     """Grid nodes of all the templates of ``grid`` at ``reach`` [unit] (both directions),
-    counted without allocating them."""
-    return sum(math.prod(shape) for shape in _shapes(grid, reach).values())
+    counted without allocating them; ``inf`` beyond the float range."""
+    try:
+        return float(sum(math.prod(shape) for shape in _shapes(grid, reach).values()))
+    except OverflowError:  # an infinite reach, or a count beyond the float range
+        return math.inf
 
 
 def _jobs(grid: TemplateGrid, reach: float) -> Iterator[tuple[str, Workspace, NDArray[np.float64]]]:

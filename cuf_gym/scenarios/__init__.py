@@ -47,6 +47,7 @@ import numpy as np
 
 from ..arguments import integer, vector
 from ..geometry.collision import collides
+from ..geometry.limits import check_coordinates
 from ..geometry.robot import Robot
 from ..geometry.workspace import Workspace
 from ..jsonio import read_json, write_json_atomic
@@ -66,6 +67,7 @@ _T = TypeVar("_T")
 
 def _pose(value: Any, what: str) -> Pose:
     arr = vector(value, what, 3, "(a pose [x, y, theta] [unit, unit, rad])")
+    check_coordinates(arr, what)
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
