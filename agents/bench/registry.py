@@ -46,8 +46,8 @@ __all__ = [
     "shield_wrapper",
 ]
 
-PATH_FOLLOWING = "cuf_gym/PathFollowing-v0"
-NAVIGATION = "cuf_gym/Navigation-v0"
+PATH_FOLLOWING = "cuf_gym/PathFollowing-v1"
+NAVIGATION = "cuf_gym/Navigation-v1"
 #: Name suffix of an agent whose env is wrapped in the safety shield.
 SHIELD_SUFFIX = "+shield"
 #: Environment variable that, set to ``"1"``, lets the registry load policies with

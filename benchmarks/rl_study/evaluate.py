@@ -1,0 +1,151 @@
+"""Evaluate the study's runs on the validation and test tasks.
+
+A *task* is a held-out corridor (seeds of their own, never trained on and distinct from
+the bench's), a wheel-speed noise level and a start kind: near the path, near a wall, or
+backward (:func:`agents.bench.episode.start_for`, index 0, 1, 2). Each task is one
+episode of one independent start. Every run is evaluated as trained, behind the shield,
+and (the LCU policies) with its LCU entries frozen at their means over the policy's own
+training-distribution observations (the input ablation); ``RobustFollower`` is the
+classical reference. Records (:func:`agents.bench.episode.run_record`) are appended to
+``results/<set>.jsonl`` as they finish, keyed by agent and task, so a rerun resumes.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from agents.base import Agent
+from agents.bench.episode import EpisodeKey, run_record
+from agents.bench.registry import PATH_FOLLOWING, AgentSpec, agent_specs
+from agents.rl.policies import PolicyAgent, load_policy
+from cuf_gym.envs.observation import LCU_PARTS
+
+from .plan import Run, runs
+
+__all__ = ["RESULTS_DIR", "TASK_SETS", "FrozenEntries", "evaluate", "task_keys"]
+
+RESULTS_DIR = Path(__file__).resolve().parent / "results"
+_BASE = 2**31
+#: set -> (corridor seeds, noise levels, start indices); disjoint from training
+#: (seeds < 2**31) and from the bench's held-out corridors (2**31 + k, k < 1000).
+TASK_SETS: dict[str, tuple[tuple[int, ...], tuple[float, ...], tuple[int, ...]]] = {
+    "validation": (tuple(_BASE + 1000 + k for k in range(6)), (0.1, 0.2, 0.4), (0, 1, 2)),
+    "test": (tuple(_BASE + 2000 + k for k in range(10)), (0.1, 0.2, 0.4), (0, 1, 2)),
+}
+_LCU_STRIDE = 10  # exact LCU at every 10th pose of an episode (the record's min_exact_lcu)
+
+
+def task_keys(task_set: str, agent: str) -> list[EpisodeKey]:
+    """The episodes of ``agent`` on every task of ``task_set``."""
+    seeds, noises, indices = TASK_SETS[task_set]
+    return [EpisodeKey(agent, f"corridor-{s}", cu, i) for s in seeds for cu in noises for i in indices]
+
+
+class FrozenEntries(Agent):
+    """``agent`` with the observation entries ``index`` replaced by ``values`` (an input
+    ablation: a policy that reads those entries acts otherwise)."""
+
+    def __init__(self, agent: PolicyAgent, index: NDArray[np.int_], values: NDArray[np.float32]) -> None:
+        self.agent, self.index, self.values = agent, index, values
+
+    def reset(self, seed: int | None = None) -> None:
+        self.agent.reset(seed=seed)
+
+    def act(self, observation: Any) -> NDArray[np.float32]:
+        obs = np.array(observation, dtype=np.float32)
+        obs[self.index] = self.values
+        return self.agent.act(obs)
+
+
+def _lcu_index(agent: PolicyAgent) -> NDArray[np.int_]:
+    """Indices of the field's entries in the policy's observation."""
+    env = gym.make(agent.env_id, **agent.env_kwargs)
+    names = env.unwrapped.layout.names  # type: ignore[attr-defined]
+    return np.array([i for i, n in enumerate(names) if n.split(".")[0] in LCU_PARTS], dtype=np.int_)
+
+
+@functools.cache
+def _policy(folder: Path) -> PolicyAgent:
+    return load_policy(folder)
+
+
+def _lcu_means(folder: Path, steps: int = 2000) -> NDArray[np.float32]:
+    """Means of the policy's LCU entries over its own observations on training-distribution
+    corridors (random corridors and starts, seeds 0, 1, ...), about ``steps`` of them."""
+    agent = _policy(folder)
+    index = _lcu_index(agent)
+    env = gym.make(agent.env_id, **{**agent.env_kwargs, "scenario": "random", "starts": "random"})
+    seen: list[NDArray[np.float32]] = []
+    episode = 0
+    while sum(len(s) for s in seen) < steps:
+        obs, _ = env.reset(seed=episode)
+        agent.reset(seed=episode)
+        rows, done = [obs], False
+        while not done and len(rows) < steps:
+            obs, _, terminated, truncated, _ = env.step(agent.act(obs))
+            rows.append(obs)
+            done = terminated or truncated
+        seen.append(np.array(rows)[:, index])
+        episode += 1
+    return np.concatenate(seen).mean(axis=0).astype(np.float32)
+
+
+def _specs(run: Run) -> Iterator[AgentSpec]:
+    """The agents of one run: as trained, shielded, and (LCU policies) frozen."""
+    folder = run.folder
+    agent = _policy(folder)
+    name = f"{run.variant}/seed{run.seed}"
+    base = {"env_id": agent.env_id, "env_kwargs": dict(agent.env_kwargs), "identity": {"run": name}}
+    yield AgentSpec(name=name, make=lambda env: _policy(folder), **base)
+    yield AgentSpec(name=name + "+shield", make=lambda env: _policy(folder), shield=True, **base)
+    if len(_lcu_index(agent)):
+        means = _lcu_means(folder)
+        index = _lcu_index(agent)
+        frozen = FrozenEntries(_policy(folder), index, means)
+        yield AgentSpec(name=name + "[frozen_lcu]", make=lambda env: frozen, **base)
+
+
+def _done(path: Path) -> set[tuple]:
+    if not path.is_file():
+        return set()
+    keys = set()
+    for line in path.read_text().splitlines():
+        if line.strip():
+            r = json.loads(line)
+            keys.add((r["agent"], r["scenario"], r["cu_robot"], r["seed"]))
+    return keys
+
+
+def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
+    """Evaluate every finished run of ``variants`` (and RobustFollower) on ``task_set``;
+    returns the results file."""
+    if task_set not in TASK_SETS:
+        raise ValueError(f"unknown task set {task_set!r}; known: {sorted(TASK_SETS)}")
+    RESULTS_DIR.mkdir(parents=True, exist_ok=True)
+    out = RESULTS_DIR / f"{task_set}.jsonl"
+    done = _done(out)
+    classical = agent_specs()["RobustFollower"]
+    specs = {"RobustFollower": AgentSpec("RobustFollower", PATH_FOLLOWING, {}, classical.make)}
+    for run in runs(variants):
+        if run.done:
+            specs.update({s.name: s for s in _specs(run)})
+    todo = [k for name in specs for k in task_keys(task_set, name) if tuple(k) not in done]
+    with out.open("a") as f:
+        for key in tqdm(todo, desc=f"rl_study {task_set}", unit="episode"):
+            record = run_record(key, {}, lcu_stride=_LCU_STRIDE, specs=specs)
+            record.pop("trajectory")
+            f.write(json.dumps(record) + "\n")
+            f.flush()
+    return out
+
+
+

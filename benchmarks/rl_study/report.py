@@ -1,0 +1,253 @@
+"""``docs/rl_study.md`` and its figures from the runs and the evaluation records."""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from cuf_gym.plotting import new_figure, save_figure
+
+from .evaluate import RESULTS_DIR, TASK_SETS
+from .plan import STEPS, VARIANTS, runs
+from .stats import iqm, performance_profile, probability_of_improvement, stratified_bootstrap_ci
+
+__all__ = ["write_report"]
+
+_ROOT = Path(__file__).resolve().parents[2]
+DOC = _ROOT / "docs" / "rl_study.md"
+FIG_DIR = _ROOT / "docs" / "rl_study"
+_KINDS = ("path", "wall", "backward")  # start index 0, 1, 2 (agents.bench.episode.start_for)
+
+
+def _records(task_set: str) -> list[dict]:
+    path = RESULTS_DIR / f"{task_set}.jsonl"
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def _family(agent: str) -> str:
+    """``ppo/seed3+shield`` -> ``ppo+shield``: the agent across its training seeds."""
+    if "/" not in agent:
+        return agent
+    variant, rest = agent.split("/", 1)
+    return variant + rest[rest.index("seed") + 4 :].lstrip("0123456789")
+
+
+def _matrix(records: list[dict], family: str, metric: str) -> tuple[np.ndarray, list[str]]:
+    """``(runs, tasks)`` scores of ``family`` on the tasks every one of its runs has."""
+    by_run: dict[str, dict[tuple, float]] = defaultdict(dict)
+    for r in records:
+        if _family(r["agent"]) == family:
+            by_run[r["agent"]][(r["scenario"], r["cu_robot"], r["seed"])] = float(r[metric])
+    if not by_run:
+        return np.zeros((0, 0)), []
+    tasks = sorted(set.intersection(*(set(v) for v in by_run.values())))
+    names = sorted(by_run)
+    return np.array([[by_run[n][t] for t in tasks] for n in names]), names
+
+
+def _interval(m: np.ndarray, stat=iqm) -> str:
+    """The statistic with its 95 % interval: stratified bootstrap over runs with >= 2 runs;
+    with one run, a bootstrap over tasks (marked ``tasks``)."""
+    if m.size == 0:
+        return "-"
+    if m.shape[0] >= 2:
+        p, lo, hi = stratified_bootstrap_ci(stat, m)
+        return f"{p:.3f} [{lo:.3f}, {hi:.3f}]"
+    p, lo, hi = stratified_bootstrap_ci(stat, m.T)  # tasks resampled as if runs
+    return f"{p:.3f} [{lo:.3f}, {hi:.3f}] (tasks)"
+
+
+def _families(records: list[dict]) -> list[str]:
+    seen = sorted({_family(r["agent"]) for r in records})
+    return sorted(seen, key=lambda f: (f != "RobustFollower", f))
+
+
+def _table(records: list[dict]) -> list[str]:
+    lines = [
+        "| agent | runs | tasks | success (IQM) | BARN (IQM) | collision rate | mean time [s] (successes) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for fam in _families(records):
+        s, _ = _matrix(records, fam, "success")
+        b, _ = _matrix(records, fam, "barn")
+        c, _ = _matrix(records, fam, "collision")
+        times = [r["time_s"] for r in records if _family(r["agent"]) == fam and r["success"]]
+        t = f"{np.mean(times):.1f}" if times else "-"
+        lines.append(
+            f"| {fam} | {s.shape[0]} | {s.shape[1]} | {_interval(s)} | {_interval(b)} | "
+            f"{c.mean():.3f} | {t} |"
+        )
+    return lines
+
+
+def _by(records: list[dict], field: str, values: list) -> list[str]:
+    head = " | ".join(str(v) for v in values)
+    lines = [f"| agent | {head} |", "|---|" + "---|" * len(values)]
+    for fam in _families(records):
+        cells = []
+        for v in values:
+            hits = [r["success"] for r in records if _family(r["agent"]) == fam and r[field] == v]
+            cells.append(f"{np.mean(hits):.2f} ({len(hits)})" if hits else "-")
+        lines.append(f"| {fam} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _comparisons(records: list[dict]) -> list[str]:
+    pairs = [
+        ("ppo", "ppo_no_lcu", "LCU observation vs none"),
+        ("ppo", "ppo/[frozen_lcu]", "LCU read live vs frozen at its means"),
+        ("ppo_lagrangian", "ppo", "PPO-Lagrangian vs PPO"),
+        ("ppo_shield+shield", "ppo+shield", "trained through the shield vs not (both shielded)"),
+    ]
+    lines = ["| comparison | metric | P(X > Y) | IQM(X) - IQM(Y) |", "|---|---|---|---|"]
+    for x, y, label in pairs:
+        y = "ppo[frozen_lcu]" if y == "ppo/[frozen_lcu]" else y
+        for metric in ("success", "barn"):
+            mx, _ = _matrix(records, x, metric)
+            my, _ = _matrix(records, y, metric)
+            if mx.size == 0 or my.size == 0 or mx.shape[1] != my.shape[1]:
+                continue
+            poi = probability_of_improvement(mx, my)
+            if min(mx.shape[0], my.shape[0]) >= 2:
+                d, lo, hi = stratified_bootstrap_ci(lambda a, b: iqm(a) - iqm(b), mx, my)
+                diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+            else:
+                d, lo, hi = stratified_bootstrap_ci(lambda a, b: iqm(a) - iqm(b), mx.T, my.T)
+                diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}] (tasks)"
+            lines.append(f"| {label} | {metric} | {poi:.3f} | {diff} |")
+    return lines
+
+
+def _learning_curves(path: Path) -> None:
+    fig, ax = new_figure(figsize=(7.0, 4.0))
+    for variant in VARIANTS:
+        curves = []
+        for run in runs([variant]):
+            f = run.folder / "evaluations.npz"
+            if run.done and f.is_file():
+                with np.load(f) as e:
+                    curves.append((e["timesteps"], e["successes"].mean(axis=1)))
+        if not curves:
+            continue
+        n = min(len(t) for t, _ in curves)
+        t = curves[0][0][:n]
+        y = np.array([c[1][:n] for c in curves])
+        ax.plot(t, y.mean(axis=0), label=f"{variant} ({len(curves)} seeds)")
+        if len(curves) > 1:
+            ax.fill_between(t, y.min(axis=0), y.max(axis=0), alpha=0.2)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("evaluation success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8)
+    save_figure(fig, path)
+
+
+def _profiles(records: list[dict], path: Path) -> None:
+    taus = np.linspace(0.0, 0.5, 51)
+    fig, ax = new_figure(figsize=(7.0, 4.0))
+    for fam in _families(records):
+        m, _ = _matrix(records, fam, "barn")
+        if m.size:
+            ax.plot(taus, performance_profile(m, taus), label=fam)
+    ax.set_xlabel("BARN score threshold tau")
+    ax.set_ylabel("fraction of runs x tasks with score > tau")
+    ax.legend(fontsize=7)
+    save_figure(fig, path)
+
+
+def _selection(records: list[dict]) -> list[str]:
+    """The run of each variant shipped: the best validation BARN (then success)."""
+    lines = [
+        "| variant | runs | chosen run | its validation success | its validation BARN |",
+        "|---|---|---|---|---|",
+    ]
+    for variant in VARIANTS:
+        per: dict[str, list[dict]] = defaultdict(list)
+        for r in records:
+            if r["agent"].startswith(variant + "/") and _family(r["agent"]) == variant:
+                per[r["agent"]].append(r)
+        if not per:
+            continue
+        means = {a: (np.mean([r["barn"] for r in v]), np.mean([r["success"] for r in v]))
+                 for a, v in per.items()}  # fmt: skip
+        best = max(means, key=means.__getitem__)
+        rs = per[best]
+        lines.append(
+            f"| {variant} | {len(per)} | {best} | {np.mean([r['success'] for r in rs]):.3f} | "
+            f"{np.mean([r['barn'] for r in rs]):.3f} |"
+        )
+    return lines
+
+
+def write_report() -> Path:
+    """Write ``docs/rl_study.md`` and its figures; returns the page."""
+    FIG_DIR.mkdir(parents=True, exist_ok=True)
+    val, test = _records("validation"), _records("test")
+    done = [r for r in runs() if r.done]
+    _learning_curves(FIG_DIR / "learning_curves.png")
+    out = [
+        "# The RL study",
+        "",
+        "Generated by `python -m benchmarks.rl_study report` from the committed runs",
+        "(`benchmarks/rl_study/runs/`) and evaluation records (`benchmarks/rl_study/results/`).",
+        "",
+        "## What was run",
+        "",
+        f"Every variant trains on `PathFollowing-v1` random corridors with random starts for {STEPS:,}",
+        "environment steps per run, `cu_robot` drawn in [0.1, 0.4] at every reset. Runs finished:",
+        "",
+        "| variant | seeds planned | runs finished |",
+        "|---|---|---|",
+        *[
+            f"| {v} | {len(seeds)} | {sum(1 for r in done if r.variant == v)} |"
+            for v, (_, seeds) in VARIANTS.items()
+        ],
+        "",
+        "Tasks: a held-out corridor, a noise level (`cu_robot` 0.1, 0.2, 0.4) and a start kind (near",
+        "the path, near a wall, backward); one episode each, one independent start each.",
+        *[
+            f"The {name} set has {len(s) * len(n) * len(k)} tasks ({len(s)} corridors)."
+            for name, (s, n, k) in TASK_SETS.items()
+        ],
+        "Choices (the run shipped per variant) use the validation set only; the test set is",
+        "evaluated once, for the tables below. Statistics: interquartile mean (IQM) over runs x tasks,",
+        "95 % stratified-bootstrap intervals over runs (2,000 replicates); where a variant has one run",
+        "the interval resamples tasks instead and is marked `(tasks)`: it does not cover the",
+        "training-seed variance. `+shield`: behind `SafetyShield`; `[frozen_lcu]`: the LCU entries",
+        "frozen at their means over the policy's own training-distribution observations.",
+        "",
+        "![learning curves](rl_study/learning_curves.png)",
+        "",
+    ]
+    if val:
+        out += ["## Selection on the validation set", "", *_selection(val), ""]
+    if test:
+        _profiles(test, FIG_DIR / "performance_profiles.png")
+        kinds = sorted({r["seed"] for r in test})
+        out += [
+            "## Test set",
+            "",
+            *_table(test),
+            "",
+            "### Comparisons",
+            "",
+            *_comparisons(test),
+            "",
+            "### Success by start kind (index 0: near the path, 1: near a wall, 2: backward; episodes)",
+            "",
+            *_by(test, "seed", kinds),
+            "",
+            "### Success by noise level (`cu_robot`; episodes)",
+            "",
+            *_by(test, "cu_robot", sorted({r["cu_robot"] for r in test})),
+            "",
+            "![performance profiles](rl_study/performance_profiles.png)",
+            "",
+        ]
+    DOC.write_text("\n".join(out) + "\n")
+    return DOC
