@@ -8,9 +8,10 @@ import pytest
 from test_planners import _assert_collision_free, _box_collisions
 
 from agents.planning import LCUFParams, LCUFPlanner
-from agents.planning._blas import _openblas_libs, single_blas_thread
+from agents.planning._blas import single_blas_thread
 from agents.planning.guess import GeodesicGuess, clearance_geodesic
 from cuf_gym import scenarios
+from cuf_gym._compat import openblas_thread_controls
 from cuf_gym.geometry import Workspace
 from cuf_gym.lcu import LCUField, exact_lcu
 from cuf_gym.path import ReferencePath
@@ -115,7 +116,7 @@ def test_lcuf_is_reproducible_and_the_time_budget_only_caps(passage):
 
 
 def test_single_blas_thread_restores_the_thread_counts():
-    libs = _openblas_libs()
+    libs = openblas_thread_controls()
     before = [get() for get, _ in libs]
     with single_blas_thread():
         assert all(get() == 1 for get, _ in libs)

@@ -224,6 +224,12 @@ def write_report() -> Path:
         "![learning curves](rl_study/learning_curves.png)",
         "",
     ]
+    if not (val and test):
+        out += [
+            "No evaluation records yet: the selection and test tables appear here after",
+            "`python -m benchmarks.rl_study evaluate validation` and `... evaluate test`.",
+            "",
+        ]
     if val:
         out += ["## Selection on the validation set", "", *_selection(val), ""]
     if test:

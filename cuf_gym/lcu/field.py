@@ -259,7 +259,8 @@ class LCUField:
         x, y, th = (float(v) for v in q)  # type: ignore[union-attr, arg-type]
         check_pose(x, y, th)
         out = self._features_out
-        fk.features_point(*self.kernel_args(), x, y, th, int(n_scan), int(n_refine), out[5], self._deciders, out)  # type: ignore[call-arg]
+        args = self.kernel_args()
+        fk.features_point(*args, x, y, th, int(n_scan), int(n_refine), out[5], self._deciders, out)  # type: ignore[call-arg]
         return out.copy()
 
     def _observation(
