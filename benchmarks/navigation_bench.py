@@ -1,0 +1,392 @@
+"""The planner agents on held-out corridors from random starts, against the robust follower on
+the corridor's own path.
+
+Run::
+
+    python -m benchmarks.navigation_bench [--corridors 3] [--cu 0.1 0.2 0.4] [--seeds 3]
+        [--agents NAME ...] [--out PATH] [--figures DIR]
+
+Every cell ``(corridor, cu_robot, seed)`` starts where ``cuf-gym bench`` starts it
+(:func:`agents.bench.episode.start_for`: near the path, near a wall or a ``"backward"``
+start as the seed cycles, a start of its own per noise level; corridors
+``random_corridor(seed)`` with seeds from ``2**31``, held out from training) and aims at the
+scenario's goal. The agents are those of the bench registry:
+
+* ``PlanThenFollow[lcuf]``, ``PlanThenFollow[ccuf]``, ``PlanThenFollow[ccuf+lcuf]`` (the
+  CCUF plan refined by LCUF) and ``ReplanningFollower[lcuf]`` on ``Navigation-v1``, told
+  the start's direction of motion as ``starts="random"`` tells it (the env ignores it);
+* ``RobustFollower`` on ``PathFollowing-v1`` from the same start along the scenario's
+  reference path, forward to its end (the goal), for reference.
+
+Per episode it records the outcome (success, collision, timeout), the episode time [s],
+the planning time (wall and CPU time of the agent's first step, which plans; the first
+episode of a process also loads kernels and templates there) [s], the first plan's
+success, its certified margins (``min_ccu``, Proposition 4.1, and ``min_lcu_exact``,
+Proposition 4.2, the minimum exact LCU along it), and the lengths [unit] of the driven path,
+of the plan and of the shortest collision-free path from the start to the goal
+(:func:`reference_length`). It prints a table per agent and ``cu_robot`` with Wilson 95 %
+intervals, writes the records to ``--out`` (default
+``benchmarks/results/navigation_bench.json``) and, in ``--figures`` (default
+``docs/bench/navigation``), ``success_time_vs_cu.png`` (success and time to the goal against
+``cu_robot`` per agent) and ``paths_corridor-<seed>.png`` of the corridor with the most
+failures (planned and driven paths, the robot's footprint where an episode failed);
+``--replot FILE`` draws them again from a results file.
+
+The CCUF planner's 10 s budget is wall time, so on a loaded machine it plans from fewer
+starts (a failed plan falls back to the scenario's path); LCUF's result depends on its
+iteration counts only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import cuf_gym  # noqa: F401  (registers the envs)
+from agents.base import Agent
+from agents.bench.config import CORRIDOR_PREFIX, FIRST_HELD_OUT_SEED
+from agents.bench.episode import load_scenario, start_for
+from agents.bench.registry import NAVIGATION, agent_specs
+from agents.bench.report import bootstrap_ci, wilson_ci
+from agents.planning import Plan, PlanThenFollow, ReplanningFollower
+from agents.planning.guess import GeodesicGuess, clearance_geodesic
+from agents.rollout import run_episode
+from benchmarks._common import RESULTS_DIR, environment
+from cuf_gym import plotting
+from cuf_gym.geometry import clearance
+from cuf_gym.scenarios import Pose, Scenario
+
+AGENTS = (
+    "PlanThenFollow[lcuf]",
+    "PlanThenFollow[ccuf]",
+    "PlanThenFollow[ccuf+lcuf]",
+    "ReplanningFollower[lcuf]",
+    "RobustFollower",
+)
+FIGURES_DIR = Path(__file__).resolve().parent.parent / "docs" / "bench" / "navigation"
+#: Every how many true poses (and plan poses) a record keeps one.
+STRIDE = 4
+#: The shortest-path reference: the C-space grid of the LCUF guess without risk or turn costs.
+_SHORTEST = GeodesicGuess(w_risk=0.0, turn_cost=0.0)
+_DPI = 110
+_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown")
+
+Record = dict[str, Any]
+
+
+def reference_length(scenario: Scenario, start: Pose) -> float:
+    """Length [unit] of the shortest collision-free path of the robot (axle centre) from
+    ``start`` to the scenario's goal: forward moves on the configuration-space grid of
+    :func:`~agents.planning.guess.clearance_geodesic` (1-unit cells, 16 headings, the whole
+    polygon collision-free at every state), turning in place free; NaN when the grid has
+    no way. An approximation: with 16 directions a straight run comes out up to about 3 %
+    longer, and a move is checked at its end states (and its axle segment), not swept."""
+    sc = scenario
+    xy, _ = clearance_geodesic(sc.robot, sc.workspace, None, start, sc.goal, params=_SHORTEST)
+    if xy is None:
+        return math.nan
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+
+
+def _time_first_act(agent: Agent) -> list[float]:
+    """Wrap ``agent.act`` so that its first call's process CPU time [s] is appended to the
+    returned list (the planner agents plan there)."""
+    act = agent.act
+    cpu: list[float] = []
+
+    def timed(observation: Any) -> Any:
+        if cpu:
+            return act(observation)
+        c0 = time.process_time()
+        action = act(observation)
+        cpu.append(time.process_time() - c0)
+        return action
+
+    agent.act = timed  # type: ignore[method-assign]
+    return cpu
+
+
+def _plan_fields(plan: Plan | None, first_act_s: float, first_act_cpu_s: float) -> dict[str, Any]:
+    """The record's fields of the episode's first plan (None: not a planner agent), with the
+    wall and CPU time [s] of the first step, which plans."""
+    if plan is None:
+        keys = ("plan_success", "plan_reason", "planning_s", "planning_cpu_s", "plan_min_ccu")
+        return {k: None for k in keys} | {"plan_min_lcu_exact": None, "plan_length": None, "plan_xy": []}
+    ok = plan.success
+    return {
+        "plan_success": ok,
+        "plan_reason": plan.reason,
+        "planning_s": first_act_s,
+        "planning_cpu_s": first_act_cpu_s,
+        "plan_min_ccu": plan.min_ccu if ok else None,
+        "plan_min_lcu_exact": plan.min_lcu_exact if ok else None,
+        "plan_length": plan.length if ok else None,
+        "plan_xy": np.round(plan.poses[::STRIDE, :2], 3).tolist() if ok else [],
+    }
+
+
+def run_cell(agent_name: str, label: str, cu_robot: float, seed: int, ref: float) -> Record:
+    """One episode of ``agent_name`` on corridor ``label`` at ``cu_robot`` from the start of
+    ``seed``; ``ref`` is the cell's :func:`reference_length` [unit]."""
+    t0 = time.perf_counter()
+    spec = agent_specs()[agent_name]
+    sc = load_scenario(label)
+    start, direction, kind = start_for(label, seed, cu_robot)
+    env = gym.make(spec.env_id, scenario=sc, cu_robot=cu_robot)
+    agent = spec.make(env)
+    planner = isinstance(agent, PlanThenFollow)
+    # the planner agents hear the start's direction as a random start tells it; the reference
+    # follows the scenario's path forward, to the goal
+    options = {"start": start, "direction": direction if spec.env_id == NAVIGATION else 1}
+    first_act_cpu = _time_first_act(agent)
+    ep = run_episode(env, agent, seed=seed, options=options, record_state=("plan",) if planner else ())
+    poses = ep.true_poses
+    driven = float(np.sum(np.hypot(*np.diff(poses[:, :2], axis=0).T)))
+    first_plan = ep.agent_state[0]["plan"] if planner and ep.agent_state else None
+    replans = (agent.replans, agent.replan_seconds) if isinstance(agent, ReplanningFollower) else (None, None)
+    return {
+        "agent": agent_name,
+        "env_id": spec.env_id,
+        "scenario": label,
+        "cu_robot": cu_robot,
+        "seed": seed,
+        "start": [round(v, 6) for v in start],
+        "direction": direction,
+        "start_kind": kind,
+        "success": ep.reached,
+        "collision": ep.collided,
+        "timeout": ep.truncated and not ep.terminated,
+        "steps": ep.steps,
+        "time_s": float(ep.infos[-1]["t"]),
+        **_plan_fields(first_plan, float(ep.act_seconds[0]), first_act_cpu[0]),
+        "replans": replans[0],
+        "replan_s": replans[1],
+        "driven_length": driven,
+        "reference_length": ref if math.isfinite(ref) else None,
+        "min_clearance": min(clearance(sc.robot, sc.workspace, q) for q in poses),
+        "trajectory": np.round(poses[::STRIDE], 3).tolist() + [np.round(poses[-1], 3).tolist()],
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def _median(values: Sequence[float | None], digits: int) -> str:
+    x = [float(v) for v in values if v is not None and math.isfinite(v)]
+    return f"{np.median(x):.{digits}f}" if x else "-"
+
+
+def _rate(k: int, n: int) -> str:
+    if not n:
+        return "-"
+    lo, hi = wilson_ci(k, n)
+    return f"{k}/{n} {k / n:.0%} [{lo:.0%}, {hi:.0%}]"
+
+
+def summary_rows(records: list[Record]) -> list[dict[str, str]]:
+    """The table's rows: per agent, each ``cu_robot`` level, then all levels pooled."""
+    rows = []
+    for agent in dict.fromkeys(r["agent"] for r in records):
+        mine = [r for r in records if r["agent"] == agent]
+        levels = sorted({r["cu_robot"] for r in mine})
+        for cu in [*levels, None]:
+            sel = [r for r in mine if cu is None or r["cu_robot"] == cu]
+            planned = [r for r in sel if r["plan_success"]]
+            ok = [r for r in sel if r["success"]]
+            rows.append(
+                {
+                    "agent": agent,
+                    "cu_robot": "all" if cu is None else f"{cu:g}",
+                    "success": _rate(len(ok), len(sel)),
+                    "success given plan": _rate(sum(r["success"] for r in planned), len(planned))
+                    if sel[0]["plan_success"] is not None
+                    else "-",
+                    "plans": _rate(len(planned), len(sel)) if sel[0]["plan_success"] is not None else "-",
+                    "collision": str(sum(r["collision"] for r in sel)),
+                    "timeout": str(sum(r["timeout"] for r in sel)),
+                    "time [s]": _mean_ci([r["time_s"] for r in ok]),
+                    "planning wall / CPU [s]": _median([r["planning_s"] for r in sel], 1)
+                    + " / "
+                    + _median([r["planning_cpu_s"] for r in sel], 1),
+                    "min CCU": _median([r["plan_min_ccu"] for r in sel], 2),
+                    "min exact LCU": _median([r["plan_min_lcu_exact"] for r in sel], 3),
+                    "driven / shortest": _median([_ratio(r, "driven_length") for r in ok], 2),
+                    "plan / shortest": _median([_ratio(r, "plan_length") for r in planned], 2),
+                }
+            )
+    return rows
+
+
+def _ratio(record: Record, key: str) -> float | None:
+    """``record[key]`` over the record's shortest-path length (None without one)."""
+    ref = record["reference_length"]
+    return None if ref is None or record[key] is None else record[key] / ref
+
+
+def _mean_ci(values: list[float]) -> str:
+    if not values:
+        return "-"
+    lo, hi = bootstrap_ci(values)
+    return f"{np.mean(values):.0f} [{lo:.0f}, {hi:.0f}]"
+
+
+def table(rows: list[dict[str, str]]) -> str:
+    """``rows`` as a Markdown table."""
+    head = list(rows[0])
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(row[h] for h in head) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def rates_figure(records: list[Record], path: Path) -> Path:
+    """Success rate (Wilson 95 % interval) and mean time to the goal (successes) against
+    ``cu_robot`` per agent."""
+    fig, (ax_s, ax_t) = plotting.new_figure(1, 2, figsize=(10.0, 4.0))
+    agents = list(dict.fromkeys(r["agent"] for r in records))
+    levels = sorted({r["cu_robot"] for r in records})
+    for i, agent in enumerate(agents):
+        dx = 0.006 * (i - (len(agents) - 1) / 2)
+        rates, lows, highs, times = [], [], [], []
+        for cu in levels:
+            sel = [r for r in records if r["agent"] == agent and r["cu_robot"] == cu]
+            k = sum(r["success"] for r in sel)
+            lo, hi = wilson_ci(k, len(sel))
+            rates.append(k / len(sel))
+            lows.append(k / len(sel) - lo)
+            highs.append(hi - k / len(sel))
+            t = [r["time_s"] for r in sel if r["success"]]
+            times.append(float(np.mean(t)) if t else math.nan)
+        x = np.asarray(levels) + dx
+        color = _COLORS[i % len(_COLORS)]
+        ax_s.errorbar(x, rates, yerr=[lows, highs], fmt="o-", color=color, capsize=3, label=agent)
+        ax_t.plot(x, times, "o-", color=color, label=agent)
+    ax_s.set_ylim(-0.02, 1.05)
+    ax_s.yaxis.set_major_formatter("{x:.0%}")
+    ax_s.set_ylabel("success (95 % interval)")
+    ax_t.set_ylabel("mean time to the goal [s] (successes)")
+    for ax in (ax_s, ax_t):
+        ax.set_xlabel("cu_robot")
+        ax.set_xticks(levels)
+        ax.grid(alpha=0.3)
+    ax_s.legend(fontsize="x-small", loc="lower left")
+    n = len({(r["scenario"], r["cu_robot"], r["seed"]) for r in records}) // max(1, len(levels))
+    fig.suptitle(
+        f"held-out corridors, random starts (their own per level): {n} episodes per agent and cu_robot",
+        fontsize="small",
+    )
+    return plotting.save_figure(fig, path, dpi=_DPI)
+
+
+def paths_figure(records: list[Record], label: str, path: Path) -> Path:
+    """One panel per agent on corridor ``label``: planned paths (dashed), driven paths
+    (solid), the robot's footprint at every start (grey) and where an episode failed."""
+    sc = load_scenario(label)
+    agents = list(dict.fromkeys(r["agent"] for r in records))
+    cols = min(3, len(agents))
+    rows = math.ceil(len(agents) / cols)
+    x0, y0, x1, y1 = sc.workspace.bounds
+    width = 4.2 * min(max((x1 - x0) / (y1 - y0), 0.5), 2.0)
+    fig, axes = plotting.new_figure(rows, cols, figsize=(width * cols, 4.6 * rows), squeeze=False)
+    flat = list(axes.ravel())
+    for ax in flat[len(agents) :]:
+        ax.set_visible(False)
+    for ax, agent, color in zip(flat, agents, _COLORS, strict=False):
+        mine = [r for r in records if r["agent"] == agent and r["scenario"] == label]
+        plotting.draw_workspace(ax, sc.workspace)
+        plotting.draw_path(ax, sc.path, color="0.7", label=None, lw=1.0)
+        starts = np.array([r["start"] for r in mine], dtype=np.float64).reshape(-1, 3)
+        plotting.draw_robot(ax, sc.robot, starts, heading=False, color="0.5", linewidths=0.6)
+        failed = 0
+        for r in mine:
+            if r["plan_xy"]:
+                xy = np.asarray(r["plan_xy"])
+                ax.plot(xy[:, 0], xy[:, 1], "--", color="k", lw=0.8, alpha=0.7)
+            poses = np.asarray(r["trajectory"], dtype=np.float64)
+            ax.plot(poses[:, 0], poses[:, 1], "-", color=color, lw=1.0, alpha=0.8)
+            if not r["success"]:
+                failed += 1
+                plotting.draw_robot(ax, sc.robot, poses[-1], heading=True, color="tab:red", linewidths=1.0)
+        ax.set_title(f"{agent}: {len(mine) - failed}/{len(mine)} reached", fontsize="x-small")
+        ax.set_xlabel("x [unit]")
+        ax.set_ylabel("y [unit]")
+    fig.suptitle(
+        f"{label}: planned (dashed) and driven (solid) paths;\ngrey: starts, red: the robot where an "
+        "episode failed",
+        fontsize="small",
+    )
+    return plotting.save_figure(fig, path, dpi=_DPI)
+
+
+def worst_corridor(records: list[Record]) -> str:
+    """The corridor with the most failed episodes (the first one on a tie)."""
+    labels = list(dict.fromkeys(r["scenario"] for r in records))
+    return max(labels, key=lambda label: sum(not r["success"] for r in records if r["scenario"] == label))
+
+
+def write_figures(records: list[Record], out: Path) -> list[Path]:
+    """:func:`rates_figure` and :func:`paths_figure` of :func:`worst_corridor` in ``out``."""
+    label = worst_corridor(records)
+    return [
+        rates_figure(records, out / "success_time_vs_cu.png"),
+        paths_figure(records, label, out / f"paths_{label}.png"),
+    ]
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--corridors", type=int, default=3, help="held-out corridors, seeds from 2**31")
+    ap.add_argument("--cu", type=float, nargs="+", default=[0.1, 0.2, 0.4], help="cu_robot levels")
+    ap.add_argument("--seeds", type=int, default=3, help="starts per corridor and level (kinds cycle)")
+    ap.add_argument("--agents", nargs="+", default=list(AGENTS), choices=AGENTS)
+    ap.add_argument("--out", type=Path, default=RESULTS_DIR / "navigation_bench.json")
+    ap.add_argument("--figures", type=Path, default=FIGURES_DIR)
+    ap.add_argument("--replot", type=Path, help="draw the table and figures of a results file, run nothing")
+    args = ap.parse_args(argv)
+    if args.replot is not None:
+        result: dict[str, Any] = json.loads(args.replot.read_text())
+        print(table(summary_rows(result["records"])))
+        print("wrote", ", ".join(str(f) for f in write_figures(result["records"], args.figures)))
+        return result
+    if args.corridors < 1 or args.seeds < 1:
+        ap.error("--corridors and --seeds must be >= 1")
+    labels = [f"{CORRIDOR_PREFIX}{FIRST_HELD_OUT_SEED + k}" for k in range(args.corridors)]
+    cells = [(label, float(cu), seed) for label in labels for cu in args.cu for seed in range(args.seeds)]
+    records = []
+    for label, cu, seed in cells:
+        start, _, _ = start_for(label, seed, cu)
+        ref = reference_length(load_scenario(label), start)
+        for agent in args.agents:
+            r = run_cell(agent, label, cu, seed, ref)
+            records.append(r)
+            plan = "-" if r["plan_success"] is None else ("plan" if r["plan_success"] else "no plan")
+            end = "reached" if r["success"] else "collision" if r["collision"] else "timeout"
+            print(
+                f"{agent:26s} {label} cu={cu:g} seed={seed} {r['start_kind']:8s} {plan:7s} {end:9s} "
+                f"t={r['time_s']:.0f} s wall={r['wall_s']:.0f} s",
+                flush=True,
+            )
+    rows = summary_rows(records)
+    print(table(rows))
+    figures = write_figures(records, args.figures)
+    result = {
+        "benchmark": "navigation_bench",
+        "config": {"corridors": labels, "cu_robot": args.cu, "seeds": args.seeds, "agents": args.agents},
+        "summary": rows,
+        "records": records,
+        "environment": environment(),
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=1))
+    print(f"wrote {args.out} and {', '.join(str(f) for f in figures)}")
+    return result
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
