@@ -1,9 +1,9 @@
 """Plan once, then follow the plan robustly (docs/planners.md, then docs/following.md): an agent for
-``cuf_gym/Navigation-v0``.
+``cuf_gym/Navigation-v1``.
 
 At the first :meth:`~PlanThenFollow.act` of an episode the agent plans from the sensed
-pose to the env's goal with :class:`CCUFPlanner`, :class:`LCUFPlanner` or both (LCUF
-initialized from the CCUF plan), turns the plan's poses into a reference path (a cubic
+pose to the env's goal with :class:`LCUFPlanner` (by default), :class:`CCUFPlanner` or both
+(LCUF initialized from the CCUF plan), turns the plan's poses into a reference path (a cubic
 spline through them, extended by ``extension`` units along the goal heading so that the
 follower drives through the goal region instead of stopping short) and from then on acts
 as :class:`~agents.robust_follower.RobustFollower` (Algorithm 6.2) on that path. If
@@ -44,14 +44,16 @@ __all__ = ["PlanThenFollow"]
 class PlanThenFollow(RobustFollower):
     """Plan with the CCUF/LCUF planners at the episode's first step, then follow.
 
-    :param env: a ``cuf_gym`` environment with a goal (``Navigation-v0``).
+    :param env: a ``cuf_gym`` environment with a goal (``Navigation-v1``).
     :param params: :class:`RobustFollowerParams` of the follower.
-    :param planner: ``"ccuf"`` (default), ``"lcuf"`` (LCUF from the start and goal
-        alone, with its clearance-aware initial guess and restarts: it plans from more
-        starts and with larger margins, but in a 24-episode ``cuf-gym bench`` the robust
-        follower completed its plans less often, 46 % against CCUF's 67 %), or
-        ``"ccuf+lcuf"`` (LCUF initialized from the CCUF plan, keeping the CCUF plan when
-        LCUF fails).
+    :param planner: ``"lcuf"`` (default: LCUF from the start and goal alone, with its
+        clearance-aware initial guess and restarts; its result depends on iteration
+        counts, not on the machine's speed), ``"ccuf"`` (the CCUF lattice search, whose
+        time budget is wall time), or ``"ccuf+lcuf"`` (LCUF initialized from the CCUF
+        plan, keeping the CCUF plan when LCUF fails). On 27 held-out corridor episodes
+        from random starts (``benchmarks/navigation_bench.py``, docs/planners.md) LCUF
+        planned from every start and CCUF from 23, every plan was followed to the goal,
+        and LCUF's plans kept larger margins (median minimum exact LCU 1.67 against 1.46).
     :param ccuf: :class:`CCUFParams` of the CCUF planner (default: goal tolerances 1 unit
         and 0.25 rad, forward motion only, since the follower drives in one direction
         per episode).
@@ -71,7 +73,7 @@ class PlanThenFollow(RobustFollower):
         env: gym.Env | None = None,
         params: RobustFollowerParams | None = None,
         *,
-        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "ccuf",
+        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "lcuf",
         ccuf: CCUFParams | None = None,
         lcuf: LCUFParams | None = None,
         extension: float = 3.0,

@@ -1,5 +1,5 @@
 """Plan, follow, and replan as it goes (docs/planners.md, Real-time replanning): an agent for
-``cuf_gym/Navigation-v0``.
+``cuf_gym/Navigation-v1``.
 
 :class:`ReplanningFollower` plans at the episode's first step as
 :class:`~agents.planning.follow.PlanThenFollow` does, follows the plan with the verified
@@ -37,9 +37,9 @@ class ReplanningFollower(PlanThenFollow):
     """:class:`PlanThenFollow` that replans from the sensed pose every ``replan_every``
     periods with LCUF's warm start.
 
-    :param env: a ``cuf_gym`` environment with a goal (``Navigation-v0``).
+    :param env: a ``cuf_gym`` environment with a goal (``Navigation-v1``).
     :param params: :class:`RobustFollowerParams` of the follower.
-    :param planner: the first plan's planner, as :class:`PlanThenFollow` (default ``"ccuf"``).
+    :param planner: the first plan's planner, as :class:`PlanThenFollow` (default ``"lcuf"``).
     :param ccuf: :class:`CCUFParams` of the CCUF planner.
     :param lcuf: :class:`LCUFParams` of the LCUF planner; replanning uses them with
         ``restarts=0`` (a failed warm start keeps the current path instead of planning
@@ -59,7 +59,7 @@ class ReplanningFollower(PlanThenFollow):
         env: gym.Env | None = None,
         params: RobustFollowerParams | None = None,
         *,
-        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "ccuf",
+        planner: Literal["lcuf", "ccuf", "ccuf+lcuf"] = "lcuf",
         ccuf: CCUFParams | None = None,
         lcuf: LCUFParams | None = None,
         replan_every: int = 10,
