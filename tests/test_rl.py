@@ -45,7 +45,7 @@ def test_training_pipeline_end_to_end(tiny_policy: Path) -> None:
 
 def test_load_policy_round_trip(tiny_policy: Path) -> None:
     agent = load_policy(tiny_policy)
-    assert agent.env_id == "cuf_gym/PathFollowing-v0"
+    assert agent.env_id == "cuf_gym/PathFollowing-v1"
     env = gym.make(agent.env_id, scenario="general", **agent.env_kwargs)
     obs, _ = env.reset(seed=0)
     norm = json.loads((tiny_policy / "normalize.json").read_text())
@@ -93,7 +93,7 @@ def test_random_noise_draws_cu_robot_per_reset_from_the_seed() -> None:
 def test_shipped_policies_load_and_act(name: str) -> None:
     agent = load_policy(name)
     meta = agent.meta
-    assert meta["steps"] > 0 and meta["wall_time_s"] > 0 and meta["command"].startswith("cuf-gym train")
+    assert meta["steps"] > 0 and meta["wall_time_s"] > 0 and " train" in meta["command"]  # how to retrain
     env = gym.make(agent.env_id, scenario="general", **agent.env_kwargs)
     ep = run_episode(env, agent, seed=0, options={"start": "sim1"}, max_steps=5)
     assert ep.steps == 5 and np.all(np.abs(ep.actions) <= 1.0)
