@@ -23,6 +23,7 @@ from agents.bench import config as bench_config
 from agents.bench import runner
 from agents.bench.config import BenchConfig
 from agents.bench.episode import TIMING_FIELDS, EpisodeKey, load_scenario, start_for
+from agents.bench.registry import PATH_FOLLOWING
 from agents.bench.report import file_label, headline_table, write_report
 from agents.bench.runner import (
     LOCK_NAME,
@@ -279,7 +280,7 @@ def test_a_file_of_another_field_or_env_is_refused(done, tmp_path, monkeypatch):
     try:
         with pytest.raises(ResultsMismatch, match=done.header["fingerprint"]):
             run(TINY, tmp_path, workers=1, progress=False)
-        assert calls == ["cuf_gym/PathFollowing-v0"]  # once for the run
+        assert calls == [PATH_FOLLOWING]  # once for the run
     finally:
         bench_config._env_version.cache_clear()
 
