@@ -24,7 +24,6 @@ never collides, up to the sampling of the perturbation box and the sensing bound
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
@@ -32,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _command_kernels as _kernels
-from .geometry import Robot, Workspace, clearance
+from .geometry import Robot, Workspace, clearance, limit_command
 from .lcu.exact import box_params
 
 if TYPE_CHECKING:
@@ -53,8 +52,8 @@ class CommandCheck:
     :param n_side: box-boundary samples per side.
     :param wall_margin: distance to a wall that already counts as collision [unit].
     :param max_periods: longest braking sequence checked; a command that needs more to
-        stop is rejected. ``None``: what the hardest braking from the top speeds takes,
-        plus the stopped period.
+        stop is rejected. ``None``: the periods of the top speeds ``(v_max, w_max)`` and
+        of the hardest braking after them, down to the stopped period.
     :param strict: always grow the robot by the whole sensing margin. Then no motion is
         accepted while the sensed robot is closer to a wall than that margin (the robot
         waits); otherwise the margin shrinks to 90 % of the sensed clearance there, which
@@ -79,10 +78,12 @@ class CommandCheck:
         self.sensing_margin = float(sensing_margin)
         self.T = float(T)
         self.wall_margin = float(wall_margin)
-        if max_periods is None:
-            stop_v = math.ceil(robot.v_max / (robot.a_max * self.T) - 1e-9)
-            stop_w = math.ceil(robot.w_max / (robot.alpha_max * self.T) - 1e-9)
-            max_periods = max(stop_v, stop_w) + 1
+        if max_periods is None:  # counted as the kernels brake: the round-off of the
+            # repeated a_max T steps can leave a speed of 1e-16 for one period more
+            v, w, max_periods = robot.v_max, robot.w_max, 1
+            while (v, w) != (0.0, 0.0):
+                v, w = limit_command(0.0, 0.0, v, w, robot, self.T)
+                max_periods += 1
         self.max_periods = int(max_periods)
         self.strict = bool(strict)
         self._args = _kernels.BrakingArgs.for_check(
