@@ -39,7 +39,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
             "Run every agent x scenario x cu_robot x seed episode (agents.bench), appending each "
             "to DIR/results.jsonl as it finishes (an interrupted run resumes), then write "
             "DIR/summary.md with 95 % intervals and the plots, and print the headline table. "
-            "Default: shipped maps and 2 held-out corridors, cu_robot 0.1/0.2/0.4, 3 seeds. "
+            "Default: shipped maps and 2 held-out corridors, cu_robot 0.1/0.2/0.4, 2 seeds. "
             "One run writes into DIR at a time: a second is refused."
         ),
     )

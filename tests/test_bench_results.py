@@ -312,13 +312,17 @@ def test_a_map_file_label_writes_its_figure_inside_out(done, tmp_path):
 # ---------------------------------------------------------------------- starts
 def test_starts_cycle_through_every_kind_and_differ_per_noise_level():
     default = BenchConfig.default()
+    phases = set()
     for label in default.scenarios:
-        kinds = [start_for(label, seed, 0.1)[2] for seed in range(6)]
-        assert kinds == [*STRATIFIED_KINDS, *STRATIFIED_KINDS]
+        for cu in default.cu_robots:
+            kinds = [start_for(label, seed, cu)[2] for seed in range(6)]
+            assert all(set(kinds[i : i + 3]) == set(STRATIFIED_KINDS) for i in range(4)), kinds
+            phases.add(kinds[0])
+            backward = start_for(label, kinds.index("backward"), cu)
+            assert backward[1] == -1
         poses = {start_for(label, s, cu)[0] for cu in default.cu_robots for s in range(default.seeds)}
         assert len(poses) == len(default.cu_robots) * default.seeds  # every episode its own start
-        backward = start_for(label, 2, 0.2)
-        assert backward[1] == -1
+    assert phases == set(STRATIFIED_KINDS)  # the cells start their cycles at different kinds
     cells = {(k.scenario, k.cu_robot, k.seed) for k in episode_keys(default)}
     assert {start_for(scenario, seed, cu)[2] for scenario, cu, seed in cells} == set(STRATIFIED_KINDS)
     assert start_for("general", 1, 0.2) == start_for("general", 1, 0.2)
@@ -334,7 +338,7 @@ def test_records_store_their_start_kind_and_the_report_groups_by_it(done, tmp_pa
         assert (r["start_kind"], r["direction"]) == (kind, direction)
         assert r["start"] == [round(v, 6) for v in pose]
     kinds = [r["start_kind"] for r in done.records]
-    assert kinds[TINY.seeds + 2] == "backward"  # cu_robot 0.2, seed 2
+    assert "backward" in kinds
     text = write_report(done.records, tmp_path, done.header).summary.read_text()
     section = text[text.index("## By start kind") :]
     for kind in set(kinds):

@@ -54,7 +54,8 @@ class BenchConfig:
     :param seeds: episodes per cell; cell seeds are ``0 .. seeds - 1`` (each gives the
         env/agent seed and, with the scenario and ``cu_robot``, the start drawn for it,
         the same for every agent; its kind cycles with the seed through near the path,
-        near a wall and backward, so 3 seeds hold every kind).
+        near a wall and backward, so 3 seeds hold every kind, and the 12 cells of 2
+        seeds of the default too).
     :param env_kwargs: keyword arguments for every env (JSON values, e.g.
         ``{"time_limit": 20.0}``); an agent's own (a policy's ``obs_mode``) win.
     :param lcu_stride: the minimum exact LCU of a record is taken over every
@@ -68,7 +69,7 @@ class BenchConfig:
     maps: tuple[str, ...] = ("general", "passage90")
     corridor_seeds: tuple[int, ...] = HELD_OUT_CORRIDOR_SEEDS[:2]
     cu_robots: tuple[float, ...] = (0.1, 0.2, 0.4)
-    seeds: int = 3
+    seeds: int = 2
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     lcu_stride: int = 1
 
@@ -106,9 +107,9 @@ class BenchConfig:
     @classmethod
     def default(cls, agents: tuple[str, ...] | None = None) -> BenchConfig:
         """The quick sweep of ``cuf-gym bench``: both shipped maps and two held-out
-        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 3 seeds (36 episodes per agent,
-        each start kind 12 times), the exact LCU at every 4th pose; ``agents`` default to
-        every registered agent."""
+        corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 2 seeds (24 episodes per agent,
+        every start kind among them), the exact LCU at every 4th pose; ``agents`` default
+        to every registered agent."""
         return cls(agents=_all_agents() if agents is None else tuple(agents), lcu_stride=4)
 
     @classmethod

@@ -158,12 +158,13 @@ def _start_field(label: str) -> LCUField:
 def start_for(label: str, seed: int, cu_robot: float) -> tuple[Pose, int, DrawnKind]:
     """The start pose ``(x, y, theta)`` [unit, unit, rad] (world frame), direction of motion
     (``+1``/``-1``) and start kind of the episodes ``(label, cu_robot, seed)``, for every
-    agent: :func:`cuf_gym.envs.starts.keyed_start` keyed by ``(label, seed, cu_robot)``
-    with index ``seed`` (so seeds 0, 1, 2 start near the path, near a wall and backward,
-    and each noise level has starts of its own), on the field of the default nominal
-    speed and period, outside the default safety buffer."""
-    key = (label, int(seed), float(cu_robot))
-    return keyed_start(load_scenario(label), key, int(seed), _start_field(label), DEFAULT_SAFETY_BUFFER)
+    agent: :func:`cuf_gym.envs.starts.keyed_start` of the cell ``(label, cu_robot)`` with
+    index ``seed`` (so any 3 consecutive seeds start near the path, near a wall and
+    backward, in an order of the cell's own, and each noise level has starts of its own),
+    on the field of the default nominal speed and period, outside the default safety
+    buffer."""
+    cell = (label, float(cu_robot))
+    return keyed_start(load_scenario(label), cell, int(seed), _start_field(label), DEFAULT_SAFETY_BUFFER)
 
 
 def record_problem(record: Any) -> str | None:

@@ -19,10 +19,11 @@ A kind that finds no pose in ``_TRIES`` draws falls back to ``"path"``, then to 
 scenario's start.
 
 :func:`keyed_start` is the same draw for a sweep of episodes (the benchmark): the
-generator is keyed by the episode (so every key has a stream of its own, the same on
-every machine) and the kind is stratified by the episode's index (:data:`STRATIFIED_KINDS`
-in turn), so any three consecutive indices hold every kind. It reports the kind it
-actually drew (a fallback's kind, or ``"scenario"`` for the scenario's start).
+generator is keyed by the episode (so every episode has a stream of its own, the same on
+every machine) and the kind is stratified by the episode's index in its cell
+(:data:`STRATIFIED_KINDS` in turn, from a phase of the cell's own), so any three
+consecutive indices hold every kind. It reports the kind it actually drew (a fallback's
+kind, or ``"scenario"`` for the scenario's start).
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ StartKind = Literal["path", "wall", "backward", "named"]
 #: when no kind found a pose).
 DrawnKind = Literal["path", "wall", "backward", "named", "scenario"]
 DRAWN_KINDS: tuple[DrawnKind, ...] = ("path", "wall", "backward", "named", "scenario")
-#: The kinds of :func:`keyed_start`, index 0, 1, 2, 3, ... in turn.
+#: The kinds of :func:`keyed_start`, in turn.
 STRATIFIED_KINDS: tuple[StartKind, ...] = ("path", "wall", "backward")
 #: Kinds and their probabilities.
 KINDS: dict[StartKind, float] = {"path": 0.35, "wall": 0.3, "backward": 0.2, "named": 0.15}
@@ -154,23 +155,26 @@ def keyed_generator(*key: str | int | float) -> np.random.Generator:
 
 def keyed_start(
     scenario: Scenario,
-    key: tuple[str | int | float, ...],
+    cell: tuple[str | int | float, ...],
     index: int,
     field: LCUField | None = None,
     margin: float = 0.2,
 ) -> tuple[Pose, int, DrawnKind]:
-    """The start of episode ``index`` of a sweep: :func:`draw_start` of the kind
-    ``STRATIFIED_KINDS[index % 3]`` from :func:`keyed_generator` of ``key``.
+    """The start of episode ``index`` of the cell ``cell`` of a sweep: :func:`draw_start`
+    of the kind ``STRATIFIED_KINDS[(index + phase) % 3]`` from :func:`keyed_generator` of
+    ``(*cell, index)``. The phase (0, 1 or 2) is drawn from the generator of
+    ``("phase", *cell)``: episodes ``i, i + 1, i + 2`` of a cell hold every kind, and
+    cells of fewer than 3 episodes start their cycles at different kinds, so that together
+    they hold every kind too.
 
     :param scenario: the scenario.
-    :param key: what the start is for (e.g. scenario label, seed, noise level); it alone
-        fixes the generator.
-    :param index: the episode's index (``>= 0``), which picks the kind.
+    :param cell: what the starts are for (e.g. scenario label and noise level).
+    :param index: the episode's index in the cell (``>= 0``, e.g. its seed).
     :param field: its estimated LCU field (``"wall"`` starts; built when ``None``).
     :param margin: the env's safety buffer [unit] (starts keep outside it).
     :returns: the pose ``(x, y, theta)`` [unit, unit, rad] (world frame), the direction of
         motion (``+1``/``-1``) and the kind drawn (the stratified kind, or its fallback).
-    :raises TypeError: ``index`` is not an integer, or a part of ``key`` not a string or
+    :raises TypeError: ``index`` is not an integer, or a part of ``cell`` not a string or
         a number.
     :raises ValueError: ``index < 0``.
     """
@@ -178,5 +182,6 @@ def keyed_start(
         raise TypeError(f"index must be an integer, got {type(index).__name__}")
     if index < 0:
         raise ValueError(f"index must be >= 0, got {index}")
-    kind = STRATIFIED_KINDS[int(index) % len(STRATIFIED_KINDS)]
-    return _draw(scenario, keyed_generator(*key), field, margin, kind)
+    phase = int(keyed_generator("phase", *cell).integers(len(STRATIFIED_KINDS)))
+    kind = STRATIFIED_KINDS[(int(index) + phase) % len(STRATIFIED_KINDS)]
+    return _draw(scenario, keyed_generator(*cell, int(index)), field, margin, kind)
