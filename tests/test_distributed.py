@@ -120,7 +120,12 @@ def ray_instance(markers: Path):
     temp = tempfile.mkdtemp(prefix="cuf-ray-")
     try:
         options = {"num_cpus": 2, "include_dashboard": False, "logging_level": "warning"}
-        ray.init(address="local", _temp_dir=temp, **options)
+        # the test modules on the workers' path too: a task may carry objects of another
+        # test module that ran before in this process (pickled by reference)
+        here = Path(__file__).resolve().parent
+        path = os.pathsep.join([str(here), str(here.parent), os.environ.get("PYTHONPATH", "")])
+        runtime_env = {"env_vars": {"PYTHONPATH": path}}
+        ray.init(address="local", _temp_dir=temp, runtime_env=runtime_env, **options)
         ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
         yield ray
         ray.cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
