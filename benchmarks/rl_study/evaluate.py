@@ -78,11 +78,11 @@ def _policy(folder: Path) -> PolicyAgent:
     return load_policy(folder)
 
 
-def _lcu_means(folder: Path, steps: int = 2000) -> NDArray[np.float32]:
-    """Means of the policy's LCU entries over its own observations on training-distribution
-    corridors (random corridors and starts, seeds 0, 1, ...), about ``steps`` of them."""
+def _lcu_means(folder: Path, index: NDArray[np.int_], steps: int = 2000) -> NDArray[np.float32]:
+    """Means of the policy's entries ``index`` over its own observations on
+    training-distribution corridors (random corridors and starts, seeds 0, 1, ...), about
+    ``steps`` of them."""
     agent = _policy(folder)
-    index = _lcu_index(agent)
     env = gym.make(agent.env_id, **{**agent.env_kwargs, "scenario": "random", "starts": "random"})
     seen: list[NDArray[np.float32]] = []
     episode = 0
@@ -107,9 +107,9 @@ def _specs(run: Run) -> Iterator[AgentSpec]:
     base = {"env_id": agent.env_id, "env_kwargs": dict(agent.env_kwargs), "identity": {"run": name}}
     yield AgentSpec(name=name, make=lambda env: _policy(folder), **base)
     yield AgentSpec(name=name + "+shield", make=lambda env: _policy(folder), shield=True, **base)
-    if len(_lcu_index(agent)):
-        means = _lcu_means(folder)
-        index = _lcu_index(agent)
+    index = _lcu_index(agent)
+    if len(index):
+        means = _lcu_means(folder, index)
         frozen = FrozenEntries(_policy(folder), index, means)
         yield AgentSpec(name=name + "[frozen_lcu]", make=lambda env: frozen, **base)
 

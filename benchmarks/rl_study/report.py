@@ -100,13 +100,12 @@ def _by(records: list[dict], field: str, values: list) -> list[str]:
 def _comparisons(records: list[dict]) -> list[str]:
     pairs = [
         ("ppo", "ppo_no_lcu", "LCU observation vs none"),
-        ("ppo", "ppo/[frozen_lcu]", "LCU read live vs frozen at its means"),
+        ("ppo", "ppo[frozen_lcu]", "LCU read live vs frozen at its means"),
         ("ppo_lagrangian", "ppo", "PPO-Lagrangian vs PPO"),
         ("ppo_shield+shield", "ppo+shield", "trained through the shield vs not (both shielded)"),
     ]
     lines = ["| comparison | metric | P(X > Y) | IQM(X) - IQM(Y) |", "|---|---|---|---|"]
     for x, y, label in pairs:
-        y = "ppo[frozen_lcu]" if y == "ppo/[frozen_lcu]" else y
         for metric in ("success", "barn"):
             mx, _ = _matrix(records, x, metric)
             my, _ = _matrix(records, y, metric)
