@@ -132,8 +132,11 @@ class TrainConfig:
     @property
     def env_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``gym.make`` for training (the evaluation agent's env takes
-        the same ``obs_mode``)."""
-        return {"scenario": "random", "starts": "random", "obs_mode": self.obs_mode}
+        the same ``obs_mode``); a Navigation env also draws its goals (``goals="random"``)."""
+        kwargs: dict[str, Any] = {"scenario": "random", "starts": "random", "obs_mode": self.obs_mode}
+        if self.env.startswith("Navigation"):
+            kwargs["goals"] = "random"
+        return kwargs
 
     @property
     def reward_normalized(self) -> bool:

@@ -23,6 +23,8 @@ VARIANTS: dict[str, tuple[TrainConfig, tuple[int, ...]]] = {
     "ppo_no_lcu": (replace(_BASE, obs_mode="policy_no_lcu"), (0, 1, 2, 3, 4)),
     "ppo_lagrangian": (replace(_BASE, algo="ppo_lagrangian", obs_mode="policy"), (0, 1, 2, 3, 4)),
     "ppo_shield": (replace(_BASE, obs_mode="policy", shield=True), (0, 1, 2, 3, 4)),
+    "nav_ppo": (replace(_BASE, env="Navigation-v1", obs_mode="policy"), (0, 1, 2)),
+    "nav_ppo_no_lcu": (replace(_BASE, env="Navigation-v1", obs_mode="policy_no_lcu"), (0, 1, 2)),
     "sac": (
         replace(_BASE, algo="sac", obs_mode="policy", reward_scale=0.1, n_envs=1, eval_every=20_000),
         (0, 1, 2),

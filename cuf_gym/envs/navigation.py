@@ -4,7 +4,7 @@ chapters 3-5, docs/planners.md, as a closed-loop task)."""
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Literal
 
 from ..arguments import vector
 from ..geometry.collision import collides
@@ -71,8 +71,12 @@ class NavigationEnv(RobotEnv):
 
     The scenario's ``start`` (or a random one with ``starts="random"``), command
     ``(0, 0)``; ``reset(options=...)`` takes ``start`` (pose or start name), ``command``
-    and ``goal`` (a pose, default the scenario's ``goal``; a goal in collision or outside
-    the workspace bounds raises ``ValueError``).
+    and ``goal`` (a pose, default the scenario's ``goal``, or a drawn one with
+    ``goals="random"``; a goal in collision or outside the workspace bounds raises
+    ``ValueError``). A drawn goal lies on the scenario's reference path (so it is free and
+    reachable), at an arc length drawn uniformly among those at least
+    :attr:`MIN_GOAL_SEPARATION` from the start's projection, ahead or behind, heading along
+    the path from the start towards it.
 
     ## Episode End
 
@@ -83,7 +87,11 @@ class NavigationEnv(RobotEnv):
 
     ## Arguments
 
-    As PathFollowing (``direction`` is ignored).
+    As PathFollowing (``direction`` is ignored), and:
+
+    - ``goals``: ``"scenario"`` (default: the scenario's goal) or ``"random"`` (a goal drawn
+      at every reset from the env's generator, see Starting State: the training
+      distribution of the navigation policies).
 
     >>> import gymnasium as gym
     >>> import cuf_gym
@@ -105,14 +113,44 @@ class NavigationEnv(RobotEnv):
     TASK_PART = "goal"
     TASK_OPTIONS = frozenset({"goal"})
     TASK_INFO_KEYS = ("goal_distance", "goal_heading_error")
+    #: Smallest arc length [unit] between the start's projection and a drawn goal.
+    MIN_GOAL_SEPARATION = 15.0
+    #: Draws of a goal before falling back to the scenario's.
+    GOAL_DRAWS = 20
+
+    def __init__(self, *args: Any, goals: Literal["scenario", "random"] = "scenario", **kwargs: Any) -> None:
+        if goals not in ("scenario", "random"):
+            raise ValueError(f"goals must be 'scenario' or 'random', got {goals!r}")
+        #: Where an episode's goal comes from when ``reset`` is not given one.
+        self.goals = goals
+        super().__init__(*args, **kwargs)
 
     @property
     def goal(self) -> tuple[float, float, float]:
         """Goal pose ``(x, y, theta)`` of the episode."""
         return self._goal
 
+    def _drawn_goal(self) -> tuple[float, float, float]:
+        """A goal pose on the reference path (see the class docstring) clear of the walls,
+        from the env's generator (up to :attr:`GOAL_DRAWS` draws); the scenario's goal when
+        the path is too short to keep the separation or no draw is clear."""
+        path, gap, ws = self.scenario.path, self.MIN_GOAL_SEPARATION, self.scenario.workspace
+        s0 = path.project(self._q[:2]).s
+        behind, ahead = max(0.0, s0 - gap), max(0.0, path.length - s0 - gap)
+        if behind + ahead <= 0.0:
+            return self.scenario.goal
+        for _ in range(self.GOAL_DRAWS):
+            u = float(self.np_random.uniform(0.0, behind + ahead))
+            s = u if u < behind else s0 + gap + (u - behind)
+            x, y, th = (float(v) for v in path.pose(s))
+            goal = (x, y, th if s > s0 else wrap(th + math.pi))
+            if not collides(self.robot, ws, goal):
+                return goal
+        return self.scenario.goal
+
     def _task_reset(self, options: dict[str, Any]) -> None:
-        g = vector(options.get("goal", self.scenario.goal), "options['goal']", 3, "(a pose (x, y, theta))")
+        default = self._drawn_goal() if self.goals == "random" else self.scenario.goal
+        g = vector(options.get("goal", default), "options['goal']", 3, "(a pose (x, y, theta))")
         ws = self.scenario.workspace
         x0, y0, x1, y1 = ws.bounds
         pose = tuple(round(float(v), 4) for v in g)
