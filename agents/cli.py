@@ -55,6 +55,15 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         help="keep the valid records of a damaged DIR/results.jsonl (each episode once), drop the rest",
     )
     p.add_argument("--agents", nargs="+", metavar="NAME", help="only these agents")
+    p.add_argument(
+        "--policy",
+        nargs="+",
+        type=Path,
+        default=[],
+        metavar="DIR",
+        help="also benchmark these policies (folders cuf-gym train wrote), each plain and shielded, named by "
+        "the folder as given",
+    )
     p.add_argument("--scenarios", nargs="+", metavar="NAME", help="only these (map names, corridor-<seed>)")
     p.add_argument("--seeds", type=int, default=None, help="episodes per cell")
     p.add_argument(
@@ -83,9 +92,16 @@ def _run_bench(args: argparse.Namespace) -> int:
     try:
         preset = config.BenchConfig.full() if args.full else config.BenchConfig.default()
         cfg = preset.select(args.agents, args.scenarios, args.seeds)
+        own = {name: spec for folder in args.policy for name, spec in registry.policy_specs(folder).items()}
         result = runner.run(
-            cfg, args.out, workers=args.workers, backend=args.backend, address=args.address, fresh=args.fresh,
+            cfg,
+            args.out,
+            workers=args.workers,
+            backend=args.backend,
+            address=args.address,
+            fresh=args.fresh,
             repair=args.repair,
+            agents=own,
         )
         t_run = time.perf_counter() - t0
         rep = report.write_report(result.records, args.out, result.header)

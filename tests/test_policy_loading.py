@@ -237,3 +237,19 @@ def test_every_shipped_policy_matches_todays_env_fingerprint(name: str) -> None:
         f"{json.loads((policies.POLICY_DIR / name / 'meta.json').read_text()).get('command')}"
     )
     load_policy(name)
+
+
+def test_bench_runs_a_policy_folder_plain_and_shielded(tiny: Path, tmp_path: Path, capsys) -> None:
+    registry._policy.cache_clear()
+    out = tmp_path / "bench"
+    argv = ["bench", "--out", str(out), "--agents", "RobustFollower", "--scenarios", "straight"]
+    assert main([*argv, "--policy", str(tiny), "--seeds", "1", "--workers", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "9 episodes run" in text  # RobustFollower, the policy and its shielded copy x 3 noise levels
+    lines = (out / "results.jsonl").read_text().splitlines()[1:]
+    names = {json.loads(line)["agent"] for line in lines}
+    assert names == {"RobustFollower", tiny.as_posix(), tiny.as_posix() + "+shield"}
+    assert f"| {tiny.as_posix()}+shield |" in text
+    # a folder without a policy is a one-line usage error
+    assert main([*argv, "--policy", str(tmp_path), "--seeds", "1", "--workers", "1"]) == 2
+    assert "no policy there" in capsys.readouterr().err

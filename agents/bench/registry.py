@@ -23,6 +23,7 @@ import importlib.util
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -43,6 +44,7 @@ __all__ = [
     "TRUST_CODE_ENV",
     "AgentSpec",
     "agent_specs",
+    "policy_specs",
     "shield_wrapper",
 ]
 
@@ -110,16 +112,17 @@ def _policy_names() -> tuple[str, ...]:
 
 
 class _PolicySpec(AgentSpec):
-    """The entry of the shipped policy ``policy``, or of its shielded copy: its env id, env
-    keyword arguments and identity are read from the policy, loaded when one of them (or
-    ``make``) is first used, so that listing or copying the registry opens no policy file."""
+    """The entry of the policy ``policy`` (a shipped name or a folder), or of its shielded
+    copy, named ``name`` (default ``policy``): its env id, env keyword arguments and identity
+    are read from the policy, loaded when one of them (or ``make``) is first used, so that
+    listing or copying the registry opens no policy file."""
 
-    #: The shipped policy's name.
+    #: The policy's shipped name or folder, as :func:`agents.load_policy` takes it.
     policy: str
 
-    def __init__(self, policy: str, shield: bool) -> None:
-        name = policy + SHIELD_SUFFIX if shield else policy
-        object.__setattr__(self, "name", name)
+    def __init__(self, policy: str, shield: bool, name: str | None = None) -> None:
+        name = policy if name is None else name
+        object.__setattr__(self, "name", name + SHIELD_SUFFIX if shield else name)
         object.__setattr__(self, "make", functools.partial(_make_policy, policy))
         object.__setattr__(self, "shield", shield)
         object.__setattr__(self, "policy", policy)
@@ -135,6 +138,22 @@ class _PolicySpec(AgentSpec):
     @property  # type: ignore[override]
     def identity(self) -> dict[str, Any]:
         return dict(getattr(_policy(self.policy), "meta", {}))
+
+
+def policy_specs(folder: str | os.PathLike[str]) -> dict[str, AgentSpec]:
+    """The entries of the policy in ``folder`` (any folder ``cuf-gym train`` wrote) and of
+    its shielded copy, named by the folder as given (``runs/mine`` and
+    ``runs/mine+shield``): pass them as ``agents`` to :func:`agents.bench.run`.
+
+    :raises ValueError: ``folder`` holds no policy (no ``meta.json``), or the policy does not
+        load (its message says why: another format, a changed env, a missing extra).
+    """
+    path = Path(folder)
+    if not (path / "meta.json").is_file():
+        raise ValueError(f"policy folder {str(folder)!r}: no policy there (cuf-gym train writes meta.json)")
+    name = path.as_posix().rstrip("/")
+    _policy(str(path))  # load now: a bad folder fails here, with the loader's message
+    return {s.name: s for s in (_PolicySpec(str(path), False, name), _PolicySpec(str(path), True, name))}
 
 
 @functools.cache

@@ -87,7 +87,7 @@ RESULTS_NAME = "results.jsonl"
 LOCK_NAME = RESULTS_NAME + ".lock"
 _PACKAGES = ("cuf_gym", "numpy", "scipy", "numba", "pymunk", "gymnasium", "stable-baselines3", "torch")
 
-#: A caller's agent: builds the agent for an env (``cuf_gym/PathFollowing-v0``).
+#: A caller's agent: builds the agent for an env (``cuf_gym/PathFollowing-v1``).
 AgentFactory = Callable[[gym.Env], Agent]
 
 
@@ -379,7 +379,7 @@ def _qualified(obj: object) -> str:
 
 
 def _own_specs(agents: Mapping[str, AgentFactory | AgentSpec] | None) -> dict[str, AgentSpec]:
-    """The caller's agents as specs: a factory runs on ``cuf_gym/PathFollowing-v0`` with
+    """The caller's agents as specs: a factory runs on ``cuf_gym/PathFollowing-v1`` with
     the config's env keyword arguments, its identity the factory's qualified name."""
     if agents is None:
         return {}
@@ -391,7 +391,7 @@ def _own_specs(agents: Mapping[str, AgentFactory | AgentSpec] | None) -> dict[st
         if name in shipped:
             raise ValueError(f"agents: {name!r} is the name of a shipped agent; give yours another")
         if isinstance(make, AgentSpec):
-            own[name] = replace(make, name=name)
+            own[name] = make if make.name == name else replace(make, name=name)
         elif callable(make):
             own[name] = AgentSpec(name, PATH_FOLLOWING, {}, make, identity={"factory": _qualified(make)})
         else:
@@ -418,6 +418,7 @@ class _Job:
 
     config: BenchConfig
     own: Mapping[str, AgentSpec]
+
 
 #: Envs and agents of the episodes a worker process ran, reused by its next ones.
 _WORKER_CACHE: Cache = {}
@@ -449,7 +450,7 @@ def run(
 
     Your own agent runs beside the shipped ones, on the same episodes (the same starts
     and seeds), when you pass its factory (a callable ``env -> Agent``; it runs on
-    ``cuf_gym/PathFollowing-v0``; an :class:`~.registry.AgentSpec` picks another env,
+    ``cuf_gym/PathFollowing-v1``; an :class:`~.registry.AgentSpec` picks another env,
     keyword arguments or the shield)::
 
         from agents.bench import BenchConfig, run, write_report
