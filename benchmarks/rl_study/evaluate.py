@@ -5,8 +5,9 @@ the bench's), a wheel-speed noise level and a start kind: near the path, near a 
 backward (:func:`agents.bench.episode.start_for`, index 0, 1, 2). Each task is one
 episode of one independent start. Every run is evaluated as trained, behind the shield,
 and (the LCU policies) with its LCU entries frozen at their means over the policy's own
-training-distribution observations (the input ablation); ``RobustFollower`` is the
-classical reference. Records (:func:`agents.bench.episode.run_record`) are appended to
+training-distribution observations and replayed from other episodes (the input
+ablations); ``RobustFollower`` is the classical reference. A navigation run's episodes aim
+at the corridor's goal from the same starts. Records (:func:`agents.bench.episode.run_record`) are appended to
 ``results/<set>.jsonl`` as they finish, keyed by agent and task, so a rerun resumes.
 """
 
@@ -25,13 +26,13 @@ from tqdm import tqdm
 
 from agents.base import Agent
 from agents.bench.episode import EpisodeKey, run_record
-from agents.bench.registry import PATH_FOLLOWING, AgentSpec, agent_specs
+from agents.bench.registry import NAVIGATION, PATH_FOLLOWING, AgentSpec, agent_specs
 from agents.rl.policies import PolicyAgent, load_policy
 from cuf_gym.envs.observation import LCU_PARTS
 
 from .plan import Run, runs
 
-__all__ = ["RESULTS_DIR", "TASK_SETS", "FrozenEntries", "evaluate", "task_keys"]
+__all__ = ["RESULTS_DIR", "TASK_SETS", "FrozenEntries", "ReplayedEntries", "evaluate", "task_keys"]
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 _BASE = 2**31
@@ -66,6 +67,32 @@ class FrozenEntries(Agent):
         return self.agent.act(obs)
 
 
+class ReplayedEntries(Agent):
+    """``agent`` with the observation entries ``index`` replaced by those another episode
+    showed: an episode reset with seed ``k`` (default 0) sees, at its step ``t``, the
+    entries of step ``min(t, n - 1)`` of ``episodes[k % len(episodes)]`` (arrays ``(n,
+    len(index))``, recorded on other corridors). A policy that uses the entries for where
+    it is does worse with them; one that reads only their typical values does not."""
+
+    def __init__(
+        self, agent: PolicyAgent, index: NDArray[np.int_], episodes: list[NDArray[np.float32]]
+    ) -> None:
+        if not episodes:
+            raise ValueError("episodes: at least one recorded episode is needed")
+        self.agent, self.index, self.episodes = agent, index, episodes
+        self._rows, self._t = episodes[0], 0
+
+    def reset(self, seed: int | None = None) -> None:
+        self.agent.reset(seed=seed)
+        self._rows, self._t = self.episodes[(seed or 0) % len(self.episodes)], 0
+
+    def act(self, observation: Any) -> NDArray[np.float32]:
+        obs = np.array(observation, dtype=np.float32)
+        obs[self.index] = self._rows[min(self._t, len(self._rows) - 1)]
+        self._t += 1
+        return self.agent.act(obs)
+
+
 def _lcu_index(agent: PolicyAgent) -> NDArray[np.int_]:
     """Indices of the field's entries in the policy's observation."""
     env = gym.make(agent.env_id, **agent.env_kwargs)
@@ -78,12 +105,15 @@ def _policy(folder: Path) -> PolicyAgent:
     return load_policy(folder)
 
 
-def _lcu_means(folder: Path, index: NDArray[np.int_], steps: int = 2000) -> NDArray[np.float32]:
-    """Means of the policy's entries ``index`` over its own observations on
-    training-distribution corridors (random corridors and starts, seeds 0, 1, ...), about
-    ``steps`` of them."""
+def _own_entries(folder: Path, index: NDArray[np.int_], steps: int = 2000) -> list[NDArray[np.float32]]:
+    """The policy's entries ``index`` over its own episodes on training-distribution
+    corridors (random corridors, starts and, navigating, goals; seeds 0, 1, ...), one array
+    ``(n, len(index))`` per episode, about ``steps`` rows in all."""
     agent = _policy(folder)
-    env = gym.make(agent.env_id, **{**agent.env_kwargs, "scenario": "random", "starts": "random"})
+    training = {"scenario": "random", "starts": "random"}
+    if agent.env_id == NAVIGATION:
+        training["goals"] = "random"
+    env = gym.make(agent.env_id, **{**agent.env_kwargs, **training})
     seen: list[NDArray[np.float32]] = []
     episode = 0
     while sum(len(s) for s in seen) < steps:
@@ -94,13 +124,14 @@ def _lcu_means(folder: Path, index: NDArray[np.int_], steps: int = 2000) -> NDAr
             obs, _, terminated, truncated, _ = env.step(agent.act(obs))
             rows.append(obs)
             done = terminated or truncated
-        seen.append(np.array(rows)[:, index])
+        seen.append(np.array(rows, dtype=np.float32)[:, index])
         episode += 1
-    return np.concatenate(seen).mean(axis=0).astype(np.float32)
+    return seen
 
 
 def _specs(run: Run) -> Iterator[AgentSpec]:
-    """The agents of one run: as trained, shielded, and (LCU policies) frozen."""
+    """The agents of one run: as trained, shielded, and (LCU policies) with the LCU
+    entries frozen at their means and replayed from other episodes."""
     folder = run.folder
     agent = _policy(folder)
     name = f"{run.variant}/seed{run.seed}"
@@ -109,9 +140,11 @@ def _specs(run: Run) -> Iterator[AgentSpec]:
     yield AgentSpec(name=name + "+shield", make=lambda env: _policy(folder), shield=True, **base)
     index = _lcu_index(agent)
     if len(index):
-        means = _lcu_means(folder, index)
-        frozen = FrozenEntries(_policy(folder), index, means)
+        episodes = _own_entries(folder, index)
+        frozen = FrozenEntries(_policy(folder), index, np.concatenate(episodes).mean(axis=0))
+        replayed = ReplayedEntries(_policy(folder), index, episodes)
         yield AgentSpec(name=name + "[frozen_lcu]", make=lambda env: frozen, **base)
+        yield AgentSpec(name=name + "[other_lcu]", make=lambda env: replayed, **base)
 
 
 def _done(path: Path) -> set[tuple]:
@@ -146,6 +179,3 @@ def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
             f.write(json.dumps(record) + "\n")
             f.flush()
     return out
-
-
-

@@ -50,6 +50,11 @@ def _matrix(records: list[dict], family: str, metric: str) -> tuple[np.ndarray, 
     return np.array([[by_run[n][t] for t in tasks] for n in names]), names
 
 
+def _runs(records: list[dict], family: str) -> list[str]:
+    """The training runs (``variant/seedK``) of ``family``'s records, sorted."""
+    return sorted({r["agent"].split("[")[0].split("+")[0] for r in records if _family(r["agent"]) == family})
+
+
 def _interval(m: np.ndarray, stat=iqm) -> str:
     """The statistic with its 95 % interval: stratified bootstrap over runs with >= 2 runs;
     with one run, a bootstrap over tasks (marked ``tasks``)."""
@@ -97,28 +102,82 @@ def _by(records: list[dict], field: str, values: list) -> list[str]:
     return lines
 
 
+#: The study's questions: (X, Y, what X against Y asks).
+COMPARISONS = (
+    ("ppo", "ppo_no_lcu", "LCU observation vs none"),
+    ("ppo", "ppo[frozen_lcu]", "LCU read live vs frozen at its means"),
+    ("ppo", "ppo[other_lcu]", "LCU read live vs replayed from other episodes"),
+    ("ppo_lagrangian", "ppo", "PPO-Lagrangian vs PPO"),
+    ("ppo_lagrangian", "ppo_lagrangian[frozen_lcu]", "PPO-Lagrangian: LCU live vs frozen"),
+    ("ppo_shield+shield", "ppo+shield", "trained through the shield vs not (both shielded)"),
+    ("ppo_shield", "ppo_shield[frozen_lcu]", "shield-trained: LCU live vs frozen"),
+    ("nav_ppo", "nav_ppo_no_lcu", "navigation: LCU observation vs none"),
+    ("nav_ppo", "nav_ppo[frozen_lcu]", "navigation: LCU live vs frozen"),
+)
+
+
 def _comparisons(records: list[dict]) -> list[str]:
-    pairs = [
-        ("ppo", "ppo_no_lcu", "LCU observation vs none"),
-        ("ppo", "ppo[frozen_lcu]", "LCU read live vs frozen at its means"),
-        ("ppo_lagrangian", "ppo", "PPO-Lagrangian vs PPO"),
-        ("ppo_shield+shield", "ppo+shield", "trained through the shield vs not (both shielded)"),
-    ]
     lines = ["| comparison | metric | P(X > Y) | IQM(X) - IQM(Y) |", "|---|---|---|---|"]
-    for x, y, label in pairs:
+    for x, y, label in COMPARISONS:
         for metric in ("success", "barn"):
             mx, _ = _matrix(records, x, metric)
             my, _ = _matrix(records, y, metric)
             if mx.size == 0 or my.size == 0 or mx.shape[1] != my.shape[1]:
                 continue
             poi = probability_of_improvement(mx, my)
+            paired = _runs(records, x) == _runs(records, y) and mx.shape == my.shape  # a policy, its ablation
             if min(mx.shape[0], my.shape[0]) >= 2:
-                d, lo, hi = stratified_bootstrap_ci(lambda a, b: iqm(a) - iqm(b), mx, my)
-                diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+                d, lo, hi = stratified_bootstrap_ci(lambda a, b: iqm(a) - iqm(b), mx, my, paired=paired)
+                diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}]" + (" paired" if paired else "")
             else:
                 d, lo, hi = stratified_bootstrap_ci(lambda a, b: iqm(a) - iqm(b), mx.T, my.T)
                 diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}] (tasks)"
             lines.append(f"| {label} | {metric} | {poi:.3f} | {diff} |")
+    return lines
+
+
+def _rate(records: list[dict], family: str, field: str) -> tuple[int, int]:
+    """(episodes of ``family`` with ``field`` true, its episodes)."""
+    mine = [r for r in records if _family(r["agent"]) == family]
+    return sum(bool(r[field]) for r in mine), len(mine)
+
+
+def _mean_time(records: list[dict], family: str) -> float:
+    times = [r["time_s"] for r in records if _family(r["agent"]) == family and r["success"]]
+    return float(np.mean(times)) if times else float("nan")
+
+
+def _targets(records: list[dict]) -> list[str]:
+    """The study's targets, each with what the test set gave and whether it holds."""
+    ref_ok, n_ref = _rate(records, "RobustFollower", "success")
+    if not n_ref:
+        return ["No RobustFollower records: the targets need its reference."]
+    ref_rate, ref_time = ref_ok / n_ref, _mean_time(records, "RobustFollower")
+    lines = [
+        f"RobustFollower: success {ref_rate:.1%} ({ref_ok}/{n_ref}), mean time {ref_time:.1f} s.",
+        "",
+        "| target | agent | measured | holds |",
+        "|---|---|---|---|",
+    ]
+    for fam in ("ppo+shield", "ppo_no_lcu+shield", "ppo_lagrangian+shield", "ppo_shield+shield"):
+        ok, n = _rate(records, fam, "success")
+        hits, _ = _rate(records, fam, "collision")
+        if not n:
+            continue
+        t = _mean_time(records, fam)
+        holds = hits == 0 and ok / n >= ref_rate - 0.03 and t < ref_time
+        lines.append(
+            f"| shielded: 0 collisions, success within 3 points of RobustFollower, shorter time | {fam} | "
+            f"{hits} collisions, success {ok / n:.1%}, time {t:.1f} s | {'yes' if holds else 'no'} |"
+        )
+    ok, n = _rate(records, "ppo_lagrangian", "success")
+    hits, _ = _rate(records, "ppo_lagrangian", "collision")
+    if n:
+        holds = hits / n <= 0.02 and ok / n >= 0.90
+        lines.append(
+            f"| unshielded: collisions <= 2 %, success >= 90 % | ppo_lagrangian | collisions {hits / n:.1%}, "
+            f"success {ok / n:.1%} | {'yes' if holds else 'no'} |"
+        )
     return lines
 
 
@@ -197,8 +256,9 @@ def write_report() -> Path:
         "",
         "## What was run",
         "",
-        f"Every variant trains on `PathFollowing-v1` random corridors with random starts for {STEPS:,}",
-        "environment steps per run, `cu_robot` drawn in [0.1, 0.4] at every reset. Runs finished:",
+        "Every variant trains on `PathFollowing-v1` (`nav_*`: `Navigation-v1`, goals drawn on the path)",
+        f"random corridors with random starts for {STEPS:,} environment steps per run, `cu_robot` drawn",
+        "in [0.1, 0.4] at every reset. Runs finished:",
         "",
         "| variant | seeds planned | runs finished |",
         "|---|---|---|",
@@ -218,7 +278,9 @@ def write_report() -> Path:
         "95 % stratified-bootstrap intervals over runs (2,000 replicates); where a variant has one run",
         "the interval resamples tasks instead and is marked `(tasks)`: it does not cover the",
         "training-seed variance. `+shield`: behind `SafetyShield`; `[frozen_lcu]`: the LCU entries",
-        "frozen at their means over the policy's own training-distribution observations.",
+        "frozen at their means over the policy's own training-distribution observations;",
+        "`[other_lcu]`: the LCU entries replayed, step by step, from the policy's own episodes on other",
+        "corridors. A navigation run's tasks aim at the corridor's goal from the same starts.",
         "",
         "![learning curves](rl_study/learning_curves.png)",
         "",
@@ -239,9 +301,17 @@ def write_report() -> Path:
             "",
             *_table(test),
             "",
+            "### Targets",
+            "",
+            *_targets(test),
+            "",
             "### Comparisons",
             "",
             *_comparisons(test),
+            "",
+            "### Comparisons on the near-wall starts",
+            "",
+            *_comparisons([r for r in test if r["seed"] == 1]),
             "",
             "### Success by start kind (index 0: near the path, 1: near a wall, 2: backward; episodes)",
             "",

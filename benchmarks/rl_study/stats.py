@@ -29,20 +29,24 @@ def stratified_bootstrap_ci(
     reps: int = 2000,
     level: float = 0.95,
     seed: int = 0,
+    paired: bool = False,
 ) -> tuple[float, float, float]:
     """``statistic(*matrices)`` and its percentile interval from a stratified bootstrap: in each
     replicate, every task's column of every matrix is resampled over its runs with
-    replacement (runs are the independent unit; tasks are strata). Returns ``(point, low,
-    high)``."""
+    replacement (runs are the independent unit; tasks are strata). With ``paired`` the
+    matrices hold the same runs in the same rows (a policy and its ablation) and share the
+    resampled rows. Returns ``(point, low, high)``."""
     rng = np.random.default_rng(seed)
     mats = [np.asarray(m, dtype=np.float64) for m in matrices]
+    if paired and len({m.shape for m in mats}) != 1:
+        raise ValueError(f"paired matrices must have one shape, got {[m.shape for m in mats]}")
     point = statistic(*mats)
     values = np.empty(reps)
     for r in range(reps):
         res = []
+        shared = rng.integers(0, mats[0].shape[0], size=mats[0].shape) if paired else None
         for m in mats:
-            n, k = m.shape
-            idx = rng.integers(0, n, size=(n, k))
+            idx = shared if shared is not None else rng.integers(0, m.shape[0], size=m.shape)
             res.append(np.take_along_axis(m, idx, axis=0))
         values[r] = statistic(*res)
     lo, hi = np.quantile(values, [(1 - level) / 2, (1 + level) / 2])
