@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -77,6 +78,7 @@ class SB3Agent(Agent):
         self.deterministic = deterministic
         self.normalization = normalization
         self.name = f"SB3-{type(model).__name__}"
+        self._mean = _gaussian_mean(model) if deterministic else None
 
     @classmethod
     def load(
@@ -102,5 +104,48 @@ class SB3Agent(Agent):
 
     def act(self, observation: Any) -> NDArray[np.float32]:
         obs = observation if self.normalization is None else self.normalization(observation)
+        if self._mean is not None:
+            return self._mean(obs)
         action, _ = self.model.predict(obs, deterministic=self.deterministic)
         return np.asarray(action, dtype=np.float32)
+
+
+def _gaussian_mean(model: Any) -> Callable[[Any], NDArray[np.float32]] | None:
+    """The deterministic action of an on-policy actor-critic with a diagonal Gaussian on a
+    flat ``Box`` (PPO's: the Gaussian's mean, clipped to the action bounds) as one forward
+    pass of the actor, the arithmetic of SB3's ``predict(obs, deterministic=True)``
+    without its checks and conversions (a third of its time per call); ``None`` for any
+    other policy, which then acts through ``predict``."""
+    import torch as th
+    from gymnasium import spaces
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    policy = getattr(model, "policy", model)
+    if not (
+        isinstance(policy, ActorCriticPolicy)
+        and isinstance(policy.action_dist, DiagGaussianDistribution)
+        and isinstance(policy.pi_features_extractor, FlattenExtractor)
+        and isinstance(policy.observation_space, spaces.Box)
+        and isinstance(policy.action_space, spaces.Box)
+        and not policy.squash_output
+    ):
+        return None
+    policy.set_training_mode(False)
+    low, high = policy.action_space.low, policy.action_space.high
+    shape = policy.observation_space.shape
+
+    def mean(observation: Any) -> NDArray[np.float32]:
+        obs = np.asarray(observation, dtype=np.float32)
+        if obs.shape != shape:
+            raise ValueError(f"observation of shape {obs.shape}, the policy takes {shape}")
+        with th.no_grad():
+            features = policy.extract_features(
+                th.from_numpy(obs).reshape(1, -1), policy.pi_features_extractor
+            )
+            assert isinstance(features, th.Tensor)  # one extractor for the actor: one tensor
+            action = policy.action_net(policy.mlp_extractor.forward_actor(features))
+        return np.clip(action.numpy()[0], low, high).astype(np.float32)
+
+    return mean

@@ -24,8 +24,8 @@ episode of a process also loads kernels and templates there) [s], the first plan
 success, its certified margins (``min_ccu``, Proposition 4.1, and ``min_lcu_exact``,
 Proposition 4.2, the minimum exact LCU along it), and the lengths [unit] of the driven path,
 of the plan and of the shortest collision-free path from the start to the goal
-(:func:`reference_length`). It prints a table per agent and ``cu_robot`` with Wilson 95 %
-intervals, writes the records to ``--out`` (default
+(:func:`agents.bench.navigation.reference_length`). It prints a table per agent and
+``cu_robot`` with Wilson 95 % intervals, writes the records to ``--out`` (default
 ``benchmarks/results/navigation_bench.json``) and, in ``--figures`` (default
 ``docs/bench/navigation``), ``success_time_vs_cu.png`` (success and time to the goal against
 ``cu_robot`` per agent) and ``paths_corridor-<seed>.png`` of the corridor with the most
@@ -55,15 +55,14 @@ import cuf_gym  # noqa: F401  (registers the envs)
 from agents.base import Agent
 from agents.bench.config import CORRIDOR_PREFIX, FIRST_HELD_OUT_SEED
 from agents.bench.episode import load_scenario, start_for
+from agents.bench.navigation import reference_length
 from agents.bench.registry import NAVIGATION, agent_specs
 from agents.bench.report import bootstrap_ci, wilson_ci
 from agents.planning import Plan, PlanThenFollow, ReplanningFollower
-from agents.planning.guess import GeodesicGuess, clearance_geodesic
 from agents.rollout import run_episode
 from benchmarks._common import RESULTS_DIR, environment
 from cuf_gym import plotting
 from cuf_gym.geometry import clearance
-from cuf_gym.scenarios import Pose, Scenario
 
 AGENTS = (
     "PlanThenFollow[lcuf]",
@@ -75,26 +74,10 @@ AGENTS = (
 FIGURES_DIR = Path(__file__).resolve().parent.parent / "docs" / "bench" / "navigation"
 #: Every how many true poses (and plan poses) a record keeps one.
 STRIDE = 4
-#: The shortest-path reference: the C-space grid of the LCUF guess without risk or turn costs.
-_SHORTEST = GeodesicGuess(w_risk=0.0, turn_cost=0.0)
 _DPI = 110
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown")
 
 Record = dict[str, Any]
-
-
-def reference_length(scenario: Scenario, start: Pose) -> float:
-    """Length [unit] of the shortest collision-free path of the robot (axle centre) from
-    ``start`` to the scenario's goal: forward moves on the configuration-space grid of
-    :func:`~agents.planning.guess.clearance_geodesic` (1-unit cells, 16 headings, the whole
-    polygon collision-free at every state), turning in place free; NaN when the grid has
-    no way. An approximation: with 16 directions a straight run comes out up to about 3 %
-    longer, and a move is checked at its end states (and its axle segment), not swept."""
-    sc = scenario
-    xy, _ = clearance_geodesic(sc.robot, sc.workspace, None, start, sc.goal, params=_SHORTEST)
-    if xy is None:
-        return math.nan
-    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
 
 
 def _time_first_act(agent: Agent) -> list[float]:
@@ -134,9 +117,10 @@ def _plan_fields(plan: Plan | None, first_act_s: float, first_act_cpu_s: float) 
     }
 
 
-def run_cell(agent_name: str, label: str, cu_robot: float, seed: int, ref: float) -> Record:
+def run_cell(agent_name: str, label: str, cu_robot: float, seed: int, ref: float | None) -> Record:
     """One episode of ``agent_name`` on corridor ``label`` at ``cu_robot`` from the start of
-    ``seed``; ``ref`` is the cell's :func:`reference_length` [unit]."""
+    ``seed``; ``ref`` is the cell's :func:`~agents.bench.navigation.reference_length`
+    [unit] (``None``: the grid found no way)."""
     t0 = time.perf_counter()
     spec = agent_specs()[agent_name]
     sc = load_scenario(label)
@@ -171,7 +155,7 @@ def run_cell(agent_name: str, label: str, cu_robot: float, seed: int, ref: float
         "replans": replans[0],
         "replan_s": replans[1],
         "driven_length": driven,
-        "reference_length": ref if math.isfinite(ref) else None,
+        "reference_length": ref,
         "min_clearance": min(clearance(sc.robot, sc.workspace, q) for q in poses),
         "trajectory": np.round(poses[::STRIDE], 3).tolist() + [np.round(poses[-1], 3).tolist()],
         "wall_s": time.perf_counter() - t0,
@@ -361,7 +345,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     records = []
     for label, cu, seed in cells:
         start, _, _ = start_for(label, seed, cu)
-        ref = reference_length(load_scenario(label), start)
+        ref = reference_length(label, start, load_scenario(label).goal)
         for agent in args.agents:
             r = run_cell(agent, label, cu, seed, ref)
             records.append(r)

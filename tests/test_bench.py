@@ -17,7 +17,7 @@ import pytest
 import agents
 from agents.base import Agent
 from agents.bench import registry, runner
-from agents.bench.config import HELD_OUT_CORRIDOR_SEEDS, BenchConfig
+from agents.bench.config import FULL_ONLY, HELD_OUT_CORRIDOR_SEEDS, BenchConfig
 from agents.bench.episode import TIMING_FIELDS, EpisodeKey, barn_score, run_record
 from agents.bench.report import bootstrap_ci, wilson_ci, write_report
 from agents.bench.runner import ResultsMismatch, read_results, run
@@ -151,7 +151,10 @@ def test_report_writes_summary_and_pngs(fresh_run, tmp_path):
 def test_config_presets_and_held_out_seeds():
     assert all(s >= 2**31 for s in HELD_OUT_CORRIDOR_SEEDS)
     d, f = BenchConfig.default(), BenchConfig.full()
-    assert set(registry.agent_specs()) <= set(d.agents)
+    assert set(d.agents) == set(registry.agent_specs()) - set(FULL_ONLY) and set(f.agents) == set(
+        registry.agent_specs()
+    )
+    assert "PlanThenFollow[lcuf]" in d.agents and set(FULL_ONLY) <= set(registry.agent_specs())
     assert d.scenarios == ("general", "passage90", f"corridor-{2**31}", f"corridor-{2**31 + 1}")
     assert len(f.corridor_seeds) == 10 and f.seeds == 10
     with pytest.raises(ValueError, match="not held out"):
@@ -201,13 +204,17 @@ def fake_rl(monkeypatch):
 
 def test_registry_adds_policies_and_shielded_copies(fake_rl, monkeypatch):
     specs = registry.agent_specs()
-    assert list(specs)[:6] == [
+    assert list(specs)[:10] == [
         "RobustFollower",
         "SeedFollower",
         "ConventionalFollower",
         "RegulatedPurePursuit",
-        "PlanThenFollow",
-        "ReplanningFollower",
+        "RobustFollower+shield",
+        "PlanThenFollow[lcuf]",
+        "PlanThenFollow[ccuf]",
+        "PlanThenFollow[ccuf+lcuf]",
+        "ReplanningFollower[lcuf]",
+        "RobustFollower[to_goal]",
     ]
     assert {"Fake", "Fake+shield", "RobustFollower+shield"} <= set(specs)
     assert specs["Fake"].env_kwargs == {"obs_mode": "no_lcu"} and specs["Fake+shield"].shield

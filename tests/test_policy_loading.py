@@ -253,3 +253,15 @@ def test_bench_runs_a_policy_folder_plain_and_shielded(tiny: Path, tmp_path: Pat
     # a folder without a policy is a one-line usage error
     assert main([*argv, "--policy", str(tmp_path), "--seeds", "1", "--workers", "1"]) == 2
     assert "no policy there" in capsys.readouterr().err
+
+
+def test_fast_deterministic_action_equals_sb3_predict(tiny: Path) -> None:
+    agent = load_policy(tiny)
+    assert agent._mean is not None  # PPO: the actor's forward pass
+    space = gym.make(agent.env_id, **agent.env_kwargs).observation_space
+    for obs in _observations(space, 64):
+        expected, _ = agent.model.predict(agent.normalization(obs), deterministic=True)
+        np.testing.assert_allclose(agent.act(obs), expected, rtol=1e-6, atol=1e-6)
+    big = _observations(space, 1)[0] * 1e6  # far outside: the action is clipped as predict clips it
+    expected, _ = agent.model.predict(agent.normalization(big), deterministic=True)
+    np.testing.assert_array_equal(agent.act(big), expected)

@@ -25,6 +25,7 @@ from .registry import AgentSpec, agent_specs
 __all__ = [
     "CORRIDOR_PREFIX",
     "FIRST_HELD_OUT_SEED",
+    "FULL_ONLY",
     "HELD_OUT_CORRIDOR_SEEDS",
     "BenchConfig",
 ]
@@ -37,6 +38,10 @@ FIRST_HELD_OUT_SEED = 2**31
 
 #: The held-out corridor seeds the presets draw from (the default takes the first two).
 HELD_OUT_CORRIDOR_SEEDS: tuple[int, ...] = tuple(FIRST_HELD_OUT_SEED + k for k in range(10))
+
+#: Agents of the full sweep left out of the default one, for its time: the CCUF plan refined
+#: by LCUF and the replanning agent (each about 1.5 times a plan-then-follow's time).
+FULL_ONLY: tuple[str, ...] = ("PlanThenFollow[ccuf+lcuf]", "ReplanningFollower[lcuf]")
 
 #: Label prefix of a random-corridor scenario (``corridor-<seed>``).
 CORRIDOR_PREFIX = "corridor-"
@@ -109,8 +114,9 @@ class BenchConfig:
         """The quick sweep of ``cuf-gym bench``: both shipped maps and two held-out
         corridors x ``cu_robot`` in {0.1, 0.2, 0.4} x 2 seeds (24 episodes per agent,
         every start kind among them), the exact LCU at every 4th pose; ``agents`` default
-        to every registered agent."""
-        return cls(agents=_all_agents() if agents is None else tuple(agents), lcu_stride=4)
+        to every registered agent but the slowest planners, :data:`FULL_ONLY`."""
+        default = tuple(a for a in _all_agents() if a not in FULL_ONLY)
+        return cls(agents=default if agents is None else tuple(agents), lcu_stride=4)
 
     @classmethod
     def full(cls, agents: tuple[str, ...] | None = None) -> BenchConfig:

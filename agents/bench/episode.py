@@ -30,7 +30,9 @@ outcome and the metrics below, all from the **true** poses (world frame):
 - ``t_opt_s`` [s] and ``barn`` (:func:`barn_score`);
 - ``trajectory``: every :data:`TRAJECTORY_STRIDE`-th true pose and the last, rounded to 3
   decimals, ``[[x, y, theta], ...]``;
-- ``wall_s`` [s]: wall time of the whole record (episode and metrics).
+- ``wall_s`` [s]: wall time of the whole record (episode and metrics);
+- the navigation fields of :mod:`.navigation` (the first plan of a planner agent, the
+  shortest-path length to the goal), ``None`` where they do not apply.
 
 Same key, same record, except the wall-clock fields :data:`TIMING_FIELDS`.
 :data:`RECORD_FIELDS` lists every field and the JSON types it holds (:func:`record_problem`).
@@ -59,8 +61,10 @@ from cuf_gym.lcu.field import LCUField
 from cuf_gym.scenarios import Pose, Scenario
 
 from ..base import Agent
+from ..planning.follow import PlanThenFollow
 from ..rollout import Episode, run_episode
 from .config import CORRIDOR_PREFIX
+from .navigation import NAVIGATION_FIELDS, plan_fields, reference_length
 from .registry import NAVIGATION, AgentSpec, agent_specs, shield_wrapper
 
 __all__ = [
@@ -80,7 +84,7 @@ __all__ = [
 ]
 
 #: Record fields that are wall-clock measurements (not reproducible).
-TIMING_FIELDS = ("act_us", "shield_us", "wall_s")
+TIMING_FIELDS = ("act_us", "shield_us", "wall_s", "planning_s")
 #: Every how many true poses the record's trajectory keeps one.
 TRAJECTORY_STRIDE = 4
 #: Scenario groups of the report.
@@ -122,6 +126,7 @@ RECORD_FIELDS: dict[str, tuple[type, ...]] = {
     "barn": _NUMBER,
     "trajectory": (list,),
     "wall_s": _NUMBER,
+    **NAVIGATION_FIELDS,
 }
 
 
@@ -279,8 +284,11 @@ def run_record(
             cache[slot] = (env, agent)
     navigation = spec.env_id == NAVIGATION
     start, direction, kind = start_for(key.scenario, key.seed, key.cu_robot)
+    if spec.forward:
+        direction = 1
     options: dict[str, Any] = {"start": start} if navigation else {"start": start, "direction": direction}
-    ep = run_episode(env, agent, seed=key.seed, options=options)
+    planner = isinstance(agent, PlanThenFollow)
+    ep = run_episode(env, agent, seed=key.seed, options=options, record_state=("plan",) if planner else ())
 
     base = env.unwrapped
     assert isinstance(base, RobotEnv)
@@ -323,5 +331,9 @@ def run_record(
     }
     if spec.shield:
         record.update(_shield_fields(ep))
+    record.update(plan_fields(ep if planner else None))
+    goal = tuple(base.goal) if navigation else sc.goal  # type: ignore[attr-defined]
+    to_goal = navigation or spec.forward
+    record["reference_length"] = reference_length(key.scenario, start, goal) if to_goal else None
     record["wall_s"] = time.perf_counter() - t0
     return record

@@ -41,6 +41,7 @@ __all__ = [
     "NAVIGATION",
     "PATH_FOLLOWING",
     "SHIELD_SUFFIX",
+    "TO_GOAL",
     "TRUST_CODE_ENV",
     "AgentSpec",
     "agent_specs",
@@ -50,6 +51,8 @@ __all__ = [
 
 PATH_FOLLOWING = "cuf_gym/PathFollowing-v1"
 NAVIGATION = "cuf_gym/Navigation-v1"
+#: The path follower driving forward to the path's end, the goal-reaching agents' reference.
+TO_GOAL = "RobustFollower[to_goal]"
 #: Name suffix of an agent whose env is wrapped in the safety shield.
 SHIELD_SUFFIX = "+shield"
 #: Environment variable that, set to ``"1"``, lets the registry load policies with
@@ -70,6 +73,9 @@ class AgentSpec:
     :param identity: JSON values that change when the agent does (a policy's ``meta``:
         training command, steps, seed, versions); part of the config fingerprint, so a
         retrained policy does not resume an older policy's results.
+    :param forward: follow the path forward to its end (the scenario's goal) from every
+        start, whatever the start's direction: a path follower as the reference of the
+        goal-reaching agents.
     """
 
     name: str
@@ -78,6 +84,7 @@ class AgentSpec:
     make: Callable[[gym.Env], Agent] = field(compare=False)
     shield: bool = False
     identity: dict[str, Any] = field(default_factory=dict)
+    forward: bool = False
 
 
 def shield_wrapper() -> Callable[[gym.Env], gym.Env]:
@@ -166,10 +173,9 @@ def agent_specs() -> dict[str, AgentSpec]:
         AgentSpec("SeedFollower", PATH_FOLLOWING, {}, SeedFollower),
         AgentSpec("ConventionalFollower", PATH_FOLLOWING, {}, ConventionalFollower),
         AgentSpec("RegulatedPurePursuit", PATH_FOLLOWING, {}, RegulatedPurePursuit),
-        AgentSpec("PlanThenFollow", NAVIGATION, {}, PlanThenFollow),
-        AgentSpec("ReplanningFollower", NAVIGATION, {}, ReplanningFollower),
         AgentSpec("RobustFollower" + SHIELD_SUFFIX, PATH_FOLLOWING, {}, RobustFollower, shield=True),
-        # the planner agents by planner (PlanThenFollow's planner argument)
+        # the goal-reaching agents: the planner agents by planner (PlanThenFollow's
+        # planner argument), and the path follower driving to the goal for reference
         *(
             AgentSpec(f"PlanThenFollow[{p}]", NAVIGATION, {}, functools.partial(PlanThenFollow, planner=p))
             for p in ("lcuf", "ccuf", "ccuf+lcuf")
@@ -177,6 +183,7 @@ def agent_specs() -> dict[str, AgentSpec]:
         AgentSpec(
             "ReplanningFollower[lcuf]", NAVIGATION, {}, functools.partial(ReplanningFollower, planner="lcuf")
         ),
+        AgentSpec(TO_GOAL, PATH_FOLLOWING, {}, RobustFollower, forward=True),
     ]
     for name in _policy_names():
         specs += [_PolicySpec(name, shield=False), _PolicySpec(name, shield=True)]

@@ -209,6 +209,70 @@ def _kind_table(records: list[Record]) -> list[str]:
     return ["## By start kind (every scenario and cu_robot)", "", _table(cells, ["agent", "start kind"]), ""]
 
 
+def _median(values: Iterable[float | None], digits: int) -> str:
+    x = [float(v) for v in values if v is not None]
+    return f"{np.median(x):.{digits}f}" if x else "-"
+
+
+def _goal_columns() -> list[tuple[str, Callable[[list[Record]], str]]]:
+    """The navigation table's columns after the agent: outcomes, then the first plan."""
+
+    def given_plan(rows: list[Record]) -> str:
+        planned = [r for r in rows if r["plan_success"]]
+        return "-" if not planned else f"{sum(r['success'] for r in planned)}/{len(planned)}"
+
+    def plans(rows: list[Record]) -> str:
+        tried = [r for r in rows if r["plan_success"] is not None]
+        return "-" if not tried else f"{sum(r['plan_success'] for r in tried)}/{len(tried)}"
+
+    def longer(rows: list[Record]) -> str:
+        ratios = [
+            r["path_length"] / r["reference_length"] for r in rows if r["success"] and r["reference_length"]
+        ]
+        return _median(ratios, 2)
+
+    return [
+        *_columns()[:5],
+        ("plans", plans),
+        ("success given plan", given_plan),
+        ("planning [s] (median)", lambda rows: _median((r["planning_s"] for r in rows), 1)),
+        ("plan min CCU (median)", lambda rows: _median((r["plan_min_ccu"] for r in rows), 2)),
+        ("plan min exact LCU (median)", lambda rows: _median((r["plan_min_lcu_exact"] for r in rows), 3)),
+        ("driven min exact LCU", lambda rows: f"{min(_vals(rows, 'min_exact_lcu')):.3f}"),
+        ("driven / shortest (median, successes)", longer),
+    ]
+
+
+def _navigation_table(records: list[Record]) -> list[str]:
+    """The section of the goal-reaching agents (those whose records have a shortest-path
+    reference: the navigation agents and the path follower driven to the goal)."""
+    goal = [
+        a
+        for a in _agents(records)
+        if any(r["agent"] == a and r["reference_length"] is not None for r in records)
+    ]
+    if not goal:
+        return []
+    cols = _goal_columns()
+    head = ["agent", *(name for name, _ in cols)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for a in goal:
+        rows = [r for r in records if r["agent"] == a]
+        lines.append("| " + " | ".join([a, *(cell(rows) for _, cell in cols)]) + " |")
+    return [
+        "## Navigation (to the scenario's goal)",
+        "",
+        "The goal-reaching agents on the same starts, each driving to the scenario's goal (the path "
+        "follower forward along the path to its end). plans: first plans that succeeded; success given "
+        "plan: episodes whose first plan succeeded that reached the goal; plan min CCU and exact LCU: "
+        "the plan's certified margins (Propositions 4.1 and 4.2); driven / shortest: the driven path's "
+        "length over the shortest collision-free path's (a configuration-space grid).",
+        "",
+        *lines,
+        "",
+    ]
+
+
 def write_report(records: list[Record], out: Path, header: dict[str, Any] | None = None) -> Report:
     """Write ``summary.md`` and the figures into ``out`` (see the module docstring).
 
@@ -251,6 +315,7 @@ def write_report(records: list[Record], out: Path, header: dict[str, Any] | None
         "",
         headline_table(records),
         "",
+        *_navigation_table(records),
         *_cell_tables(records),
         *_kind_table(records),
         "## Figures",

@@ -1,7 +1,7 @@
 """Run a :class:`~.config.BenchConfig` on all cores into a resumable JSON Lines file.
 
 File format (``results.jsonl``): the first line is a header ``{"format":
-"cuf_gym.bench", "version": 2, "fingerprint": ..., "config": ..., "environment": ...}``,
+"cuf_gym.bench", "version": 3, "fingerprint": ..., "config": ..., "environment": ...}``,
 then one :func:`~.episode.run_record` per line in the order episodes finished; blank
 lines are ignored. A rerun with the same config fingerprint skips the episode keys
 already in the file (by key, whatever their order) and appends the rest; an incomplete
@@ -79,8 +79,8 @@ __all__ = [
 
 FORMAT = "cuf_gym.bench"
 #: Format version of the results file (2: records carry ``start_kind``, starts keyed by
-#: scenario, seed and ``cu_robot``).
-VERSION = 2
+#: scenario, seed and ``cu_robot``; 3: and the navigation fields).
+VERSION = 3
 #: Name of the results file in the output folder.
 RESULTS_NAME = "results.jsonl"
 #: Name of the lock file a run holds in the output folder.
