@@ -1,4 +1,4 @@
-"""Speed of ``cuf_gym/PathFollowing-v0`` and the Pymunk-vs-exact collision check.
+"""Speed of ``cuf_gym/PathFollowing-v1`` and the Pymunk-vs-exact collision check.
 
 Run::
 
@@ -8,7 +8,7 @@ Run::
     python -m benchmarks.perf_env --all           # also vector envs, PPO and RobustFollower.act
     python -m benchmarks.perf_env --all --steps 3000 --repeats 25   # on a busy machine
 
-Measures, in one process with fixed seeds, the steps per second of ``PathFollowing-v0``
+Measures, in one process with fixed seeds, the steps per second of ``PathFollowing-v1``
 on ``general`` with the default (LCU) observations, default noise and uniformly random
 actions (reset on termination or truncation), four ways:
 
@@ -35,7 +35,9 @@ ratio from many short repeats, e.g. ``--steps 3000 --repeats 25``.
 
 ``--vector`` (or ``--all``) also times ``gym.vector.SyncVectorEnv`` and ``AsyncVectorEnv``
 (``spawn``) with 2 and 8 envs (env steps per second, all envs together, random actions,
-autoreset) and, when ``stable_baselines3`` is installed, PPO training (``MlpPolicy``, one
+autoreset), prints the ratio of ``SyncVectorEnv`` x 8 to one env's step rate with the full
+``info`` and with the lean one (``info_keys=()``: the ``info`` a vector env merges is
+empty; the target is >= 0.9) and, when ``stable_baselines3`` is installed, PPO training (``MlpPolicy``, one
 env, ``n_steps=1024``, CPU, one torch thread by default: faster than two on 2 cores) in
 timesteps per second including its updates.
 ``--follower`` (or ``--all``) times ``RobustFollower.act`` (the command check included) over
@@ -58,6 +60,7 @@ import math
 import pstats
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
@@ -70,7 +73,7 @@ from cuf_gym import scenarios
 from cuf_gym.envs.simulation import BROAD_PHASE, n_substeps
 from cuf_gym.envs.validation import compare_with_exact
 
-ENV_ID = "cuf_gym/PathFollowing-v0"
+ENV_ID = "cuf_gym/PathFollowing-v1"
 RESULTS = Path(__file__).resolve().parent / "results" / "perf_env.json"
 
 
@@ -155,34 +158,78 @@ def bare_loop(
 
 
 def make_env() -> gym.Env:
-    """``PathFollowing-v0`` on ``general`` (a module-level factory: a spawned vector-env
+    """``PathFollowing-v1`` on ``general`` (a module-level factory: a spawned vector-env
     worker imports this module, which registers the environments)."""
     return gym.make(ENV_ID, scenario="general")
 
 
-def vector_throughput(steps: int, seed: int) -> dict[str, float]:
-    """Env steps per second (all envs together) of Sync/AsyncVectorEnv with 2 and 8 envs."""
-    out = {}
+def make_lean_env() -> gym.Env:
+    """:func:`make_env` with an empty ``info`` (``info_keys=()``, the lean mode)."""
+    return gym.make(ENV_ID, scenario="general", info_keys=())
+
+
+def _single_rate(make: Callable[[], gym.Env], steps: int, seed: int) -> float:
+    """Env steps per second of one env from ``make`` (random actions, reset at the end)."""
+    env = make()
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1.0, 1.0, (steps + 20, 2)).astype(np.float32)
+    env.reset(seed=seed)
+    t0 = 0.0
+    for i, a in enumerate(actions):
+        if i == 20:  # after the warm-up
+            t0 = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    env.close()
+    return steps / (time.perf_counter() - t0)
+
+
+def vector_throughput(steps: int, seed: int, repeats: int = 5) -> dict[str, float]:
+    """Env steps per second (all envs together) of Sync/AsyncVectorEnv with 2 and 8 envs,
+    and the ratio of ``SyncVectorEnv`` x 8 to one env (1: vectorizing costs nothing), with
+    the full and the lean ``info``: the median over ``repeats`` of the ratio within each
+    repeat (the two runs side by side in time, as the paired env / bare ratio)."""
+    out: dict[str, float] = {}
+    for label, make in (("", make_env), ("_lean", make_lean_env)):
+        pairs = [
+            (_single_rate(make, steps, seed), _vector_rate(make, "sync", 8, steps, seed))
+            for _ in range(repeats)
+        ]
+        out[f"single{label}"] = statistics.median(one for one, _ in pairs)
+        out[f"sync_8{label}"] = statistics.median(vec for _, vec in pairs)
+        out[f"sync_8{label}_ratio"] = statistics.median(vec / one for one, vec in pairs)
+        print(
+            f"SyncVectorEnv x8 / one env{' (info_keys=())' if label else ''}: paired ratio "
+            f"{out[f'sync_8{label}_ratio']:.2f} (median of {repeats}; {out[f'sync_8{label}']:.0f} / "
+            f"{out[f'single{label}']:.0f} env steps/s)"
+        )
     for kind in ("sync", "async"):
         for n in (2, 8):
-            fns = [make_env] * n
-            if kind == "sync":
-                venv: gym.vector.VectorEnv = gym.vector.SyncVectorEnv(fns)
-            else:
-                venv = gym.vector.AsyncVectorEnv(fns, context="spawn")
-            rng = np.random.default_rng(seed)
-            venv.reset(seed=seed)
-            iters = max(1, steps // n)
-            actions = rng.uniform(-1.0, 1.0, (iters + 20, n, 2)).astype(np.float32)
-            for a in actions[:20]:  # warm-up
-                venv.step(a)
-            t0 = time.perf_counter()
-            for a in actions[20:]:
-                venv.step(a)
-            out[f"{kind}_{n}"] = iters * n / (time.perf_counter() - t0)
-            venv.close()
+            out[f"{kind}_{n}"] = _vector_rate(make_env, kind, n, steps, seed)
             print(f"{kind + 'VectorEnv':>16} x{n}: {out[f'{kind}_{n}']:9.0f} env steps/s")
     return out
+
+
+def _vector_rate(make: Callable[[], gym.Env], kind: str, n: int, steps: int, seed: int) -> float:
+    """Env steps per second (all envs together) of a ``kind`` vector env of ``n`` envs."""
+    fns = [make] * n
+    if kind == "sync":
+        venv: gym.vector.VectorEnv = gym.vector.SyncVectorEnv(fns)
+    else:
+        venv = gym.vector.AsyncVectorEnv(fns, context="spawn")
+    rng = np.random.default_rng(seed)
+    venv.reset(seed=seed)
+    iters = max(1, steps // n)
+    actions = rng.uniform(-1.0, 1.0, (iters + 20, n, 2)).astype(np.float32)
+    for a in actions[:20]:  # warm-up
+        venv.step(a)
+    t0 = time.perf_counter()
+    for a in actions[20:]:
+        venv.step(a)
+    rate = iters * n / (time.perf_counter() - t0)
+    venv.close()
+    return rate
 
 
 def ppo_throughput(steps: int, seed: int, threads: int = 1) -> float | None:
@@ -350,7 +397,7 @@ def main(argv: list[str] | None = None) -> dict:
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
 
     if args.vector or args.all:
-        result["vector_env_steps_per_s"] = vector_throughput(args.vector_steps, args.seed)
+        result["vector_env_steps_per_s"] = vector_throughput(args.vector_steps, args.seed, args.repeats)
         result["ppo_timesteps_per_s"] = ppo_throughput(args.ppo_steps, args.seed, args.torch_threads)
     if args.follower or args.all:
         result["robust_follower_act"] = follower_timing(args.follower_steps, args.follower_rounds)

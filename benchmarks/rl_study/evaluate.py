@@ -3,12 +3,14 @@
 A *task* is a held-out corridor (seeds of their own, never trained on and distinct from
 the bench's), a wheel-speed noise level and a start kind: near the path, near a wall, or
 backward (:func:`agents.bench.episode.start_for`, index 0, 1, 2). Each task is one
-episode of one independent start. Every run is evaluated as trained, behind the shield,
-and (the LCU policies) with its LCU entries frozen at their means over the policy's own
-training-distribution observations and replayed from other episodes (the input
-ablations); ``RobustFollower`` is the classical reference. A navigation run's episodes aim
-at the corridor's goal from the same starts. Records (:func:`agents.bench.episode.run_record`) are appended to
-``results/<set>.jsonl`` as they finish, keyed by agent and task, so a rerun resumes.
+episode of one independent start. On the test set every run is evaluated as trained,
+behind the shield, and (the LCU policies) with its LCU entries frozen at their means over
+the policy's own training-distribution observations and replayed from other episodes (the
+input ablations); on the validation set, which only chooses the run shipped per variant,
+as trained. ``RobustFollower`` is the classical reference. A navigation run's episodes
+aim at the corridor's goal from the same starts. Records
+(:func:`agents.bench.episode.run_record`) are appended to ``results/<set>.jsonl`` as they
+finish, keyed by agent and task, so a rerun resumes.
 """
 
 from __future__ import annotations
@@ -129,14 +131,17 @@ def _own_entries(folder: Path, index: NDArray[np.int_], steps: int = 2000) -> li
     return seen
 
 
-def _specs(run: Run) -> Iterator[AgentSpec]:
-    """The agents of one run: as trained, shielded, and (LCU policies) with the LCU
-    entries frozen at their means and replayed from other episodes."""
+def _specs(run: Run, variants: bool) -> Iterator[AgentSpec]:
+    """The agents of one run: as trained and, with ``variants``, shielded and (LCU
+    policies) with the LCU entries frozen at their means and replayed from other
+    episodes."""
     folder = run.folder
     agent = _policy(folder)
     name = f"{run.variant}/seed{run.seed}"
     base = {"env_id": agent.env_id, "env_kwargs": dict(agent.env_kwargs), "identity": {"run": name}}
     yield AgentSpec(name=name, make=lambda env: _policy(folder), **base)
+    if not variants:
+        return
     yield AgentSpec(name=name + "+shield", make=lambda env: _policy(folder), shield=True, **base)
     index = _lcu_index(agent)
     if len(index):
@@ -160,7 +165,9 @@ def _done(path: Path) -> set[tuple]:
 
 def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
     """Evaluate every finished run of ``variants`` (and RobustFollower) on ``task_set``;
-    returns the results file."""
+    returns the results file. The validation set, which only chooses the run shipped per
+    variant, sees each run as trained; the test set also its shielded and ablated
+    copies."""
     if task_set not in TASK_SETS:
         raise ValueError(f"unknown task set {task_set!r}; known: {sorted(TASK_SETS)}")
     RESULTS_DIR.mkdir(parents=True, exist_ok=True)
@@ -170,7 +177,7 @@ def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
     specs = {"RobustFollower": AgentSpec("RobustFollower", PATH_FOLLOWING, {}, classical.make)}
     for run in runs(variants):
         if run.done:
-            specs.update({s.name: s for s in _specs(run)})
+            specs.update({s.name: s for s in _specs(run, variants=task_set == "test")})
     todo = [k for name in specs for k in task_keys(task_set, name) if tuple(k) not in done]
     with out.open("a") as f:
         for key in tqdm(todo, desc=f"rl_study {task_set}", unit="episode"):
