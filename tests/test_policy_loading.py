@@ -265,3 +265,26 @@ def test_fast_deterministic_action_equals_sb3_predict(tiny: Path) -> None:
     big = _observations(space, 1)[0] * 1e6  # far outside: the action is clipped as predict clips it
     expected, _ = agent.model.predict(agent.normalization(big), deterministic=True)
     np.testing.assert_array_equal(agent.act(big), expected)
+
+
+def _check_episodes() -> list[tuple[str, dict[str, Any]]]:
+    """``(policy, episode)`` of every shipped policy's recorded check episodes."""
+    out = []
+    for name in shipped_policy_names():
+        check = policies.POLICY_DIR / name / "check.json"
+        if check.is_file():
+            out += [(name, e) for e in json.loads(check.read_text())["episodes"]]
+    return out
+
+
+@pytest.mark.shipped_policies
+@pytest.mark.parametrize("name, episode", _check_episodes())
+def test_shipped_policy_does_what_it_did_on_its_check_episodes(name: str, episode: dict[str, Any]) -> None:
+    from agents.bench.episode import EpisodeKey, run_record
+
+    key = EpisodeKey(name, episode["scenario"], episode["cu_robot"], episode["seed"])
+    record = run_record(key, {}, lcu_stride=1000)
+    assert (record["success"], record["steps"]) == (episode["success"], episode["steps"]), (
+        f"shipped policy {name!r} no longer does on {tuple(key)} what it did when shipped: retrain and ship "
+        "it again (python -m benchmarks.rl_study train, evaluate validation, ship)"
+    )

@@ -6,5 +6,6 @@ bootstrap intervals, performance profiles and probabilities of improvement.
 ``python -m benchmarks.rl_study train`` trains the runs that are missing (one folder per
 run under ``benchmarks/rl_study/runs/<variant>/seed<k>/``, so an interrupted sweep resumes
 from the runs already there), ``evaluate`` evaluates every run on the validation and test
-tasks, ``report`` writes ``docs/rl_study.md`` and its figures.
+tasks, ``report`` writes ``docs/rl_study.md`` and its figures, ``ship`` copies each
+variant's run chosen on the validation set to ``agents/rl/policies/<variant>``.
 """

@@ -20,6 +20,7 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("task_set", choices=["validation", "test"])
     e.add_argument("--variants", nargs="+", choices=sorted(VARIANTS), help="default: all")
     sub.add_parser("report", help="write docs/rl_study.md and its figures")
+    sub.add_parser("ship", help="copy each variant's run chosen on validation to agents/rl/policies")
     args = p.parse_args(argv)
     if args.command == "train":
         from .train_runs import train_missing
@@ -29,6 +30,11 @@ def main(argv: list[str] | None = None) -> int:
         from .evaluate import evaluate
 
         print(evaluate(args.task_set, args.variants))
+        return 0
+    if args.command == "ship":
+        from .ship import ship
+
+        print("\n".join(str(p) for p in ship()))
         return 0
     from .report import write_report
 

@@ -14,7 +14,7 @@ from .evaluate import RESULTS_DIR, TASK_SETS
 from .plan import STEPS, VARIANTS, runs
 from .stats import iqm, performance_profile, probability_of_improvement, stratified_bootstrap_ci
 
-__all__ = ["write_report"]
+__all__ = ["chosen_runs", "write_report"]
 
 _ROOT = Path(__file__).resolve().parents[2]
 DOC = _ROOT / "docs" / "rl_study.md"
@@ -218,25 +218,35 @@ def _profiles(records: list[dict], path: Path) -> None:
     save_figure(fig, path)
 
 
-def _selection(records: list[dict]) -> list[str]:
-    """The run of each variant shipped: the best validation BARN (then success)."""
-    lines = [
-        "| variant | runs | chosen run | its validation success | its validation BARN |",
-        "|---|---|---|---|---|",
-    ]
+def chosen_runs(records: list[dict]) -> dict[str, str]:
+    """The run of each variant to ship (``variant -> "variant/seedK"``): the best mean
+    validation BARN, then success, over the variant's runs with records in ``records``."""
+    chosen = {}
     for variant in VARIANTS:
         per: dict[str, list[dict]] = defaultdict(list)
         for r in records:
             if r["agent"].startswith(variant + "/") and _family(r["agent"]) == variant:
                 per[r["agent"]].append(r)
-        if not per:
-            continue
-        means = {a: (np.mean([r["barn"] for r in v]), np.mean([r["success"] for r in v]))
-                 for a, v in per.items()}  # fmt: skip
-        best = max(means, key=means.__getitem__)
-        rs = per[best]
+        if per:
+            means = {
+                a: (np.mean([r["barn"] for r in v]), np.mean([r["success"] for r in v]))
+                for a, v in per.items()
+            }
+            chosen[variant] = max(sorted(means), key=means.__getitem__)
+    return chosen
+
+
+def _selection(records: list[dict]) -> list[str]:
+    """The table of :func:`chosen_runs`, with the chosen run's validation scores."""
+    lines = [
+        "| variant | runs | chosen run | its validation success | its validation BARN |",
+        "|---|---|---|---|---|",
+    ]
+    for variant, best in chosen_runs(records).items():
+        rs = [r for r in records if r["agent"] == best]
+        n = len(_runs(records, variant))
         lines.append(
-            f"| {variant} | {len(per)} | {best} | {np.mean([r['success'] for r in rs]):.3f} | "
+            f"| {variant} | {n} | {best} | {np.mean([r['success'] for r in rs]):.3f} | "
             f"{np.mean([r['barn'] for r in rs]):.3f} |"
         )
     return lines
