@@ -12,7 +12,8 @@ summary. It reads the JSON files the benchmark scripts wrote (listed in the repo
 missing file or entry becomes a ``not measured`` row naming the command that makes it.
 ``--run`` first reruns the cheap scripts (``field_figures`` ~10 s, ``readoff`` ~30 s,
 ``follower`` ~1 min; name ``planners`` to add ``benchmarks.paper.planners --scenarios
-passage90 --large 5``, ~1-2 min). Runtime: under a second without ``--run``.
+passage90 --large 5``, ~1-2 min, ``seed_diagnosis`` for ``docs/seed_diagnosis.md`` and its
+JSON, ~30 s). Runtime: under a second without ``--run``.
 
 Verdicts (see :mod:`benchmarks.paper.report_base`): ``matches`` (within the row's
 tolerance), ``differs``, ``not reproduced`` (the experiment runs but what the seed reports
@@ -62,6 +63,7 @@ RUNNABLE = {
     "readoff": ("benchmarks.paper.readoff", [], True),
     "follower": ("benchmarks.paper.follower", [], True),
     "planners": ("benchmarks.paper.planners", ["--scenarios", "passage90", "--large", "5"], False),
+    "seed_diagnosis": ("benchmarks.paper.seed_diagnosis", [], False),
 }
 
 
@@ -100,17 +102,14 @@ def _sim_reasons(fo: dict) -> list[str]:
             f"{sim} {took} vs {num(spec['time'])} s ({sum(e['reached'] for e in eps)}/{len(eps)} arrive)"
         )
     met = [c for c, v in fo["cases"].items() if v["aggregate"]["RobustFollower"].get("target")]
-    alone = [e for s in ("sim2", "sim3", "sim4", "sim5") for e in fo["cases"][s]["SeedFollower"]]
     conv = fo["cases"]["sim2"]["ConventionalFollower"]
     out = [
         "**The reconstructed `general` workspace** (the seed gives no wall coordinates) makes the §6.3 "
         "recoveries slow: the verified follower never collides but takes (median) "
         + "; ".join(parts)
-        + f". The target for sims 1-5 holds for: {', '.join(met) or 'none'}. The seed's algorithm "
-        "alone "
-        f"collides in {sum(e['collided'] for e in alone)} of its {len(alone)} sim 2-5 runs, within "
-        f"{num(max(e['time'] for e in alone))} s, and the conventional follower, which the seed says would "
-        f"collide in sim 2, reaches the end in {sum(e['reached'] for e in conv)}/{len(conv)} runs."
+        + f". The target for sims 1-5 holds for: {', '.join(met) or 'none'}. The conventional follower, "
+        f"which the seed says would collide in sim 2, reaches the end in {sum(e['reached'] for e in conv)}/"
+        f"{len(conv)} runs."
     ]
     firsts = [
         e["recovery_spans"][0][0]
@@ -125,6 +124,21 @@ def _sim_reasons(fo: dict) -> list[str]:
             "recovers at t = 0, where the seed's first recoveries come at about 4 s and 1 s."
         )
     return out
+
+
+def _seed_reason(fo: dict | None, diagnosis: Source) -> str:
+    """The seed's algorithm alone in sims 2-5: its collisions (``paper_follower.json``) and
+    their diagnosed cause (:func:`report_following.diagnosis_cause`)."""
+    head = "**The seed's algorithm alone** "
+    try:
+        alone = [e for s in ("sim2", "sim3", "sim4", "sim5") for e in (fo or {})["cases"][s]["SeedFollower"]]
+        head += (
+            f"collides in {sum(e['collided'] for e in alone)} of its {len(alone)} sim 2-5 runs, within "
+            f"{num(max(e['time'] for e in alone))} s; "
+        )
+    except (KeyError, TypeError, ValueError):
+        head += "in sims 2-5 (`paper_follower.json` missing or partial): "
+    return head + report_following.diagnosis_cause(diagnosis)
 
 
 def _field_reason(fd: dict) -> str:
@@ -147,6 +161,7 @@ def reasons(rows: list[Row], sources: dict[str, Source]) -> list[str]:
         out += _sim_reasons(fo) if fo else []
     except (KeyError, TypeError, IndexError, ValueError):
         out.append("`paper_follower.json` lacks entries the summary reads; see the chapter-6 rows.")
+    out.append(_seed_reason(fo, sources["diagnosis"]))
     try:
         out += [_field_reason(fd)] if fd else []
     except (KeyError, TypeError, ValueError):
@@ -214,8 +229,8 @@ def render(rows: list[Row], sources: dict[str, Source], out: Path) -> str:
         "first reruns "
         "the cheap paper scripts `field_figures`, `readoff` and `follower`, `--run planners` the planner "
         "table on "
-        "passage90). Each row names its source; the [Sources](#sources) table gives the command that "
-        "writes it.",
+        "passage90, `--run seed_diagnosis` the diagnosis of the seed's algorithm alone). Each row names "
+        "its source; the [Sources](#sources) table gives the command that writes it.",
         "",
         "**Verdicts:** *matches* = within the row's tolerance; *differs* = outside it; *not reproduced* "
         "= the "

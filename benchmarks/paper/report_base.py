@@ -58,6 +58,14 @@ SOURCES = (
         "ch. 6: §6.1 cases and §6.3 sims 1-5, three followers over 5 noise seeds",
     ),
     SourceSpec(
+        "diagnosis",
+        "results",
+        "seed_diagnosis.json",
+        "python -m benchmarks.paper.seed_diagnosis",
+        "why the seed's algorithm alone collides in §6.3 sims 2-5: one change at a time "
+        "(docs/seed_diagnosis.md)",
+    ),
+    SourceSpec(
         "planners",
         "results",
         "planners.json",

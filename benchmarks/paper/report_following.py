@@ -6,7 +6,13 @@ Every §6.3 number is compared for two followers of ``paper_follower.json``: the
 follower (:class:`agents.RobustFollower`) and the seed's algorithm alone
 (:class:`agents.SeedFollower`); where both give the same text one row says so. Over the
 noise seeds a row matches when at least half of them (the median seed) are within the
-tolerance."""
+tolerance.
+
+Why the seed's algorithm alone collides in sims 2-5 is worked out one change at a time in
+``docs/seed_diagnosis.md`` (``python -m benchmarks.paper.seed_diagnosis``, which writes
+``seed_diagnosis.json``): :func:`diagnosis_cause` states that cause in one line, with the
+numbers of that file, for the summary and for each sim 2-5 row of the seed's algorithm
+that is not reproduced or differs."""
 
 from __future__ import annotations
 
@@ -17,10 +23,13 @@ from typing import Any
 
 from benchmarks.paper.report_base import (
     DIFF,
+    ENTRY_ERRORS,
     MATCH,
     NOT_REPRODUCED,
     Builder,
     Row,
+    Source,
+    display_path,
     interval,
     majority,
     median,
@@ -107,6 +116,90 @@ TABLE61 = {
     "safety_factor": 1.5,
 }
 LIMITS = {"wheelbase": 3.0, "v_max": 1.0, "a_max": 0.2, "w_max": 1.0, "alpha_max": 0.2}
+#: The page on why the seed's algorithm alone collides in sims 2-5, by its repository path.
+DIAGNOSIS_DOC = "docs/seed_diagnosis.md"
+DIAGNOSIS_LINK = f"[{DIAGNOSIS_DOC}]({DIAGNOSIS_DOC})"
+#: Variants of ``seed_diagnosis.json`` that only move the walls near the starts or scale the field up.
+MOVED_START = ("walls+1", "walls+2", "walls+3", "scale1.5")
+
+
+def diagnosis_totals(dj: dict, key: str, which: str = "aggregate") -> dict[str, Any]:
+    """Sums over sims 2-5 of one variant of ``seed_diagnosis.json`` (``which``: ``"aggregate"``
+    for the tuning noise seeds, ``"held_out_aggregate"``); a sim that could not run is left out."""
+    aggs = [a for a in dj["variants"][key][which].values() if "error" not in a]
+    if not aggs:
+        raise ValueError(f"no runs of variant {key!r}")
+    return {
+        "runs": sum(a["n"] for a in aggs),
+        "collided": sum(a["collided"] for a in aggs),
+        "reached": sum(a["reached"] for a in aggs),
+        "turning": sum(a["collision_modes"].get("turning", 0) for a in aggs),
+        "turns": sorted(t for a in aggs for t in a["collision_turns"]),
+        "first": [t for a in aggs for t in a["first_recovery"]],
+    }
+
+
+def _diagnosis_numbers(dj: dict) -> dict[str, str]:
+    """The numbers the one-line cause quotes, as text."""
+    base, win = diagnosis_totals(dj, "baseline"), diagnosis_totals(dj, "window")
+    held = diagnosis_totals(dj, "window", "held_out_aggregate")
+    moved = [diagnosis_totals(dj, k) for k in MOVED_START]
+    lcus = sorted(dj["start_readings"][s]["lcu"] for s in ("sim2", "sim3"))
+    if not base["turns"]:
+        raise ValueError("no collision in a Step 2 turn in the baseline")
+    late = all(t > 0 for m in moved for t in m["first"])
+    coll = [m["collided"] for m in moved]
+    return {
+        "lcu": " and ".join(num(x) for x in lcus),
+        "lcu_span": span(lcus[0], lcus[-1]),
+        "lcu_min": num(TABLE61["lcu_min"]),
+        "turn": span(base["turns"][0], base["turns"][-1], 2),
+        "base": f"{base['turning']} of {base['runs']}",
+        "win": f"{win['collided']} of {win['runs']} collide and {win['reached']} of {win['runs']} arrive",
+        "win_short": f"{win['collided']}/{win['runs']} collide, {win['reached']}/{win['runs']} arrive",
+        "held": f"{held['collided']} collide, {held['reached']} of {held['runs']} arrive",
+        "moved": ("only ends the recovery at t = 0" if late else "only changes when recovery starts")
+        + f" ({span(min(coll), max(coll))} of {moved[0]['runs']} still collide)",
+    }
+
+
+def diagnosis_cause(src: Source, short: bool = False) -> str:
+    """Why the seed's algorithm alone collides in sims 2-5, in one line with a link to
+    :data:`DIAGNOSIS_DOC`, from ``seed_diagnosis.json`` (``src``); ``short`` for a row's note.
+    A missing, unreadable or partial file is said so, with the command that writes it."""
+    lead = f"cause: see {DIAGNOSIS_LINK}" if short else f"the cause is worked out in {DIAGNOSIS_LINK}"
+    if src.data is None:
+        why = "file missing" if src.status == "missing" else src.status
+        where = f"`{display_path(src.path)}` {why} (run `{src.spec.command}`)"
+        return f"{lead}; {where}" if short else f"{lead}, not summarized here: {where}."
+    try:
+        n = _diagnosis_numbers(src.data)
+    except ENTRY_ERRORS:
+        return f"{lead}; `{src.spec.filename}` lacks entries" + ("" if short else " the summary reads.")
+    if short:
+        return (
+            f"cause ({DIAGNOSIS_LINK}): recovery from t = 0 (start LCU {n['lcu_span']} < LCU_min), then "
+            f"Step 2's in-place turn toward a `theta_m` {n['turn']} rad away hits a wall; `theta_m` within "
+            f"pi/2 of the path tangent: {n['win_short']}"
+        )
+    return (
+        f"the cause ({DIAGNOSIS_LINK}): both starts read an LCU below LCU_min = {n['lcu_min']} "
+        f"({n['lcu']}), so recovery starts at t = 0, and Step 2 turns the robot in place toward a "
+        f"`theta_m` searched over all headings, {n['turn']} rad away (almost behind it), until it hits "
+        f"a wall ({n['base']} runs collide in that turn); with `theta_m` within pi/2 of the path "
+        f"tangent, as the verified follower searches it, {n['win']} (held-out noise seeds: "
+        f"{n['held']}), while moving the near walls out or scaling the field x 1.5 {n['moved']}."
+    )
+
+
+def annotate_seed_rows(b: Builder, rows: list[Row]) -> None:
+    """Give each row of the seed's algorithm alone that is not reproduced or differs the
+    diagnosed cause (:func:`diagnosis_cause`) as a note, ``diagnosis`` among its sources."""
+    src = b.sources["diagnosis"]
+    for r in rows:
+        if r.item.endswith(f"({AGENTS[1][1]})") and r.verdict in (NOT_REPRODUCED, DIFF):
+            r.note = "; ".join(t for t in (r.note, diagnosis_cause(src, short=True)) if t)
+            r.sources = (*r.sources, "diagnosis")
 
 
 def episodes(fo: dict, case: str, agent: str) -> Episodes:
@@ -476,6 +569,7 @@ def section63(b: Builder) -> None:
 
     for sim, spec in SIMS.items():
         b.section = f"§6.3 {sim[:3]} {sim[3:]}: {spec['what']}"
+        first_row = len(b.rows)
         pair(
             b,
             sim,
@@ -547,6 +641,8 @@ def section63(b: Builder) -> None:
                 key=f"{sim}_settle",
             )
         extra_rows(b, sim)
+        if sim != "sim1":  # the diagnosis covers sims 2-5
+            annotate_seed_rows(b, b.rows[first_row:])
 
 
 def extra_rows(b: Builder, sim: str) -> None:
