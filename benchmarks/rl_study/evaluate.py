@@ -5,10 +5,11 @@ the bench's), a wheel-speed noise level and a start kind: near the path, near a 
 backward (:func:`agents.bench.episode.start_for`, index 0, 1, 2). Each task is one
 episode of one independent start. On the test set every run is evaluated as trained,
 behind the shield, and (the LCU policies) with its LCU entries frozen at their means over
-the policy's own training-distribution observations and replayed from other episodes (the
-input ablations); on the validation set, which only chooses the run shipped per variant,
-as trained. ``RobustFollower`` is the classical reference. A navigation run's episodes
-aim at the corridor's goal from the same starts. Records
+the policy's own training-distribution observations and (the variants of
+:data:`REPLAYED`) replayed from other episodes: the input ablations. On the validation
+set, which only chooses the run shipped per variant, each run is evaluated as trained.
+``RobustFollower`` is the classical reference. A navigation run's episodes aim at the
+corridor's goal from the same starts. Records
 (:func:`agents.bench.episode.run_record`) are appended to ``results/<set>.jsonl`` as they
 finish, keyed by agent and task, so a rerun resumes.
 """
@@ -44,6 +45,8 @@ TASK_SETS: dict[str, tuple[tuple[int, ...], tuple[float, ...], tuple[int, ...]]]
     "validation": (tuple(_BASE + 1000 + k for k in range(6)), (0.1, 0.2, 0.4), (0, 1, 2)),
     "test": (tuple(_BASE + 2000 + k for k in range(10)), (0.1, 0.2, 0.4), (0, 1, 2)),
 }
+#: The variants also evaluated with their LCU entries replayed from other episodes.
+REPLAYED = ("ppo", "nav_ppo")
 _LCU_STRIDE = 10  # exact LCU at every 10th pose of an episode (the record's min_exact_lcu)
 
 
@@ -149,7 +152,8 @@ def _specs(run: Run, variants: bool) -> Iterator[AgentSpec]:
         frozen = FrozenEntries(_policy(folder), index, np.concatenate(episodes).mean(axis=0))
         replayed = ReplayedEntries(_policy(folder), index, episodes)
         yield AgentSpec(name=name + "[frozen_lcu]", make=lambda env: frozen, **base)
-        yield AgentSpec(name=name + "[other_lcu]", make=lambda env: replayed, **base)
+        if run.variant in REPLAYED:
+            yield AgentSpec(name=name + "[other_lcu]", make=lambda env: replayed, **base)
 
 
 def _done(path: Path) -> set[tuple]:
