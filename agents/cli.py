@@ -150,7 +150,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--algo", choices=ALGOS, default="ppo")
-    p.add_argument("--env", default="PathFollowing-v0", help="PathFollowing-v0 or Navigation-v0")
+    p.add_argument("--env", default="PathFollowing-v1", help="PathFollowing-v1, Navigation-v1, or a v0")
     p.add_argument("--steps", type=int, default=500_000, help="environment steps (default: 500000)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--seeds", type=int, nargs="+", metavar="S", help="a sweep over these seeds")
