@@ -1,8 +1,10 @@
 """Evaluate the study's runs on the validation and test tasks.
 
 A *task* is a held-out corridor (seeds of their own, never trained on and distinct from
-the bench's), a wheel-speed noise level and a start kind: near the path, near a wall, or
-backward (:func:`agents.bench.episode.start_for`, index 0, 1, 2). Each task is one
+the bench's), a wheel-speed noise level and a start index 0, 1 or 2
+(:func:`agents.bench.episode.start_for`: the three indices of a corridor and noise level
+hold the three kinds, near the path, near a wall and backward, in an order of that cell's
+own; a record says which kind it drew). Each task is one
 episode of one independent start. On the test set every run is evaluated as trained,
 behind the shield, and (the LCU policies) with its LCU entries frozen at their means over
 the policy's own training-distribution observations and (the variants of

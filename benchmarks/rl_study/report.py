@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cuf_gym.envs.starts import DRAWN_KINDS
 from cuf_gym.plotting import new_figure, save_figure
 
 from .evaluate import RESULTS_DIR, TASK_SETS
@@ -19,7 +20,6 @@ __all__ = ["chosen_runs", "write_report"]
 _ROOT = Path(__file__).resolve().parents[2]
 DOC = _ROOT / "docs" / "rl_study.md"
 FIG_DIR = _ROOT / "docs" / "rl_study"
-_KINDS = ("path", "wall", "backward")  # start index 0, 1, 2 (agents.bench.episode.start_for)
 
 
 def _records(task_set: str) -> list[dict]:
@@ -305,7 +305,7 @@ def write_report() -> Path:
         out += ["## Selection on the validation set", "", *_selection(val), ""]
     if test:
         _profiles(test, FIG_DIR / "performance_profiles.png")
-        kinds = sorted({r["seed"] for r in test})
+        kinds = [k for k in DRAWN_KINDS if any(r["start_kind"] == k for r in test)]
         out += [
             "## Test set",
             "",
@@ -321,11 +321,15 @@ def write_report() -> Path:
             "",
             "### Comparisons on the near-wall starts",
             "",
-            *_comparisons([r for r in test if r["seed"] == 1]),
+            *_comparisons([r for r in test if r["start_kind"] == "wall"]),
             "",
-            "### Success by start kind (index 0: near the path, 1: near a wall, 2: backward; episodes)",
+            "### Success by start kind (the kind drawn, as the record has it; episodes)",
             "",
-            *_by(test, "seed", kinds),
+            *_by(test, "start_kind", kinds),
+            "",
+            "### Success by direction of motion along the path (1: forward, -1: backward; episodes)",
+            "",
+            *_by(test, "direction", [1, -1]),
             "",
             "### Success by noise level (`cu_robot`; episodes)",
             "",
