@@ -10,7 +10,7 @@ behind the shield, and (the LCU policies) with its LCU entries frozen at their m
 the policy's own training-distribution observations and (the variants of
 :data:`REPLAYED`) replayed from other episodes: the input ablations. On the validation
 set, which only chooses the run shipped per variant, each run is evaluated as trained.
-``RobustFollower`` is the classical reference. A navigation run's episodes aim at the
+The classical references are :data:`REFERENCES`. A navigation run's episodes aim at the
 corridor's goal from the same starts. Records
 (:func:`agents.bench.episode.run_record`) are appended to ``results/<set>.jsonl`` as they
 finish, keyed by agent and task, so a rerun resumes.
@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from agents.base import Agent
 from agents.bench.episode import EpisodeKey, run_record
-from agents.bench.registry import NAVIGATION, PATH_FOLLOWING, AgentSpec, agent_specs
+from agents.bench.registry import NAVIGATION, AgentSpec, agent_specs
 from agents.rl.policies import PolicyAgent, load_policy
 from cuf_gym.envs.observation import LCU_PARTS
 
@@ -46,6 +46,13 @@ _BASE = 2**31
 TASK_SETS: dict[str, tuple[tuple[int, ...], tuple[float, ...], tuple[int, ...]]] = {
     "validation": (tuple(_BASE + 1000 + k for k in range(6)), (0.1, 0.2, 0.4), (0, 1, 2)),
     "test": (tuple(_BASE + 2000 + k for k in range(10)), (0.1, 0.2, 0.4), (0, 1, 2)),
+}
+#: The classical references of each set (bench registry names): the path follower, and on
+#: the test set the goal-reaching references of the navigation runs, the LCUF planner agent
+#: and the follower driven forward to the goal.
+REFERENCES = {
+    "validation": ("RobustFollower",),
+    "test": ("RobustFollower", "PlanThenFollow[lcuf]", "RobustFollower[to_goal]"),
 }
 #: The variants also evaluated with their LCU entries replayed from other episodes.
 REPLAYED = ("ppo", "nav_ppo")
@@ -170,7 +177,7 @@ def _done(path: Path) -> set[tuple]:
 
 
 def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
-    """Evaluate every finished run of ``variants`` (and RobustFollower) on ``task_set``;
+    """Evaluate every finished run of ``variants`` (and the references) on ``task_set``;
     returns the results file. The validation set, which only chooses the run shipped per
     variant, sees each run as trained; the test set also its shielded and ablated
     copies."""
@@ -179,8 +186,8 @@ def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
     RESULTS_DIR.mkdir(parents=True, exist_ok=True)
     out = RESULTS_DIR / f"{task_set}.jsonl"
     done = _done(out)
-    classical = agent_specs()["RobustFollower"]
-    specs = {"RobustFollower": AgentSpec("RobustFollower", PATH_FOLLOWING, {}, classical.make)}
+    registry = agent_specs()
+    specs = {name: registry[name] for name in REFERENCES[task_set]}
     for run in runs(variants):
         if run.done:
             specs.update({s.name: s for s in _specs(run, variants=task_set == "test")})

@@ -170,6 +170,18 @@ def _targets(records: list[dict]) -> list[str]:
             f"| shielded: 0 collisions, success within 3 points of RobustFollower, shorter time | {fam} | "
             f"{hits} collisions, success {ok / n:.1%}, time {t:.1f} s | {'yes' if holds else 'no'} |"
         )
+    plan_ok, n_plan = _rate(records, "PlanThenFollow[lcuf]", "success")
+    plan_time = _mean_time(records, "PlanThenFollow[lcuf]")
+    for fam in ("nav_ppo+shield", "nav_ppo_no_lcu+shield"):
+        ok, n = _rate(records, fam, "success")
+        hits, _ = _rate(records, fam, "collision")
+        if n and n_plan:
+            lines.append(
+                f"| navigation, shielded: 0 collisions; beside PlanThenFollow[lcuf] (success "
+                f"{plan_ok / n_plan:.1%}, time {plan_time:.1f} s) | {fam} | "
+                f"{hits} collisions, success {ok / n:.1%}, time {_mean_time(records, fam):.1f} s | "
+                f"{'yes' if hits == 0 else 'no'} (collisions) |"
+            )
     ok, n = _rate(records, "ppo_lagrangian", "success")
     hits, _ = _rate(records, "ppo_lagrangian", "collision")
     if n:
