@@ -6,9 +6,9 @@ the bench's), a wheel-speed noise level and a start index 0, 1 or 2
 hold the three kinds, near the path, near a wall and backward, in an order of that cell's
 own; a record says which kind it drew). Each task is one
 episode of one independent start. On the test set every run is evaluated as trained,
-behind the shield, and (the LCU policies) with its LCU entries frozen at their means over
-the policy's own training-distribution observations and (the variants of
-:data:`REPLAYED`) replayed from other episodes: the input ablations. On the validation
+(the variants of :data:`SHIELDED`) behind the shield, and (the LCU policies) with its LCU
+entries frozen at their means over the policy's own training-distribution observations
+and (the variants of :data:`REPLAYED`) replayed from other episodes: the input ablations. On the validation
 set, which only chooses the run shipped per variant, each run is evaluated as trained.
 The classical references are :data:`REFERENCES`. A navigation run's episodes aim at the
 corridor's goal from the same starts. Records
@@ -54,8 +54,11 @@ REFERENCES = {
     "validation": ("RobustFollower",),
     "test": ("RobustFollower", "PlanThenFollow[lcuf]", "RobustFollower[to_goal]"),
 }
+#: The variants also evaluated behind the shield (the questions of the report: the best
+#: shielded PPO, trained through the shield or not, the shielded navigation policy).
+SHIELDED = ("ppo", "ppo_shield", "ppo_lagrangian", "nav_ppo")
 #: The variants also evaluated with their LCU entries replayed from other episodes.
-REPLAYED = ("ppo", "nav_ppo")
+REPLAYED = ("ppo",)
 _LCU_STRIDE = 10  # exact LCU at every 10th pose of an episode (the record's min_exact_lcu)
 
 
@@ -154,7 +157,8 @@ def _specs(run: Run, variants: bool) -> Iterator[AgentSpec]:
     yield AgentSpec(name=name, make=lambda env: _policy(folder), **base)
     if not variants:
         return
-    yield AgentSpec(name=name + "+shield", make=lambda env: _policy(folder), shield=True, **base)
+    if run.variant in SHIELDED:
+        yield AgentSpec(name=name + "+shield", make=lambda env: _policy(folder), shield=True, **base)
     index = _lcu_index(agent)
     if len(index):
         episodes = _own_entries(folder, index)
@@ -163,6 +167,14 @@ def _specs(run: Run, variants: bool) -> Iterator[AgentSpec]:
         yield AgentSpec(name=name + "[frozen_lcu]", make=lambda env: frozen, **base)
         if run.variant in REPLAYED:
             yield AgentSpec(name=name + "[other_lcu]", make=lambda env: replayed, **base)
+
+
+def _priority(agent: str) -> int:
+    """The order agents are evaluated in, so that an interrupted evaluation has the main
+    questions answered first: RobustFollower and the runs as trained, then shielded, then
+    the ablations, then the costlier goal-reaching references."""
+    order = ("+shield", "[frozen_lcu]", "[to_goal]", "PlanThenFollow", "[other_lcu]")
+    return next((i + 1 for i, tag in enumerate(order) if tag in agent), 0)
 
 
 def _done(path: Path) -> set[tuple]:
@@ -191,7 +203,9 @@ def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
     for run in runs(variants):
         if run.done:
             specs.update({s.name: s for s in _specs(run, variants=task_set == "test")})
-    todo = [k for name in specs for k in task_keys(task_set, name) if tuple(k) not in done]
+    todo = [
+        k for name in sorted(specs, key=_priority) for k in task_keys(task_set, name) if tuple(k) not in done
+    ]
     with out.open("a") as f:
         for key in tqdm(todo, desc=f"rl_study {task_set}", unit="episode"):
             record = run_record(key, {}, lcu_stride=_LCU_STRIDE, specs=specs)
