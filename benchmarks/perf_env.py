@@ -42,7 +42,7 @@ env, ``n_steps=1024``, CPU, one torch thread by default: faster than two on 2 co
 timesteps per second including its updates.
 ``--follower`` (or ``--all``) times ``RobustFollower.act`` (the command check included) over
 seeded episodes on ``general`` and ``passage90`` (named and random starts): median and 95th
-percentile [us].
+percentile [us]; and the shipped ``ppo`` policy's ``act`` against SB3's ``predict``.
 Then it runs :func:`cuf_gym.envs.validation.compare_with_exact` over 10,000 random
 periods near the walls of ``general`` (the simulation must agree with the exact swept
 test: no collision missed, none extra).
@@ -268,6 +268,36 @@ FOLLOWER_EPISODES = [
 ]
 
 
+def policy_act_timing(name: str = "ppo", calls: int = 2000, repeats: int = 3) -> dict[str, float] | None:
+    """Median time [us] of one ``act`` of the shipped policy ``name`` (its actor's forward
+    pass) against SB3's ``predict`` on the same normalized observation, one torch thread,
+    interleaved over ``repeats``; ``None`` without stable_baselines3."""
+    try:
+        import torch
+
+        from agents import load_policy
+    except ImportError:
+        return None
+    torch.set_num_threads(1)
+    agent = load_policy(name)
+    obs = np.zeros(np.shape(agent.normalization.mean), dtype=np.float32)  # type: ignore[union-attr]
+    norm = agent.normalization(obs)  # type: ignore[misc]
+    ways = {"act": lambda: agent.act(obs), "predict": lambda: agent.model.predict(norm, deterministic=True)}
+    times: dict[str, list[float]] = {k: [] for k in ways}
+    for _ in range(repeats):
+        for key, call in ways.items():
+            call()
+            t0 = time.perf_counter()
+            for _ in range(calls):
+                call()
+            times[key].append(1e6 * (time.perf_counter() - t0) / calls)
+    out = {key: statistics.median(v) for key, v in times.items()}
+    print(
+        f"policy {name!r}: act {out['act']:.0f} us, SB3 predict {out['predict']:.0f} us (median of {repeats})"
+    )
+    return out
+
+
 def follower_timing(max_steps: int, rounds: int) -> dict[str, float]:
     """Median and p95 [us] of ``RobustFollower.act`` over :data:`FOLLOWER_EPISODES`."""
     from agents import RobustFollower, run_episode
@@ -401,6 +431,7 @@ def main(argv: list[str] | None = None) -> dict:
         result["ppo_timesteps_per_s"] = ppo_throughput(args.ppo_steps, args.seed, args.torch_threads)
     if args.follower or args.all:
         result["robust_follower_act"] = follower_timing(args.follower_steps, args.follower_rounds)
+        result["policy_act_us"] = policy_act_timing()
 
     if result["environment"]["versions"]["stable_baselines3"] is None:
         print("note: stable_baselines3 is not installed (the 'rl' extra): its version is not recorded")
