@@ -1,30 +1,31 @@
-"""The planner agents on held-out corridors from random starts, against the robust follower on
-the corridor's own path.
+"""The goal-reaching agents on held-out corridors from random starts: the planners, the
+navigation policies and the robust follower on the corridor's own path.
 
 Run::
 
     python -m benchmarks.navigation_bench [--corridors 3] [--cu 0.1 0.2 0.4] [--seeds 3]
         [--agents NAME ...] [--out PATH] [--figures DIR]
 
-Every cell ``(corridor, cu_robot, seed)`` starts where ``cuf-gym bench`` starts it
-(:func:`agents.bench.episode.start_for`: near the path, near a wall or a ``"backward"``
-start as the seed cycles, a start of its own per noise level; corridors
-``random_corridor(seed)`` with seeds from ``2**31``, held out from training) and aims at the
-scenario's goal. The agents are those of the bench registry:
+Every cell ``(corridor, cu_robot, seed)`` is an episode of ``cuf-gym bench``
+(:func:`agents.bench.episode.run_record`: the start of :func:`~agents.bench.episode.start_for`,
+near the path, near a wall or backward as the seed cycles, a start of its own per noise
+level; corridors ``random_corridor(seed)`` with seeds from ``2**31``, held out from
+training), aiming at the scenario's goal. The agents (default: every one of these in the
+bench registry, :func:`goal_agents`):
 
 * ``PlanThenFollow[lcuf]``, ``PlanThenFollow[ccuf]``, ``PlanThenFollow[ccuf+lcuf]`` (the
-  CCUF plan refined by LCUF) and ``ReplanningFollower[lcuf]`` on ``Navigation-v1``, told
-  the start's direction of motion as ``starts="random"`` tells it (the env ignores it);
-* ``RobustFollower`` on ``PathFollowing-v1`` from the same start along the scenario's
-  reference path, forward to its end (the goal), for reference.
+  CCUF plan refined by LCUF) and ``ReplanningFollower[lcuf]`` on ``Navigation-v1``;
+* the shipped navigation policies, plain and behind the shield;
+* ``RobustFollower[to_goal]`` on ``PathFollowing-v1`` from the same start along the
+  scenario's reference path, forward to its end (the goal), for reference.
 
-Per episode it records the outcome (success, collision, timeout), the episode time [s],
-the planning time (wall and CPU time of the agent's first step, which plans; the first
+Per episode the record holds the outcome (success, collision, timeout), the episode time
+[s], the planning time (wall time of the agent's first step, which plans; the first
 episode of a process also loads kernels and templates there) [s], the first plan's
 success, its certified margins (``min_ccu``, Proposition 4.1, and ``min_lcu_exact``,
 Proposition 4.2, the minimum exact LCU along it), and the lengths [unit] of the driven path,
 of the plan and of the shortest collision-free path from the start to the goal
-(:func:`agents.bench.navigation.reference_length`). It prints a table per agent and
+(:mod:`agents.bench.navigation`). It prints a table per agent and
 ``cu_robot`` with Wilson 95 % intervals, writes the records to ``--out`` (default
 ``benchmarks/results/navigation_bench.json``) and, in ``--figures`` (default
 ``docs/bench/navigation``), ``success_time_vs_cu.png`` (success and time to the goal against
@@ -43,34 +44,27 @@ import argparse
 import json
 import math
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 import cuf_gym  # noqa: F401  (registers the envs)
-from agents.base import Agent
 from agents.bench.config import CORRIDOR_PREFIX, FIRST_HELD_OUT_SEED
-from agents.bench.episode import load_scenario, start_for
-from agents.bench.navigation import reference_length
+from agents.bench.episode import EpisodeKey, load_scenario, run_record
 from agents.bench.registry import NAVIGATION, agent_specs
 from agents.bench.report import bootstrap_ci, wilson_ci
-from agents.planning import Plan, PlanThenFollow, ReplanningFollower
-from agents.rollout import run_episode
 from benchmarks._common import RESULTS_DIR, environment
 from cuf_gym import plotting
-from cuf_gym.geometry import clearance
 
-AGENTS = (
-    "PlanThenFollow[lcuf]",
-    "PlanThenFollow[ccuf]",
-    "PlanThenFollow[ccuf+lcuf]",
-    "ReplanningFollower[lcuf]",
-    "RobustFollower",
-)
+
+def goal_agents() -> tuple[str, ...]:
+    """The bench registry's goal-reaching agents: the planner agents, the shipped navigation
+    policies (plain and shielded) and the path follower driven to the goal."""
+    return tuple(name for name, spec in agent_specs().items() if spec.env_id == NAVIGATION or spec.forward)
+
+
 FIGURES_DIR = Path(__file__).resolve().parent.parent / "docs" / "bench" / "navigation"
 #: Every how many true poses (and plan poses) a record keeps one.
 STRIDE = 4
@@ -80,86 +74,11 @@ _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown")
 Record = dict[str, Any]
 
 
-def _time_first_act(agent: Agent) -> list[float]:
-    """Wrap ``agent.act`` so that its first call's process CPU time [s] is appended to the
-    returned list (the planner agents plan there)."""
-    act = agent.act
-    cpu: list[float] = []
-
-    def timed(observation: Any) -> Any:
-        if cpu:
-            return act(observation)
-        c0 = time.process_time()
-        action = act(observation)
-        cpu.append(time.process_time() - c0)
-        return action
-
-    agent.act = timed  # type: ignore[method-assign]
-    return cpu
-
-
-def _plan_fields(plan: Plan | None, first_act_s: float, first_act_cpu_s: float) -> dict[str, Any]:
-    """The record's fields of the episode's first plan (None: not a planner agent), with the
-    wall and CPU time [s] of the first step, which plans."""
-    if plan is None:
-        keys = ("plan_success", "plan_reason", "planning_s", "planning_cpu_s", "plan_min_ccu")
-        return {k: None for k in keys} | {"plan_min_lcu_exact": None, "plan_length": None, "plan_xy": []}
-    ok = plan.success
-    return {
-        "plan_success": ok,
-        "plan_reason": plan.reason,
-        "planning_s": first_act_s,
-        "planning_cpu_s": first_act_cpu_s,
-        "plan_min_ccu": plan.min_ccu if ok else None,
-        "plan_min_lcu_exact": plan.min_lcu_exact if ok else None,
-        "plan_length": plan.length if ok else None,
-        "plan_xy": np.round(plan.poses[::STRIDE, :2], 3).tolist() if ok else [],
-    }
-
-
-def run_cell(agent_name: str, label: str, cu_robot: float, seed: int, ref: float | None) -> Record:
+def run_cell(agent_name: str, label: str, cu_robot: float, seed: int) -> Record:
     """One episode of ``agent_name`` on corridor ``label`` at ``cu_robot`` from the start of
-    ``seed``; ``ref`` is the cell's :func:`~agents.bench.navigation.reference_length`
-    [unit] (``None``: the grid found no way)."""
-    t0 = time.perf_counter()
-    spec = agent_specs()[agent_name]
-    sc = load_scenario(label)
-    start, direction, kind = start_for(label, seed, cu_robot)
-    env = gym.make(spec.env_id, scenario=sc, cu_robot=cu_robot)
-    agent = spec.make(env)
-    planner = isinstance(agent, PlanThenFollow)
-    # the planner agents hear the start's direction as a random start tells it; the reference
-    # follows the scenario's path forward, to the goal
-    options = {"start": start, "direction": direction if spec.env_id == NAVIGATION else 1}
-    first_act_cpu = _time_first_act(agent)
-    ep = run_episode(env, agent, seed=seed, options=options, record_state=("plan",) if planner else ())
-    poses = ep.true_poses
-    driven = float(np.sum(np.hypot(*np.diff(poses[:, :2], axis=0).T)))
-    first_plan = ep.agent_state[0]["plan"] if planner and ep.agent_state else None
-    replans = (agent.replans, agent.replan_seconds) if isinstance(agent, ReplanningFollower) else (None, None)
-    return {
-        "agent": agent_name,
-        "env_id": spec.env_id,
-        "scenario": label,
-        "cu_robot": cu_robot,
-        "seed": seed,
-        "start": [round(v, 6) for v in start],
-        "direction": direction,
-        "start_kind": kind,
-        "success": ep.reached,
-        "collision": ep.collided,
-        "timeout": ep.truncated and not ep.terminated,
-        "steps": ep.steps,
-        "time_s": float(ep.infos[-1]["t"]),
-        **_plan_fields(first_plan, float(ep.act_seconds[0]), first_act_cpu[0]),
-        "replans": replans[0],
-        "replan_s": replans[1],
-        "driven_length": driven,
-        "reference_length": ref,
-        "min_clearance": min(clearance(sc.robot, sc.workspace, q) for q in poses),
-        "trajectory": np.round(poses[::STRIDE], 3).tolist() + [np.round(poses[-1], 3).tolist()],
-        "wall_s": time.perf_counter() - t0,
-    }
+    ``seed``: the bench's record (:func:`agents.bench.episode.run_record`, exact LCU at
+    every :data:`STRIDE`-th pose) with its navigation fields."""
+    return run_record(EpisodeKey(agent_name, label, cu_robot, seed), {}, lcu_stride=STRIDE)
 
 
 def _median(values: Sequence[float | None], digits: int) -> str:
@@ -196,12 +115,10 @@ def summary_rows(records: list[Record]) -> list[dict[str, str]]:
                     "collision": str(sum(r["collision"] for r in sel)),
                     "timeout": str(sum(r["timeout"] for r in sel)),
                     "time [s]": _mean_ci([r["time_s"] for r in ok]),
-                    "planning wall / CPU [s]": _median([r["planning_s"] for r in sel], 1)
-                    + " / "
-                    + _median([r["planning_cpu_s"] for r in sel], 1),
+                    "planning [s]": _median([r["planning_s"] for r in sel], 1),
                     "min CCU": _median([r["plan_min_ccu"] for r in sel], 2),
                     "min exact LCU": _median([r["plan_min_lcu_exact"] for r in sel], 3),
-                    "driven / shortest": _median([_ratio(r, "driven_length") for r in ok], 2),
+                    "driven / shortest": _median([_ratio(r, "path_length") for r in ok], 2),
                     "plan / shortest": _median([_ratio(r, "plan_length") for r in planned], 2),
                 }
             )
@@ -281,7 +198,8 @@ def paths_figure(records: list[Record], label: str, path: Path) -> Path:
     flat = list(axes.ravel())
     for ax in flat[len(agents) :]:
         ax.set_visible(False)
-    for ax, agent, color in zip(flat, agents, _COLORS, strict=False):
+    for i, (ax, agent) in enumerate(zip(flat, agents, strict=False)):
+        color = _COLORS[i % len(_COLORS)]
         mine = [r for r in records if r["agent"] == agent and r["scenario"] == label]
         plotting.draw_workspace(ax, sc.workspace)
         plotting.draw_path(ax, sc.path, color="0.7", label=None, lw=1.0)
@@ -328,7 +246,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--corridors", type=int, default=3, help="held-out corridors, seeds from 2**31")
     ap.add_argument("--cu", type=float, nargs="+", default=[0.1, 0.2, 0.4], help="cu_robot levels")
     ap.add_argument("--seeds", type=int, default=3, help="starts per corridor and level (kinds cycle)")
-    ap.add_argument("--agents", nargs="+", default=list(AGENTS), choices=AGENTS)
+    ap.add_argument("--agents", nargs="+", default=None, help="default: every goal-reaching agent")
     ap.add_argument("--out", type=Path, default=RESULTS_DIR / "navigation_bench.json")
     ap.add_argument("--figures", type=Path, default=FIGURES_DIR)
     ap.add_argument("--replot", type=Path, help="draw the table and figures of a results file, run nothing")
@@ -340,14 +258,16 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         return result
     if args.corridors < 1 or args.seeds < 1:
         ap.error("--corridors and --seeds must be >= 1")
+    known = goal_agents()
+    args.agents = list(known) if args.agents is None else args.agents
+    if unknown := [a for a in args.agents if a not in known]:
+        ap.error(f"not goal-reaching agents: {unknown}; known: {', '.join(known)}")
     labels = [f"{CORRIDOR_PREFIX}{FIRST_HELD_OUT_SEED + k}" for k in range(args.corridors)]
     cells = [(label, float(cu), seed) for label in labels for cu in args.cu for seed in range(args.seeds)]
     records = []
     for label, cu, seed in cells:
-        start, _, _ = start_for(label, seed, cu)
-        ref = reference_length(label, start, load_scenario(label).goal)
         for agent in args.agents:
-            r = run_cell(agent, label, cu, seed, ref)
+            r = run_cell(agent, label, cu, seed)
             records.append(r)
             plan = "-" if r["plan_success"] is None else ("plan" if r["plan_success"] else "no plan")
             end = "reached" if r["success"] else "collision" if r["collision"] else "timeout"

@@ -331,7 +331,7 @@ def run_record(
     }
     if spec.shield:
         record.update(_shield_fields(ep))
-    record.update(plan_fields(ep if planner else None))
+    record.update(plan_fields(ep if planner else None, getattr(agent, "replans", None)))
     goal = tuple(base.goal) if navigation else sc.goal  # type: ignore[attr-defined]
     to_goal = navigation or spec.forward
     record["reference_length"] = reference_length(key.scenario, start, goal) if to_goal else None
