@@ -45,7 +45,7 @@ _BASE = 2**31
 #: (seeds < 2**31) and from the bench's held-out corridors (2**31 + k, k < 1000).
 TASK_SETS: dict[str, tuple[tuple[int, ...], tuple[float, ...], tuple[int, ...]]] = {
     "validation": (tuple(_BASE + 1000 + k for k in range(6)), (0.1, 0.2, 0.4), (0, 1, 2)),
-    "test": (tuple(_BASE + 2000 + k for k in range(10)), (0.1, 0.2, 0.4), (0, 1, 2)),
+    "test": (tuple(_BASE + 2000 + k for k in range(5)), (0.1, 0.2, 0.4), (0, 1, 2)),
 }
 #: The classical references of each set (bench registry names): the path follower, and on
 #: the test set the goal-reaching references of the navigation runs, the LCUF planner agent

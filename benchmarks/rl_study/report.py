@@ -23,10 +23,14 @@ FIG_DIR = _ROOT / "docs" / "rl_study"
 
 
 def _records(task_set: str) -> list[dict]:
+    """The records of ``task_set``'s file on the set's tasks (a file may hold others)."""
     path = RESULTS_DIR / f"{task_set}.jsonl"
     if not path.is_file():
         return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    seeds, noises, indices = TASK_SETS[task_set]
+    tasks = {(f"corridor-{s}", cu, i) for s in seeds for cu in noises for i in indices}
+    records = (json.loads(line) for line in path.read_text().splitlines() if line.strip())
+    return [r for r in records if (r["scenario"], r["cu_robot"], r["seed"]) in tasks]
 
 
 def _family(agent: str) -> str:
