@@ -234,9 +234,19 @@ def _profiles(records: list[dict], path: Path) -> None:
     save_figure(fig, path)
 
 
+def _merit(records: list[dict]) -> tuple[float, float, float]:
+    """What :func:`chosen_runs` maximizes: mean BARN, mean success, minus the mean time [s]
+    of the successes."""
+    times = [r["time_s"] for r in records if r["success"]]
+    barn, success = np.mean([r["barn"] for r in records]), np.mean([r["success"] for r in records])
+    return float(barn), float(success), -float(np.mean(times)) if times else -np.inf
+
+
 def chosen_runs(records: list[dict]) -> dict[str, str]:
     """The run of each variant to ship (``variant -> "variant/seedK"``): the best mean
-    validation BARN, then success, over the variant's runs with records in ``records``."""
+    validation BARN, then success, then the shortest mean time of the successes, over the
+    variant's runs with records in ``records`` (BARN is half the success rate for runs
+    faster than twice the optimal time, so ties are common)."""
     chosen = {}
     for variant in VARIANTS:
         per: dict[str, list[dict]] = defaultdict(list)
@@ -244,10 +254,7 @@ def chosen_runs(records: list[dict]) -> dict[str, str]:
             if r["agent"].startswith(variant + "/") and _family(r["agent"]) == variant:
                 per[r["agent"]].append(r)
         if per:
-            means = {
-                a: (np.mean([r["barn"] for r in v]), np.mean([r["success"] for r in v]))
-                for a, v in per.items()
-            }
+            means = {a: _merit(v) for a, v in per.items()}
             chosen[variant] = max(sorted(means), key=means.__getitem__)
     return chosen
 
