@@ -1138,7 +1138,7 @@ recovery. Almost every run that arrives does so without any recovery (the disser
 recovery that comes later (24-50 s, on the path, |y_e| <= 0.4, with a turn of 3.0-3.1 rad
 again).
 
-So the current explanation is half right. The start LCUs below `LCU_min` (a property of
+So the low LCU at the starts explains half of it. The start LCUs below `LCU_min` (a property of
 our reconstructed walls) are why recovery starts at t = 0. But the collision is caused by
 Step 2 turning toward a heading almost behind the robot, and on this map it comes back at
 any later recovery. Turning a long robot in place is safe when the turn is short; here it
