@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from agents.base import Agent
 from agents.bench.episode import EpisodeKey, run_record
-from agents.bench.registry import NAVIGATION, AgentSpec, agent_specs
+from agents.bench.registry import NAVIGATION, PATH_FOLLOWING, AgentSpec, agent_specs
 from agents.rl.policies import PolicyAgent, load_policy
 from cuf_gym.envs.observation import LCU_PARTS
 
@@ -47,16 +47,18 @@ TASK_SETS: dict[str, tuple[tuple[int, ...], tuple[float, ...], tuple[int, ...]]]
     "validation": (tuple(_BASE + 1000 + k for k in range(6)), (0.1, 0.2, 0.4), (0, 1, 2)),
     "test": (tuple(_BASE + 2000 + k for k in range(5)), (0.1, 0.2, 0.4), (0, 1, 2)),
 }
-#: The classical references of each set (bench registry names): the path follower, and on
-#: the test set the goal-reaching references of the navigation runs, the LCUF planner agent
-#: and the follower driven forward to the goal.
+#: The classical references (bench registry names) of a set and of the env of the runs
+#: evaluated: the path follower, and on the test set for the navigation runs the LCUF
+#: planner agent and the follower driven forward to the goal.
 REFERENCES = {
-    "validation": ("RobustFollower",),
-    "test": ("RobustFollower", "PlanThenFollow[lcuf]", "RobustFollower[to_goal]"),
+    ("validation", PATH_FOLLOWING): ("RobustFollower",),
+    ("validation", NAVIGATION): ("RobustFollower",),
+    ("test", PATH_FOLLOWING): ("RobustFollower",),
+    ("test", NAVIGATION): ("PlanThenFollow[lcuf]", "RobustFollower[to_goal]"),
 }
-#: The variants also evaluated behind the shield (the questions of the report: the best
-#: shielded PPO, trained through the shield or not, the shielded navigation policy).
-SHIELDED = ("ppo", "ppo_shield", "ppo_lagrangian", "nav_ppo")
+#: The variants also evaluated behind the shield (the questions of the report: the
+#: shielded PPO trained through the shield or not, the shielded navigation policy).
+SHIELDED = ("ppo", "ppo_shield", "nav_ppo")
 #: The variants also evaluated with their LCU entries replayed from other episodes.
 REPLAYED = ("ppo",)
 _LCU_STRIDE = 10  # exact LCU at every 10th pose of an episode (the record's min_exact_lcu)
@@ -199,10 +201,12 @@ def evaluate(task_set: str, variants: list[str] | None = None) -> Path:
     out = RESULTS_DIR / f"{task_set}.jsonl"
     done = _done(out)
     registry = agent_specs()
-    specs = {name: registry[name] for name in REFERENCES[task_set]}
+    specs: dict[str, AgentSpec] = {}
     for run in runs(variants):
         if run.done:
-            specs.update({s.name: s for s in _specs(run, variants=task_set == "test")})
+            own = {s.name: s for s in _specs(run, variants=task_set == "test")}
+            refs = REFERENCES[task_set, next(iter(own.values())).env_id]
+            specs.update({name: registry[name] for name in refs} | own)
     todo = [
         k for name in sorted(specs, key=_priority) for k in task_keys(task_set, name) if tuple(k) not in done
     ]
