@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +17,7 @@ from .evaluate import RESULTS_DIR, TASK_SETS
 from .plan import STEPS, VARIANTS, runs
 from .stats import iqm, performance_profile, probability_of_improvement, stratified_bootstrap_ci
 
-__all__ = ["chosen_runs", "write_report"]
+__all__ = ["chosen_runs", "time_score", "write_report"]
 
 _ROOT = Path(__file__).resolve().parents[2]
 DOC = _ROOT / "docs" / "rl_study.md"
@@ -41,12 +43,38 @@ def _family(agent: str) -> str:
     return variant + rest[rest.index("seed") + 4 :].lstrip("0123456789")
 
 
+def time_score(record: dict) -> float:
+    """An episode's score in [0, 1]: ``success * t_opt / max(t, t_opt)`` (the time form of
+    SPL, Anderson et al. 2018: 1 for arriving at full speed along the path, 0 for not
+    arriving), a continuous score where the success of one episode is 0 or 1."""
+    t, t_opt = float(record["time_s"]), float(record["t_opt_s"])
+    return float(record["success"]) * (t_opt / max(t, t_opt) if t_opt > 0.0 else 1.0)
+
+
+#: The metrics of a record the study scores: its fields, and the time score.
+_METRICS = {
+    "success": lambda r: float(r["success"]),
+    "collision": lambda r: float(r["collision"]),
+    "score": time_score,
+}
+
+
+def _mean(m: np.ndarray) -> float:
+    return float(np.mean(m))
+
+
+def _difference(stat: Callable[[np.ndarray], float], x: np.ndarray, y: np.ndarray) -> float:
+    return stat(x) - stat(y)
+
+
 def _matrix(records: list[dict], family: str, metric: str) -> tuple[np.ndarray, list[str]]:
-    """``(runs, tasks)`` scores of ``family`` on the tasks every one of its runs has."""
+    """``(runs, tasks)`` values of ``metric`` (:data:`_METRICS`) of ``family`` on the tasks
+    every one of its runs has."""
+    value = _METRICS[metric]
     by_run: dict[str, dict[tuple, float]] = defaultdict(dict)
     for r in records:
         if _family(r["agent"]) == family:
-            by_run[r["agent"]][(r["scenario"], r["cu_robot"], r["seed"])] = float(r[metric])
+            by_run[r["agent"]][(r["scenario"], r["cu_robot"], r["seed"])] = value(r)
     if not by_run:
         return np.zeros((0, 0)), []
     tasks = sorted(set.intersection(*(set(v) for v in by_run.values())))
@@ -78,18 +106,18 @@ def _families(records: list[dict]) -> list[str]:
 
 def _table(records: list[dict]) -> list[str]:
     lines = [
-        "| agent | runs | tasks | success (IQM) | BARN (IQM) | collision rate | mean time [s] (successes) |",
+        "| agent | runs | tasks | success rate | collision rate | time score (IQM) | time [s] (successes) |",
         "|---|---|---|---|---|---|---|",
     ]
     for fam in _families(records):
         s, _ = _matrix(records, fam, "success")
-        b, _ = _matrix(records, fam, "barn")
         c, _ = _matrix(records, fam, "collision")
+        q, _ = _matrix(records, fam, "score")
         times = [r["time_s"] for r in records if _family(r["agent"]) == fam and r["success"]]
         t = f"{np.mean(times):.1f}" if times else "-"
         lines.append(
-            f"| {fam} | {s.shape[0]} | {s.shape[1]} | {_interval(s)} | {_interval(b)} | "
-            f"{c.mean():.3f} | {t} |"
+            f"| {fam} | {s.shape[0]} | {s.shape[1]} | {_interval(s, _mean)} | {_interval(c, _mean)} | "
+            f"{_interval(q)} | {t} |"
         )
     return lines
 
@@ -121,9 +149,12 @@ COMPARISONS = (
 
 
 def _comparisons(records: list[dict]) -> list[str]:
-    lines = ["| comparison | metric | P(X > Y) | IQM(X) - IQM(Y) |", "|---|---|---|---|"]
+    """Per question of :data:`COMPARISONS`: the probability of improvement and the
+    difference of success rates (means) and of time scores (IQM), with 95 % intervals."""
+    lines = ["| comparison | metric | P(X > Y) | X - Y (success: rate; score: IQM) |", "|---|---|---|---|"]
     for x, y, label in COMPARISONS:
-        for metric in ("success", "barn"):
+        for metric in ("success", "score"):
+            diff_of = functools.partial(_difference, _mean if metric == "success" else iqm)
             mx, _ = _matrix(records, x, metric)
             my, _ = _matrix(records, y, metric)
             if mx.size == 0 or my.size == 0 or mx.shape[1] != my.shape[1]:
@@ -131,10 +162,10 @@ def _comparisons(records: list[dict]) -> list[str]:
             poi = probability_of_improvement(mx, my)
             paired = _runs(records, x) == _runs(records, y) and mx.shape == my.shape  # a policy, its ablation
             if min(mx.shape[0], my.shape[0]) >= 2:
-                d, lo, hi = stratified_bootstrap_ci(lambda a, b: iqm(a) - iqm(b), mx, my, paired=paired)
+                d, lo, hi = stratified_bootstrap_ci(diff_of, mx, my, paired=paired)
                 diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}]" + (" paired" if paired else "")
             else:
-                d, lo, hi = stratified_bootstrap_ci(lambda a, b: iqm(a) - iqm(b), mx.T, my.T)
+                d, lo, hi = stratified_bootstrap_ci(diff_of, mx.T, my.T)
                 diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}] (tasks)"
             lines.append(f"| {label} | {metric} | {poi:.3f} | {diff} |")
     return lines
@@ -222,31 +253,29 @@ def _learning_curves(path: Path) -> None:
 
 
 def _profiles(records: list[dict], path: Path) -> None:
-    taus = np.linspace(0.0, 0.5, 51)
+    """Performance profiles of the time score: the fraction of runs x tasks above each
+    threshold, per family."""
+    taus = np.linspace(0.0, 1.0, 101)
     fig, ax = new_figure(figsize=(7.0, 4.0))
     for fam in _families(records):
-        m, _ = _matrix(records, fam, "barn")
+        m, _ = _matrix(records, fam, "score")
         if m.size:
             ax.plot(taus, performance_profile(m, taus), label=fam)
-    ax.set_xlabel("BARN score threshold tau")
+    ax.set_xlabel("time score threshold tau")
     ax.set_ylabel("fraction of runs x tasks with score > tau")
     ax.legend(fontsize=7)
     save_figure(fig, path)
 
 
-def _merit(records: list[dict]) -> tuple[float, float, float]:
-    """What :func:`chosen_runs` maximizes: mean BARN, mean success, minus the mean time [s]
-    of the successes."""
-    times = [r["time_s"] for r in records if r["success"]]
-    barn, success = np.mean([r["barn"] for r in records]), np.mean([r["success"] for r in records])
-    return float(barn), float(success), -float(np.mean(times)) if times else -np.inf
+def _merit(records: list[dict]) -> tuple[float, float]:
+    """What :func:`chosen_runs` maximizes: the mean time score, then the success rate."""
+    return float(np.mean([time_score(r) for r in records])), float(np.mean([r["success"] for r in records]))
 
 
 def chosen_runs(records: list[dict]) -> dict[str, str]:
     """The run of each variant to ship (``variant -> "variant/seedK"``): the best mean
-    validation BARN, then success, then the shortest mean time of the successes, over the
-    variant's runs with records in ``records`` (BARN is half the success rate for runs
-    faster than twice the optimal time, so ties are common)."""
+    validation time score (:func:`time_score`: success and speed), then success rate, over
+    the variant's runs with records in ``records``."""
     chosen = {}
     for variant in VARIANTS:
         per: dict[str, list[dict]] = defaultdict(list)
@@ -262,7 +291,7 @@ def chosen_runs(records: list[dict]) -> dict[str, str]:
 def _selection(records: list[dict]) -> list[str]:
     """The table of :func:`chosen_runs`, with the chosen run's validation scores."""
     lines = [
-        "| variant | runs | chosen run | its validation success | its validation BARN |",
+        "| variant | runs | chosen run | its validation success | its validation time score |",
         "|---|---|---|---|---|",
     ]
     for variant, best in chosen_runs(records).items():
@@ -270,7 +299,7 @@ def _selection(records: list[dict]) -> list[str]:
         n = len(_runs(records, variant))
         lines.append(
             f"| {variant} | {n} | {best} | {np.mean([r['success'] for r in rs]):.3f} | "
-            f"{np.mean([r['barn'] for r in rs]):.3f} |"
+            f"{np.mean([time_score(r) for r in rs]):.3f} |"
         )
     return lines
 
@@ -300,15 +329,20 @@ def write_report() -> Path:
             for v, (_, seeds) in VARIANTS.items()
         ],
         "",
-        "Tasks: a held-out corridor, a noise level (`cu_robot` 0.1, 0.2, 0.4) and a start kind (near",
-        "the path, near a wall, backward); one episode each, one independent start each.",
+        "Tasks: a held-out corridor, a noise level (`cu_robot` 0.1, 0.2, 0.4) and a start index (the",
+        "three indices of a corridor and noise level hold the three start kinds: near the path, near",
+        "a wall, backward); one episode each, one independent start each.",
         *[
             f"The {name} set has {len(s) * len(n) * len(k)} tasks ({len(s)} corridors)."
             for name, (s, n, k) in TASK_SETS.items()
         ],
         "Choices (the run shipped per variant) use the validation set only; the test set is",
-        "evaluated once, for the tables below. Statistics: interquartile mean (IQM) over runs x tasks,",
-        "95 % stratified-bootstrap intervals over runs (2,000 replicates); where a variant has one run",
+        "evaluated once, for the tables below. Scores: success and collision are 0 or 1 per episode,",
+        "so they are reported as rates (means over runs x tasks); the time score",
+        "`success x t_opt / max(t, t_opt)` (`t_opt`: the remaining path at full speed) is continuous",
+        "and reported as the interquartile mean (IQM) over runs x tasks. Intervals: 95 %",
+        "stratified-bootstrap over runs (2,000 replicates; paired where a policy meets its own",
+        "ablation); where a variant has one run",
         "the interval resamples tasks instead and is marked `(tasks)`: it does not cover the",
         "training-seed variance. `+shield`: behind `SafetyShield`; `[frozen_lcu]`: the LCU entries",
         "frozen at their means over the policy's own training-distribution observations;",
