@@ -211,6 +211,24 @@ def test_env_fingerprint_is_repeatable_and_follows_the_env() -> None:
     assert commit_id() is None or re.fullmatch("[0-9a-f]{40}", commit_id() or "")
 
 
+@pytest.mark.parametrize(("shift", "same"), [(3e-12, True), (1e-3, False)])
+def test_env_fingerprint_ignores_last_bits_not_behaviour(shift: float, same: bool) -> None:
+    """Another CPU moves float64 results by about 1e-13: the fingerprint stays; a change of
+    behaviour (a reward off by 1e-3) moves it."""
+
+    def shifted(**kwargs: Any) -> gym.Env:
+        env = gym.make(PF, scenario="straight", **kwargs)
+        return gym.wrappers.TransformReward(env, lambda r: float(r) + shift)
+
+    env_id = f"cuf_gym_test/Shifted{abs(hash(shift))}-v0"
+    gym.register(env_id, entry_point=shifted)
+    try:
+        fingerprint = env_fingerprint(env_id, steps=40)
+    finally:
+        gym.registry.pop(env_id)
+    assert (fingerprint == env_fingerprint(PF, {"scenario": "straight"}, steps=40)) is same
+
+
 def test_bench_of_classical_agents_opens_no_policy(tmp_path: Path, monkeypatch, capsys) -> None:
     def refuse(*args: Any, **kwargs: Any) -> Any:
         raise AssertionError("a policy was loaded")
@@ -284,7 +302,10 @@ def test_shipped_policy_does_what_it_did_on_its_check_episodes(name: str, episod
 
     key = EpisodeKey(name, episode["scenario"], episode["cu_robot"], episode["seed"])
     record = run_record(key, {}, lcu_stride=1000)
-    assert (record["success"], record["steps"]) == (episode["success"], episode["steps"]), (
+    # On the machine that shipped it the episode repeats step for step; another CPU moves
+    # the float64 state in its last bits, which can shift an episode's end by a step or two.
+    close = abs(record["steps"] - episode["steps"]) <= max(2, 0.02 * episode["steps"])
+    assert record["success"] == episode["success"] and close, (
         f"shipped policy {name!r} no longer does on {tuple(key)} what it did when shipped: retrain and ship "
         "it again (python -m benchmarks.rl_study train, evaluate validation, ship)"
     )

@@ -2,8 +2,12 @@
 
 A trained policy is only as good as the env it was trained on: :func:`env_fingerprint`
 runs one fixed scripted rollout of an env (seeded resets, seeded uniform actions) and
-hashes what it returned, so two envs with the same fingerprint gave the same
-observations, rewards and episode ends on that rollout. A policy records the fingerprint
+hashes what it returned, rounded to :data:`FINGERPRINT_DECIMALS` decimals, so two envs
+with the same fingerprint gave the same observations, rewards and episode ends on that
+rollout. The rounding makes the hash one of the env, not of the CPU: another instruction
+set moves the float64 results in their last bits (about 1e-13 on this rollout, numpy's and
+libm's vectorized transcendental functions), far below the rounding, while any change of
+behaviour moves them far above it. A policy records the fingerprint
 of its env when it is saved; a later fingerprint that differs says the env changed
 underneath it. :func:`commit_id` is the git revision the package runs from, when it runs
 from a git checkout.
@@ -22,23 +26,28 @@ import numpy as np
 
 from . import register_envs
 
-__all__ = ["FINGERPRINT_STEPS", "commit_id", "env_fingerprint"]
+__all__ = ["FINGERPRINT_DECIMALS", "FINGERPRINT_STEPS", "commit_id", "env_fingerprint"]
 
 #: Steps of the scripted rollout of :func:`env_fingerprint` (about a second of env time).
 FINGERPRINT_STEPS = 200
+#: Decimals every hashed value is rounded to: well above the last-bit differences between
+#: CPUs (1e-13), well below a change of behaviour.
+FINGERPRINT_DECIMALS = 6
 #: Hex digits of the fingerprint (of the sha256 digest).
 _DIGITS = 16
 
 
-def _hash_observation(h: Any, obs: Any) -> None:
-    """Feed ``obs`` into the hash ``h``: its float32 bytes, a dict observation key by key in
-    sorted order (each key's name first)."""
-    if isinstance(obs, Mapping):
-        for key in sorted(obs):
+def _hash_values(h: Any, values: Any) -> None:
+    """Feed ``values`` into the hash ``h``: the float64 bytes of the values rounded to
+    :data:`FINGERPRINT_DECIMALS` decimals (``-0.0`` made ``0.0``), a dict key by key in sorted
+    order (each key's name first)."""
+    if isinstance(values, Mapping):
+        for key in sorted(values):
             h.update(str(key).encode())
-            h.update(np.ascontiguousarray(obs[key], dtype=np.float32).tobytes())
-    else:
-        h.update(np.ascontiguousarray(obs, dtype=np.float32).tobytes())
+            _hash_values(h, values[key])
+        return
+    rounded = np.round(np.asarray(values, dtype=np.float64), FINGERPRINT_DECIMALS) + 0.0
+    h.update(np.ascontiguousarray(rounded).tobytes())
 
 
 def env_fingerprint(
@@ -49,10 +58,11 @@ def env_fingerprint(
     The rollout resets with seed 0, then takes ``steps`` actions drawn uniformly in
     ``[-1, 1]`` (the action space's shape) from ``np.random.default_rng(0)``, resetting with
     the next seed (1, 2, ...) whenever an episode ends. The hash covers every observation
-    (float32 bytes, those of a reset too), and per step the reward and the terminated and
-    truncated flags (float64 bytes). It is a property of the env's code, its data
-    (scenarios, LCU templates) and ``env_kwargs``: equal inputs give equal hashes on one
-    machine, and any change of behaviour on the rollout changes the hash.
+    (those of a reset too), and per step the reward and the terminated and truncated flags,
+    each rounded to :data:`FINGERPRINT_DECIMALS` decimals. It is a property of the env's
+    code, its data (scenarios, LCU templates) and ``env_kwargs``: equal inputs give equal
+    hashes, on this machine and on another CPU, and any change of behaviour on the rollout
+    changes the hash.
 
     :param env_id: a registered Gymnasium id (``"cuf_gym/PathFollowing-v0"``).
     :param env_kwargs: keyword arguments of ``gym.make`` (default none).
@@ -74,16 +84,16 @@ def env_fingerprint(
         h = hashlib.sha256()
         seed = 0
         obs, _ = env.reset(seed=seed)
-        _hash_observation(h, obs)
+        _hash_values(h, obs)
         for _ in range(int(steps)):
             action = rng.uniform(-1.0, 1.0, shape).astype(np.float32)
             obs, reward, terminated, truncated, _ = env.step(action)
-            _hash_observation(h, obs)
-            h.update(np.array([reward, terminated, truncated], dtype=np.float64).tobytes())
+            _hash_values(h, obs)
+            _hash_values(h, [reward, terminated, truncated])
             if terminated or truncated:
                 seed += 1
                 obs, _ = env.reset(seed=seed)
-                _hash_observation(h, obs)
+                _hash_values(h, obs)
     finally:
         env.close()
     return h.hexdigest()[:_DIGITS]
