@@ -229,41 +229,72 @@ def _targets(records: list[dict]) -> list[str]:
 
 
 def _learning_curves(path: Path) -> None:
-    fig, ax = new_figure(figsize=(7.0, 4.0))
+    """One panel per variant: each run's evaluation success rate against training steps
+    (thin lines) and their mean (thick)."""
+    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     for variant in VARIANTS:
-        curves = []
         for run in runs([variant]):
             f = run.folder / "evaluations.npz"
             if run.done and f.is_file():
                 with np.load(f) as e:
-                    curves.append((e["timesteps"], e["successes"].mean(axis=1)))
-        if not curves:
-            continue
-        n = min(len(t) for t, _ in curves)
-        t = curves[0][0][:n]
-        y = np.array([c[1][:n] for c in curves])
-        ax.plot(t, y.mean(axis=0), label=f"{variant} ({len(curves)} seeds)")
-        if len(curves) > 1:
-            ax.fill_between(t, y.min(axis=0), y.max(axis=0), alpha=0.2)
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("evaluation success rate")
-    ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=8)
+                    curves.setdefault(variant, []).append((e["timesteps"], e["successes"].mean(axis=1)))
+    if not curves:
+        return
+    ncols = 3
+    nrows = -(-len(curves) // ncols)
+    fig, axes = new_figure(nrows, ncols, figsize=(9.0, 2.6 * nrows), squeeze=False, sharex=True, sharey=True)
+    for ax, (variant, cs) in zip(axes.flat, curves.items(), strict=False):
+        n = min(len(t) for t, _ in cs)
+        t = cs[0][0][:n] / 1000.0
+        y = np.array([c[1][:n] for c in cs])
+        for row in y:
+            ax.plot(t, row, color="tab:blue", lw=0.8, alpha=0.4)
+        ax.plot(t, y.mean(axis=0), color="tab:blue", lw=2.0)
+        ax.set_title(f"{variant} ({len(cs)} seeds)", fontsize=9)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(curves) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("environment steps [thousands]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("evaluation success")
     save_figure(fig, path)
 
 
+def _is_navigation(family: str) -> bool:
+    """Whether ``family`` aims at the goal (a navigation policy or a goal-reaching reference)."""
+    return family.startswith("nav_") or family in ("PlanThenFollow[lcuf]", "RobustFollower[to_goal]")
+
+
 def _profiles(records: list[dict], path: Path) -> None:
-    """Performance profiles of the time score: the fraction of runs x tasks above each
-    threshold, per family."""
+    """Performance profiles of the time score (the fraction of runs x tasks above each
+    threshold), path following and navigation side by side. Ablations ([...]) are left out:
+    the comparisons table has them. A policy and its shielded runs share a colour, the
+    shielded line dashed; the classical references are black."""
     taus = np.linspace(0.0, 1.0, 101)
-    fig, ax = new_figure(figsize=(7.0, 4.0))
-    for fam in _families(records):
-        m, _ = _matrix(records, fam, "score")
-        if m.size:
-            ax.plot(taus, performance_profile(m, taus), label=fam)
-    ax.set_xlabel("time score threshold tau")
-    ax.set_ylabel("fraction of runs x tasks with score > tau")
-    ax.legend(fontsize=7)
+    fig, axes = new_figure(1, 2, figsize=(10.0, 4.0), sharey=True)
+    for ax, navigation in zip(axes, (False, True), strict=True):
+        fams = [f for f in _families(records) if _is_navigation(f) is navigation]
+        policies = [f for f in fams if f.removesuffix("+shield") in VARIANTS]
+        references = [f for f in fams if f not in policies and f.split("[")[0] not in VARIANTS]
+        bases = list(dict.fromkeys(f.removesuffix("+shield") for f in policies))
+        for fam in references + policies:
+            m, _ = _matrix(records, fam, "score")
+            if not m.size:
+                continue
+            if fam in references:
+                style = {"color": "black", "ls": ("-", ":")[references.index(fam) % 2]}
+            else:
+                base = fam.removesuffix("+shield")
+                style = {"color": f"C{bases.index(base)}", "ls": "--" if fam != base else "-"}
+            ax.plot(taus, performance_profile(m, taus), label=fam, lw=1.6, **style)
+        ax.set_title("navigation (to the goal)" if navigation else "path following", fontsize=10)
+        ax.set_xlabel("time score threshold tau")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+    axes[0].set_ylabel("fraction of runs x tasks with score > tau")
     save_figure(fig, path)
 
 
