@@ -31,8 +31,8 @@ Record = dict[str, Any]
 
 #: Family of the path followers that are not learned policies (shielded or not).
 CLASSICAL = "classical followers"
-#: Family of the agents that plan on ``Navigation-v0``.
-PLANNERS = "planners (Navigation-v0)"
+#: Family of the agents that plan on ``Navigation-v1``.
+PLANNERS = "planners (Navigation-v1)"
 #: The agents' colours within a panel (no red: red marks collisions).
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:cyan", "tab:olive")
 #: Edge colour of the marker of an agent that collided (outcomes figure).
@@ -41,7 +41,7 @@ _COLLIDED_COLOR = "tab:red"
 
 def families(records: list[Record], policies: frozenset[str] | None = None) -> dict[str, list[str]]:
     """The agents of ``records`` by family, in order of first appearance: the classical
-    followers, the planners (agents run on ``Navigation-v0``), then one family per policy
+    followers, the planners (agents run on ``Navigation-v1``), then one family per policy
     of ``policies`` holding it and its shielded copy (``P+shield``). Default
     ``policies``: the shipped ones (:func:`agents.rl.shipped_policy_names`). Families
     without agents are left out."""
