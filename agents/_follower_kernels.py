@@ -45,9 +45,9 @@ __all__ = [
 def sense(x, y, th, lo, hi, samples, *field):  # pragma: no cover - numba
     """``(s, y_e, theta_e, kappa_R, lcu)`` at the sensed pose ``(x, y, th)`` [unit, rad]:
     :meth:`~cuf_gym.path.ReferencePath.errors` for the arc-length window ``[lo, hi]``
-    [unit] of the path of ``samples`` (its ``ReferencePath._samples``), and the
-    estimated LCU (``field``: :meth:`~cuf_gym.lcu.LCUField._args` of the direction of
-    motion)."""
+    [unit] of the path of ``samples`` (its :attr:`~cuf_gym.path.ReferencePath.samples`), and the
+    estimated LCU (``field``: :meth:`~cuf_gym.lcu.LCUField.direction_args` of the direction of
+    motion, as a plain tuple)."""
     s_r, y_e, theta_r, kappa_r, _, _ = _project_kernel(samples, x, y, lo, hi)
     return s_r, y_e, wrap_kernel(th - wrap_kernel(theta_r)), kappa_r, value_point(*field, x, y, th)
 
@@ -158,7 +158,7 @@ def follow_cycle(
     x, y, th, lo, hi, length, law, v_prev, w_prev, stalled, margin, table, path, field, check
 ):  # pragma: no cover - numba
     """One following period of :class:`agents.RobustFollower` at the sensed pose ``(x, y,
-    th)`` [unit, rad]: :func:`sense` (the path's ``ReferencePath._samples`` ``path``, its
+    th)`` [unit, rad]: :func:`sense` (the path's :attr:`~cuf_gym.path.ReferencePath.samples` ``path``, its
     arc-length window ``[lo, hi]``, field arrays ``field``), then, unless the LCU is below
     ``law``'s ``lcu_min`` or the robot is ``stalled``,
     :func:`~agents.control_law.follow_command` capped by :func:`end_cap` at the path's end

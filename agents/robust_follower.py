@@ -305,7 +305,7 @@ class RobustFollower(ClassicalAgent):
             return None
         path = self.scenario.path
         if self._sense_args is None or self._sense_args[0] is not path:  # bound to this path
-            self._sense_args = (path, path._samples, field._args(self.direction))
+            self._sense_args = (path, path.samples, tuple(field.direction_args(self.direction)))
         return self._sense_args
 
     def _follow_cycle(

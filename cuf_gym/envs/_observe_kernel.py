@@ -65,6 +65,11 @@ class ObservedState(NamedTuple):
     gth: float
 
 
+#: Fields of :class:`ObservedState`: where the field's record starts in :func:`observe`'s
+#: ``args``.
+_N_STATE = len(ObservedState._fields)
+
+
 @kernel(inline=True)
 def _observes_lcu(spec):
     """Whether the spec has a part made of the field's values at the sensed pose."""
@@ -165,8 +170,8 @@ def observe(spec, samples, lidar, profile, profile_step, n_scan, n_refine, decid
 
     Returns the projections ``(s, y_e, theta_R, kappa_R)`` of the true then the sensed
     position (:func:`cuf_gym.path._project_two_kernel`), flat."""
-    st = ObservedState(*args[:18])
-    field = args[18:]
+    st = ObservedState(*args[:_N_STATE])
+    field = args[_N_STATE:]
     proj = _project_two_kernel(samples, st.x, st.y, st.lo, st.hi, st.xo, st.yo, st.lo_o, st.hi_o)
     if _observes_lcu(spec):
         observe_point(*field, st.xo, st.yo, st.tho, st.x, st.y, st.theta, n_scan, n_refine, f[5], deciders, f)

@@ -670,10 +670,27 @@ def _pose_values(seg, starts, centres, verts, line, grid, ny, meta3, tpl_f, lb_f
 
 
 # ------------------------------------------------------------------ entry points
-# One direction: ``(seg, starts, centres, verts, tpl3, meta3, line, grid, ny, lb)`` with the
-# direction's 3-D templates, flat Line template and bounds. Both directions: the fields of
-# :class:`BothDirections`, in its order. The workers above run without reference counting
-# (:func:`cuf_gym._jit.kernel`); the entry points allocate their scratch.
+# One direction: the fields of :class:`OneDirection`; both directions: those of
+# :class:`BothDirections`; each entry point's first parameters are the record's fields, in
+# its order and by its names (``tests/test_kernel_records.py`` checks it), so a record
+# passed as ``*args`` cannot land in the wrong parameter. The workers above run without
+# reference counting (:func:`cuf_gym._jit.kernel`); the entry points allocate their scratch.
+
+
+class OneDirection(NamedTuple):
+    """What the kernels of one direction read of a field (:meth:`cuf_gym.lcu.LCUField.direction_args`),
+    in the order of their signatures: pass it as ``*args``."""
+
+    seg: np.ndarray  #: per-segment rows (:func:`cuf_gym.lcu.field._segment_table`)
+    starts: np.ndarray  #: first piece row of each segment
+    centres: np.ndarray  #: piece centres
+    verts: np.ndarray  #: robot vertices ``(n, 2)`` [unit], body frame
+    tpl3: np.ndarray  #: packed 3-D templates of the direction
+    meta3: np.ndarray  #: layout of the packed 3-D templates
+    line: np.ndarray  #: flat Line template of the direction ``(ny_line * n_theta,)``
+    grid: np.ndarray  #: the grid vector (:func:`grid_vector`)
+    ny: int  #: rows of the 3-D templates in ``y``
+    lb: np.ndarray  #: lower bounds of the direction's 3-D templates
 
 
 class BothDirections(NamedTuple):

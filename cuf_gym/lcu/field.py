@@ -165,21 +165,40 @@ class LCUField:
         self._observe_out = np.full(8, np.nan)
         self._deciders = np.full(OBSERVATION_SEARCH[0], -1, dtype=np.int64)
         self._kernel_args: fk.BothDirections | None = None
+        self._direction_args: list[fk.OneDirection | None] = [None, None]
 
-    def _args(self, direction: int):
+    def direction_args(self, direction: int = 1) -> fk.OneDirection:
+        """What the compiled calls of one direction read of this field (+1 forward, -1
+        backward; built once per direction): the hand-over to kernels of one direction,
+        such as the robust follower's control cycle.
+
+        :raises ValueError: ``direction`` is not +1 or -1."""
         if direction not in (1, -1):
             raise ValueError(f"direction must be +1 (forward) or -1 (backward), got {direction}")
         d = 0 if direction == 1 else 1
-        t = self.templates
-        return (self._seg, self._starts, self._centres, self._verts, t.packed[d], t.packed_meta,
-                self._line[d], self._grid, self._ny, t.lower_bound[d])  # fmt: skip
+        args = self._direction_args[d]
+        if args is None:
+            t = self.templates
+            args = self._direction_args[d] = fk.OneDirection(
+                seg=self._seg,
+                starts=self._starts,
+                centres=self._centres,
+                verts=self._verts,
+                tpl3=t.packed[d],
+                meta3=t.packed_meta,
+                line=self._line[d],
+                grid=self._grid,
+                ny=self._ny,
+                lb=t.lower_bound[d],
+            )
+        return args
 
     def evaluate(self, q: ArrayLike, direction: int = 1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Estimated LCU ``(K,)`` and its gradient ``(K, 2)`` [1/unit] at ``q`` ``(K, 3)``."""
         qs, _ = as_configs(q)
         out = np.empty(len(qs))
         grad = np.empty((len(qs), 2))
-        fk.field_batch(*self._args(direction), qs, out, grad)  # type: ignore[call-arg]  # Numba dispatcher
+        fk.field_batch(*self.direction_args(direction), qs, out, grad)  # type: ignore[call-arg]  # Numba dispatcher
         return out, grad
 
     def __call__(self, q: ArrayLike, direction: int = 1) -> float | NDArray[np.float64]:
@@ -199,7 +218,7 @@ class LCUField:
         """``float(self((x, y, theta), direction))`` for one pose given as floats, from one
         compiled call without the array handling (for agents' control cycles)."""
         check_pose(x, y, theta)
-        return fk.value_point(*self._args(direction), float(x), float(y), float(theta))  # type: ignore[call-arg]
+        return fk.value_point(*self.direction_args(direction), float(x), float(y), float(theta))  # type: ignore[call-arg]
 
     def max_over_theta(
         self, xy: ArrayLike, direction: int = 1, n_scan: int | None = None, n_refine: int = 12
@@ -216,7 +235,7 @@ class LCUField:
         n = int(n_scan or 2 * self.templates.grid.n_theta)
         out = np.empty(len(pts))
         theta_m = np.empty(len(pts))
-        fk.max_theta_batch(*self._args(direction), pts, n, int(n_refine), out, theta_m)  # type: ignore[call-arg]
+        fk.max_theta_batch(*self.direction_args(direction), pts, n, int(n_refine), out, theta_m)  # type: ignore[call-arg]
         if single:
             return float(out[0]), float(theta_m[0])
         return out, theta_m
