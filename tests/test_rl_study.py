@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from benchmarks.rl_study.evaluate import FrozenEntries, ReplayedEntries
-from benchmarks.rl_study.report import _family
+from benchmarks.rl_study.report import _family, _lcu_worth, _verdict
 from benchmarks.rl_study.stats import (
     iqm,
     performance_profile,
@@ -88,3 +88,30 @@ def test_frozen_and_replayed_entries_replace_only_their_index():
 )
 def test_family_strips_the_training_seed(agent: str, family: str):
     assert _family(agent) == family
+
+
+def test_verdict_says_which_way_or_not_resolved():
+    assert _verdict(0.1, 0.05, 0.15).startswith("better by +0.100")
+    assert _verdict(-0.1, -0.15, -0.05).startswith("worse by -0.100")
+    assert _verdict(0.02, -0.01, 0.05).startswith("not resolved")
+
+
+def _record(agent: str, corridor: int, success: bool, kind: str = "path") -> dict[str, Any]:
+    return {
+        "agent": agent, "scenario": f"corridor-{corridor}", "cu_robot": 0.2, "seed": 0, "start_kind": kind,
+        "success": success, "collision": not success, "time_s": 50.0, "t_opt_s": 40.0,
+    }  # fmt: skip
+
+
+def test_lcu_worth_states_a_difference_every_seed_agrees_on():
+    """Two runs each on 4 tasks: the LCU policy always arrives, the one without it never."""
+    records = [
+        _record(f"{variant}/seed{k}", c, variant == "ppo")
+        for variant in ("ppo", "ppo_no_lcu")
+        for k in (0, 1)
+        for c in range(4)
+    ]
+    (line,) = _lcu_worth(records)
+    assert line.startswith("- path following, with the LCU input against PPO trained without it")
+    assert "all starts: better by +1.000 [+1.000, +1.000]" in line
+    assert "near-wall" not in line  # no near-wall starts among the records

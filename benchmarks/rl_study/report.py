@@ -148,26 +148,76 @@ COMPARISONS = (
 )
 
 
+#: What :func:`_compare` returns: ``(P(X > Y), X - Y, low, high, kind)``.
+Comparison = tuple[float, float, float, float, str]
+
+
+def _compare(records: list[dict], x: str, y: str, metric: str) -> Comparison | None:
+    """``(P(X > Y), X - Y, low, high, kind)`` of ``metric`` between the families ``x`` and
+    ``y`` on the tasks both have: the difference of success rates (means) or of time scores
+    (IQM) with its 95 % stratified-bootstrap interval, over runs (``kind`` ``"paired"`` for
+    a policy and its own ablation, else ``""``) or, where one side has a single run, over
+    tasks (``kind`` ``"tasks"``). ``None`` where a side has no records."""
+    diff_of = functools.partial(_difference, _mean if metric == "success" else iqm)
+    mx, _ = _matrix(records, x, metric)
+    my, _ = _matrix(records, y, metric)
+    if mx.size == 0 or my.size == 0 or mx.shape[1] != my.shape[1]:
+        return None
+    poi = probability_of_improvement(mx, my)
+    if min(mx.shape[0], my.shape[0]) >= 2:
+        paired = _runs(records, x) == _runs(records, y) and mx.shape == my.shape  # a policy, its ablation
+        d, lo, hi = stratified_bootstrap_ci(diff_of, mx, my, paired=paired)
+        return poi, d, lo, hi, "paired" if paired else ""
+    d, lo, hi = stratified_bootstrap_ci(diff_of, mx.T, my.T)
+    return poi, d, lo, hi, "tasks"
+
+
 def _comparisons(records: list[dict]) -> list[str]:
     """Per question of :data:`COMPARISONS`: the probability of improvement and the
     difference of success rates (means) and of time scores (IQM), with 95 % intervals."""
     lines = ["| comparison | metric | P(X > Y) | X - Y (success: rate; score: IQM) |", "|---|---|---|---|"]
     for x, y, label in COMPARISONS:
         for metric in ("success", "score"):
-            diff_of = functools.partial(_difference, _mean if metric == "success" else iqm)
-            mx, _ = _matrix(records, x, metric)
-            my, _ = _matrix(records, y, metric)
-            if mx.size == 0 or my.size == 0 or mx.shape[1] != my.shape[1]:
+            got = _compare(records, x, y, metric)
+            if got is None:
                 continue
-            poi = probability_of_improvement(mx, my)
-            paired = _runs(records, x) == _runs(records, y) and mx.shape == my.shape  # a policy, its ablation
-            if min(mx.shape[0], my.shape[0]) >= 2:
-                d, lo, hi = stratified_bootstrap_ci(diff_of, mx, my, paired=paired)
-                diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}]" + (" paired" if paired else "")
-            else:
-                d, lo, hi = stratified_bootstrap_ci(diff_of, mx.T, my.T)
-                diff = f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}] (tasks)"
-            lines.append(f"| {label} | {metric} | {poi:.3f} | {diff} |")
+            poi, d, lo, hi, kind = got
+            tail = {"paired": " paired", "tasks": " (tasks)", "": ""}[kind]
+            lines.append(f"| {label} | {metric} | {poi:.3f} | {d:+.3f} [{lo:+.3f}, {hi:+.3f}]{tail} |")
+    return lines
+
+
+#: The questions of the LCU verdict: (policy, what it is compared with, the comparison in words).
+_LCU_QUESTIONS = (
+    ("ppo", "ppo_no_lcu", "path following, with the LCU input against PPO trained without it"),
+    ("ppo", "ppo[frozen_lcu]", "path following, the LCU read live against frozen at its means"),
+    ("nav_ppo", "nav_ppo_no_lcu", "navigation, with the LCU input against PPO trained without it"),
+    ("nav_ppo", "nav_ppo[frozen_lcu]", "navigation, the LCU read live against frozen at its means"),
+)
+
+
+def _verdict(d: float, lo: float, hi: float) -> str:
+    """A difference in words: which way its interval lies, or that it is not resolved."""
+    if lo > 0.0:
+        return f"better by {d:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+    if hi < 0.0:
+        return f"worse by {d:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+    return f"not resolved, {d:+.3f} [{lo:+.3f}, {hi:+.3f}] holds 0"
+
+
+def _lcu_worth(records: list[dict]) -> list[str]:
+    """What the LCU observation is worth: the success difference of each question of
+    :data:`_LCU_QUESTIONS`, on every start and on the near-wall starts, in words."""
+    wall = [r for r in records if r["start_kind"] == "wall"]
+    lines = []
+    for x, y, label in _LCU_QUESTIONS:
+        parts = []
+        for subset, name in ((records, "all starts"), (wall, "near-wall starts")):
+            got = _compare(subset, x, y, "success")
+            if got is not None:
+                parts.append(f"{name}: {_verdict(*got[1:4])}")
+        if parts:
+            lines.append(f"- {label} (success rate): " + "; ".join(parts) + ".")
     return lines
 
 
@@ -406,6 +456,13 @@ def write_report() -> Path:
             "### Comparisons",
             "",
             *_comparisons(test),
+            "",
+            "### What the LCU observation is worth",
+            "",
+            "Success-rate differences with their 95 % intervals over training seeds (an interval",
+            "that holds 0 is a gap these seeds do not resolve):",
+            "",
+            *_lcu_worth(test),
             "",
             "### Comparisons on the near-wall starts",
             "",
