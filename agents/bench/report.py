@@ -133,7 +133,7 @@ def _columns() -> list[tuple[str, Callable[[list[Record]], str]]]:
         ("max abs y_e", lambda rows: f"{max(_vals(rows, 'max_abs_y_e')):.2f}"),
         ("min clearance", lambda rows: f"{min(_vals(rows, 'min_clearance')):.2f}"),
         ("min exact LCU", lambda rows: f"{min(_vals(rows, 'min_exact_lcu')):.3f}"),
-        ("act [us/step]", lambda rows: f"{np.mean(_vals(rows, 'act_us')):.0f}"),
+        ("act [us/step]", lambda rows: f"{np.median(_vals(rows, 'act_us')):.0f}"),
         ("shield", _shield),
     ]
 
@@ -304,7 +304,8 @@ def write_report(records: list[Record], out: Path, header: dict[str, Any] | None
         "Rates: Wilson 95 % intervals; means: percentile-bootstrap 95 % intervals. "
         "time: mean over the successful episodes. BARN: success x t_opt / clip(t, 2 t_opt, 8 t_opt). "
         "effort: mean (v/v_max)^2 + (w/w_max)^2. act: the agent's median compute time per step "
-        "(mean over episodes). Distances in unit; clearance, |y_e| and exact LCU "
+        "(median over episodes: an episode of a few steps has a planning step as its median). "
+        "Distances in unit; clearance, |y_e| and exact LCU "
         "from the true poses (min/max over the row's episodes). shield: interventions per episode, "
         "their mean change and the shield's median time per step.",
         "Starts: one per scenario, seed and cu_robot (the same for every agent), its kind cycling "
