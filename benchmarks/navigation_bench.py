@@ -69,7 +69,15 @@ FIGURES_DIR = Path(__file__).resolve().parent.parent / "docs" / "bench" / "navig
 #: Every how many true poses (and plan poses) a record keeps one.
 STRIDE = 4
 _DPI = 110
-_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown")
+_SHIELD = "+shield"
+
+
+def _colors(agents: list[str]) -> dict[str, str]:
+    """A colour per agent, shared by a policy and its shielded copy (``P+shield``): one of
+    matplotlib's ten default colours per distinct agent without the suffix."""
+    bases = list(dict.fromkeys(a.removesuffix(_SHIELD) for a in agents))
+    return {a: f"C{bases.index(a.removesuffix(_SHIELD)) % 10}" for a in agents}
+
 
 Record = dict[str, Any]
 
@@ -152,6 +160,7 @@ def rates_figure(records: list[Record], path: Path) -> Path:
     fig, (ax_s, ax_t) = plotting.new_figure(1, 2, figsize=(10.0, 4.0))
     agents = list(dict.fromkeys(r["agent"] for r in records))
     levels = sorted({r["cu_robot"] for r in records})
+    colors = _colors(agents)
     for i, agent in enumerate(agents):
         dx = 0.006 * (i - (len(agents) - 1) / 2)
         rates, lows, highs, times = [], [], [], []
@@ -165,9 +174,9 @@ def rates_figure(records: list[Record], path: Path) -> Path:
             t = [r["time_s"] for r in sel if r["success"]]
             times.append(float(np.mean(t)) if t else math.nan)
         x = np.asarray(levels) + dx
-        color = _COLORS[i % len(_COLORS)]
-        ax_s.errorbar(x, rates, yerr=[lows, highs], fmt="o-", color=color, capsize=3, label=agent)
-        ax_t.plot(x, times, "o-", color=color, label=agent)
+        fmt = "s--" if agent.endswith(_SHIELD) else "o-"
+        ax_s.errorbar(x, rates, yerr=[lows, highs], fmt=fmt, color=colors[agent], capsize=3, label=agent)
+        ax_t.plot(x, times, fmt, color=colors[agent], label=agent)
     ax_s.set_ylim(-0.02, 1.05)
     ax_s.yaxis.set_major_formatter("{x:.0%}")
     ax_s.set_ylabel("success (95 % interval)")
@@ -198,8 +207,9 @@ def paths_figure(records: list[Record], label: str, path: Path) -> Path:
     flat = list(axes.ravel())
     for ax in flat[len(agents) :]:
         ax.set_visible(False)
-    for i, (ax, agent) in enumerate(zip(flat, agents, strict=False)):
-        color = _COLORS[i % len(_COLORS)]
+    colors = _colors(agents)
+    for ax, agent in zip(flat, agents, strict=False):
+        color = colors[agent]
         mine = [r for r in records if r["agent"] == agent and r["scenario"] == label]
         plotting.draw_workspace(ax, sc.workspace)
         plotting.draw_path(ax, sc.path, color="0.7", label=None, lw=1.0)
