@@ -51,12 +51,12 @@ def page(env_id: str, cls: type[RobotEnv], module: str) -> str:
         if line.startswith(">>>") and not in_code:
             out.append("```python")
             in_code = True
-        elif in_code and not line.strip():
-            out.append("```")
+        elif in_code and not line.strip():  # a blank line ends the example's last output
+            out += ["", "```"]
             in_code = False
         out.append(line)
     if in_code:
-        out.append("```")
+        out += ["", "```"]
     return "\n".join(out).rstrip() + "\n"
 
 
