@@ -277,3 +277,17 @@ def test_a_start_in_rock_is_refused_where_the_planners_refuse_it() -> None:
         pf_env().reset(options={"start": IN_ROCK})
     obs, _ = pf_env().reset(options={"start": "sim1"})  # a free start still works
     assert np.all(np.isfinite(obs))
+
+
+def test_a_start_in_rock_is_refused_after_free_resets_too() -> None:
+    """The env remembers the last free start to skip its check on a repeated reset; a new
+    start is checked again, on the same env and after the repeated one."""
+    env = pf_env()
+    for _ in range(2):
+        env.reset(options={"start": "sim1"})
+    with pytest.raises(ValueError, match="inside an obstacle"):
+        env.reset(options={"start": IN_ROCK})
+    with pytest.raises(ValueError, match="inside an obstacle"):
+        env.reset(options={"start": IN_ROCK})
+    obs, _ = env.reset(options={"start": "sim1"})
+    assert np.all(np.isfinite(obs))

@@ -181,6 +181,8 @@ class RobotEnv(gym.Env):
         self._task_inputs: tuple[tuple, tuple] | None = None  # what the task was made of (_make_task)
         self._weights: tuple[RewardWeights, tuple[str, ...], tuple[float, ...]] | None = None
         self._sim: Simulation | None = None
+        # the last start found clear of the obstacles' insides: (workspace, robot, pose)
+        self._free_start: tuple[Any, Any, tuple[float, ...]] | None = None
         self._ended: str | None = None
         self._renderer = None
         self._trail: list[tuple[float, float]] = []
@@ -384,11 +386,15 @@ class RobotEnv(gym.Env):
         if self._sim.in_collision():
             where = self._where(q)
             raise ValueError(f"{where} is in collision: the robot polygon overlaps or touches a wall")
-        if self.scenario.workspace.closed_side(self.robot.footprint(q)[:1])[0]:  # clear: one vertex tells
+        ws, last = self.scenario.workspace, self._free_start
+        if last is not None and last[0] is ws and last[1] is self.robot and last[2] == tuple(q):
+            return  # the same start on the same map as the last reset's (a fixed start): known free
+        if ws.closed_side(self.robot.footprint(q)[:1])[0]:  # clear: one vertex tells
             raise ValueError(
                 f"{self._where(q)} is inside an obstacle (on the closed side of the walls): pick a start in "
                 "free space"
             )
+        self._free_start = (ws, self.robot, tuple(q))
 
     def _where(self, q: Pose) -> str:
         """The start pose ``q`` (rounded) and the scenario, for error messages."""
