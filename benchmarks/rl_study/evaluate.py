@@ -57,8 +57,9 @@ REFERENCES = {
     ("test", NAVIGATION): ("PlanThenFollow[lcuf]", "RobustFollower[to_goal]"),
 }
 #: The variants also evaluated behind the shield (the questions of the report: the
-#: shielded PPO trained through the shield or not, the shielded navigation policy).
-SHIELDED = ("ppo", "ppo_shield", "nav_ppo")
+#: shielded PPO trained through the shield or not, the shielded navigation policy, and
+#: SAC, the off-policy baseline, against the shielded PPO).
+SHIELDED = ("ppo", "ppo_shield", "nav_ppo", "sac")
 #: The variants also evaluated with their LCU entries replayed from other episodes.
 REPLAYED = ("ppo",)
 _LCU_STRIDE = 10  # exact LCU at every 10th pose of an episode (the record's min_exact_lcu)

@@ -143,6 +143,9 @@ COMPARISONS = (
     ("ppo_lagrangian", "ppo_lagrangian[frozen_lcu]", "PPO-Lagrangian: LCU live vs frozen"),
     ("ppo_shield+shield", "ppo+shield", "trained through the shield vs not (both shielded)"),
     ("ppo_shield", "ppo_shield[frozen_lcu]", "shield-trained: LCU live vs frozen"),
+    ("sac", "ppo", "SAC vs PPO (same observation)"),
+    ("sac+shield", "ppo_shield+shield", "SAC vs shield-trained PPO (both shielded)"),
+    ("sac", "sac[frozen_lcu]", "SAC: LCU live vs frozen"),
     ("nav_ppo", "nav_ppo_no_lcu", "navigation: LCU observation vs none"),
     ("nav_ppo", "nav_ppo[frozen_lcu]", "navigation: LCU live vs frozen"),
 )
@@ -191,6 +194,7 @@ def _comparisons(records: list[dict]) -> list[str]:
 _LCU_QUESTIONS = (
     ("ppo", "ppo_no_lcu", "path following, with the LCU input against PPO trained without it"),
     ("ppo", "ppo[frozen_lcu]", "path following, the LCU read live against frozen at its means"),
+    ("sac", "sac[frozen_lcu]", "path following with SAC, the LCU read live against frozen at its means"),
     ("nav_ppo", "nav_ppo_no_lcu", "navigation, with the LCU input against PPO trained without it"),
     ("nav_ppo", "nav_ppo[frozen_lcu]", "navigation, the LCU read live against frozen at its means"),
 )
@@ -244,7 +248,8 @@ def _targets(records: list[dict]) -> list[str]:
         "| target | agent | measured | holds |",
         "|---|---|---|---|",
     ]
-    for fam in ("ppo+shield", "ppo_no_lcu+shield", "ppo_lagrangian+shield", "ppo_shield+shield"):
+    shielded = ("ppo+shield", "ppo_no_lcu+shield", "ppo_lagrangian+shield", "ppo_shield+shield", "sac+shield")
+    for fam in shielded:
         ok, n = _rate(records, fam, "success")
         hits, _ = _rate(records, fam, "collision")
         if not n:
