@@ -78,7 +78,7 @@ class SB3Agent(Agent):
         self.deterministic = deterministic
         self.normalization = normalization
         self.name = f"SB3-{type(model).__name__}"
-        self._mean = _gaussian_mean(model) if deterministic else None
+        self._mean = _deterministic_action(model) if deterministic else None
 
     @classmethod
     def load(
@@ -110,42 +110,72 @@ class SB3Agent(Agent):
         return np.asarray(action, dtype=np.float32)
 
 
-def _gaussian_mean(model: Any) -> Callable[[Any], NDArray[np.float32]] | None:
-    """The deterministic action of an on-policy actor-critic with a diagonal Gaussian on a
-    flat ``Box`` (PPO's: the Gaussian's mean, clipped to the action bounds) as one forward
-    pass of the actor, the arithmetic of SB3's ``predict(obs, deterministic=True)``
-    without its checks and conversions (a third of its time per call); ``None`` for any
-    other policy, which then acts through ``predict``."""
+def _deterministic_action(model: Any) -> Callable[[Any], NDArray[np.float32]] | None:
+    """The deterministic action of ``model``'s actor as one forward pass, the arithmetic of
+    SB3's ``predict(obs, deterministic=True)`` without its checks and conversions (a third
+    to two thirds of its time per call), for a flat ``Box`` policy of the two kinds the
+    project trains: an on-policy actor-critic with a diagonal Gaussian (PPO: the mean,
+    clipped to the action bounds) and SAC's squashed Gaussian (``tanh`` of the mean,
+    rescaled to the bounds); ``None`` for any other policy, which then acts through
+    ``predict``."""
     import torch as th
     from gymnasium import spaces
-    from stable_baselines3.common.distributions import DiagGaussianDistribution
-    from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.torch_layers import FlattenExtractor
 
     policy = getattr(model, "policy", model)
-    if not (
-        isinstance(policy, ActorCriticPolicy)
-        and isinstance(policy.action_dist, DiagGaussianDistribution)
-        and isinstance(policy.pi_features_extractor, FlattenExtractor)
-        and isinstance(policy.observation_space, spaces.Box)
-        and isinstance(policy.action_space, spaces.Box)
-        and not policy.squash_output
-    ):
+    if not (isinstance(policy.observation_space, spaces.Box) and isinstance(policy.action_space, spaces.Box)):
         return None
+    heads = _actor_head(policy)
+    if heads is None:
+        return None
+    forward, to_bounds = heads
     policy.set_training_mode(False)
-    low, high = policy.action_space.low, policy.action_space.high
     shape = policy.observation_space.shape
 
-    def mean(observation: Any) -> NDArray[np.float32]:
+    def action(observation: Any) -> NDArray[np.float32]:
         obs = np.asarray(observation, dtype=np.float32)
         if obs.shape != shape:
             raise ValueError(f"observation of shape {obs.shape}, the policy takes {shape}")
         with th.no_grad():
-            features = policy.extract_features(
-                th.from_numpy(obs).reshape(1, -1), policy.pi_features_extractor
-            )
-            assert isinstance(features, th.Tensor)  # one extractor for the actor: one tensor
-            action = policy.action_net(policy.mlp_extractor.forward_actor(features))
-        return np.clip(action.numpy()[0], low, high).astype(np.float32)
+            out = forward(th.from_numpy(obs).reshape(1, -1))
+        return np.asarray(to_bounds(out.numpy()[0]), dtype=np.float32)
 
-    return mean
+    return action
+
+
+def _actor_head(policy: Any) -> tuple[Callable[[Any], Any], Callable[[NDArray], NDArray]] | None:
+    """``(observations -> the actor's deterministic output, that output -> an action)``
+    (batches of torch tensors, then one NumPy row) of a PPO-style or a SAC policy with a
+    flatten extractor and no state-dependent exploration; ``None`` for any other."""
+    import torch as th
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+    from stable_baselines3.sac.policies import SACPolicy
+
+    low, high = policy.action_space.low, policy.action_space.high
+    if (
+        isinstance(policy, ActorCriticPolicy)
+        and isinstance(policy.action_dist, DiagGaussianDistribution)
+        and isinstance(policy.pi_features_extractor, FlattenExtractor)
+        and not policy.squash_output
+    ):
+
+        def ppo(obs: Any) -> Any:
+            features = policy.extract_features(obs, policy.pi_features_extractor)
+            assert isinstance(features, th.Tensor)  # one extractor for the actor: one tensor
+            return policy.action_net(policy.mlp_extractor.forward_actor(features))
+
+        return ppo, lambda a: np.clip(a, low, high)
+    if (
+        isinstance(policy, SACPolicy)
+        and isinstance(policy.actor.features_extractor, FlattenExtractor)
+        and not policy.actor.use_sde
+    ):
+        actor = policy.actor
+
+        def sac(obs: Any) -> Any:
+            features = actor.extract_features(obs, actor.features_extractor)
+            return th.tanh(actor.mu(actor.latent_pi(features)))
+
+        return sac, policy.unscale_action
+    return None

@@ -270,8 +270,9 @@ FOLLOWER_EPISODES = [
 
 def policy_act_timing(name: str = "ppo", calls: int = 2000, repeats: int = 3) -> dict[str, float] | None:
     """Median time [us] of one ``act`` of the shipped policy ``name`` (its actor's forward
-    pass) against SB3's ``predict`` on the same normalized observation, one torch thread,
-    interleaved over ``repeats``; ``None`` without stable_baselines3."""
+    pass: PPO's mean, SAC's squashed mean) against SB3's ``predict`` on the same
+    normalized observation, one torch thread, interleaved over ``repeats``; ``None``
+    without stable_baselines3."""
     try:
         import torch
 
@@ -431,7 +432,7 @@ def main(argv: list[str] | None = None) -> dict:
         result["ppo_timesteps_per_s"] = ppo_throughput(args.ppo_steps, args.seed, args.torch_threads)
     if args.follower or args.all:
         result["robust_follower_act"] = follower_timing(args.follower_steps, args.follower_rounds)
-        result["policy_act_us"] = policy_act_timing()
+        result["policy_act_us"] = {name: policy_act_timing(name) for name in ("ppo", "sac")}
 
     if result["environment"]["versions"]["stable_baselines3"] is None:
         print("note: stable_baselines3 is not installed (the 'rl' extra): its version is not recorded")

@@ -285,6 +285,18 @@ def test_fast_deterministic_action_equals_sb3_predict(tiny: Path) -> None:
     np.testing.assert_array_equal(agent.act(big), expected)
 
 
+def test_fast_deterministic_action_of_sac_equals_sb3_predict() -> None:
+    env = gym.make(PF, obs_mode="policy")
+    model = sb3.SAC("MlpPolicy", env, seed=3, device="cpu", buffer_size=100, policy_kwargs={"net_arch": [16]})
+    agent = SB3Agent(model)
+    assert agent._mean is not None  # SAC: tanh of the actor's mean, rescaled to the bounds
+    observations = _observations(env.observation_space, 64)
+    for obs in [*observations, observations[0] * 1e6]:  # the last saturates the tanh
+        expected, _ = model.predict(obs, deterministic=True)
+        np.testing.assert_allclose(agent.act(obs), expected, rtol=1e-6, atol=1e-6)
+    assert load_policy("sac")._mean is not None  # the shipped SAC takes the same path
+
+
 def _check_episodes() -> list[tuple[str, dict[str, Any]]]:
     """``(policy, episode)`` of every shipped policy's recorded check episodes."""
     out = []
