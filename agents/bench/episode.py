@@ -16,8 +16,11 @@ outcome and the metrics below, all from the **true** poses (world frame):
   against the scenario's reference path; Navigation too, as a diagnostic) over the steps;
 - ``min_clearance`` [unit]: smallest :func:`cuf_gym.geometry.clearance` over the poses;
 - ``min_exact_lcu`` [-]: smallest :func:`cuf_gym.lcu.exact_lcu` (``V = +-lcu_V``, the
-  env's ``T``) over the poses, in the episode's direction of motion (Navigation: the sign
-  of the command applied from that pose, forward at ``v = 0``); over every
+  env's ``T``) over the poses, in the episode's direction along the path at every pose
+  (Navigation: the sign of the command applied from that pose, forward at ``v = 0``), so
+  a pose where the robot drives the other way or stands (a recovery, a turn in place, a
+  stop before a wall) reads the LCU of a motion it does not make, and a 0 there is no
+  near-collision; over every
   ``lcu_stride``-th pose from the start and the last pose (``BenchConfig.lcu_stride``,
   default 1: every pose; about 1.4 ms a pose);
 - ``effort`` [-]: mean over the steps of ``(v / v_max)^2 + (w / w_max)^2`` of the command;
