@@ -69,3 +69,35 @@ def test_one_direction_record_gives_the_field_values(field: LCUField) -> None:
         values, _ = field.evaluate(q, direction)
         args = field.direction_args(direction)
         assert [fk.value_point(*args, *row) for row in q] == pytest.approx(values, rel=0, abs=0)
+
+
+def _indices(module: Any, prefix: str, exclude: tuple[str, ...] = ()) -> dict[str, int]:
+    return {
+        name: value
+        for name, value in vars(module).items()
+        if name.startswith(prefix) and name not in exclude and isinstance(value, int)
+    }
+
+
+def test_index_tables_are_one_slot_each() -> None:
+    """The ``G_*`` (grid) and ``S_*`` (observation spec) indices cover their vector's head
+    once each, so two names never share a slot and none is left unwritten."""
+    from cuf_gym.envs import _observation_kernels as ok
+
+    grid = _indices(fk, "G_")
+    assert sorted(grid.values()) == list(range(fk.GRID_SIZE))
+    spec = _indices(ok, "S_", exclude=("S_PARTS",))
+    assert sorted(spec.values()) == list(range(ok.S_PARTS))
+
+
+def test_spec_vector_puts_each_value_at_its_index() -> None:
+    from cuf_gym.envs import _observation_kernels as ok
+
+    parts = ("velocity", "path", "time")
+    spec = ok.spec_vector(parts, (1.0, 2.0, 3.0, 4.0), 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11)
+    named = {
+        "S_CX": 1.0, "S_CY": 2.0, "S_HX": 3.0, "S_HY": 4.0, "S_V_MAX": 5.0, "S_W_MAX": 6.0, "S_L_C": 7.0,
+        "S_LENGTH": 8.0, "S_TIME_LIMIT": 9.0, "S_LIDAR_RANGE": 10.0, "S_N_RAYS": 11.0, "S_N_PARTS": 3.0,
+    }  # fmt: skip
+    assert {name: spec[getattr(ok, name)] for name in named} == named
+    assert spec[ok.S_PARTS :].tolist() == [ok.PART_CODES[p] for p in parts]

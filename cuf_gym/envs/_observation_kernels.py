@@ -78,11 +78,17 @@ def spec_vector(
     lidar_range: float,
     n_rays: int,
 ) -> np.ndarray:
-    """The spec of an encoding: ``scales`` the workspace centre and half extents ``(cx,
-    cy, hx, hy)`` [unit], then the codec's scales (:class:`~.observation.ObservationCodec`)
-    and the parts in order."""
-    head = [*scales, v_max, w_max, l_c, path_length, time_limit, lidar_range, n_rays, len(parts)]
-    return np.array(head + [PART_CODES[p] for p in parts], dtype=np.float64)
+    """The spec of an encoding, each entry at its ``S_*`` index: ``scales`` the workspace
+    centre and half extents ``(cx, cy, hx, hy)`` [unit], then the codec's scales
+    (:class:`~.observation.ObservationCodec`), and from ``S_PARTS`` the parts' codes in
+    order."""
+    out = np.empty(S_PARTS + len(parts), dtype=np.float64)
+    out[S_CX], out[S_CY], out[S_HX], out[S_HY] = scales
+    out[S_V_MAX], out[S_W_MAX], out[S_L_C] = v_max, w_max, l_c
+    out[S_LENGTH], out[S_TIME_LIMIT], out[S_LIDAR_RANGE] = path_length, time_limit, lidar_range
+    out[S_N_RAYS], out[S_N_PARTS] = n_rays, len(parts)
+    out[S_PARTS:] = [PART_CODES[p] for p in parts]
+    return out
 
 
 @kernel(inline=True)
