@@ -53,7 +53,7 @@ import numpy as np
 import cuf_gym  # noqa: F401  (registers the envs)
 from agents.bench.config import CORRIDOR_PREFIX, FIRST_HELD_OUT_SEED
 from agents.bench.episode import EpisodeKey, load_scenario, run_record
-from agents.bench.registry import NAVIGATION, agent_specs
+from agents.bench.registry import NAVIGATION, SHIELD_SUFFIX, agent_specs
 from agents.bench.report import bootstrap_ci, wilson_ci
 from benchmarks._common import RESULTS_DIR, environment
 from cuf_gym import plotting
@@ -69,14 +69,13 @@ FIGURES_DIR = Path(__file__).resolve().parent.parent / "docs" / "bench" / "navig
 #: Every how many true poses (and plan poses) a record keeps one.
 STRIDE = 4
 _DPI = 110
-_SHIELD = "+shield"
 
 
 def _colors(agents: list[str]) -> dict[str, str]:
     """A colour per agent, shared by a policy and its shielded copy (``P+shield``): one of
     matplotlib's ten default colours per distinct agent without the suffix."""
-    bases = list(dict.fromkeys(a.removesuffix(_SHIELD) for a in agents))
-    return {a: f"C{bases.index(a.removesuffix(_SHIELD)) % 10}" for a in agents}
+    bases = list(dict.fromkeys(a.removesuffix(SHIELD_SUFFIX) for a in agents))
+    return {a: f"C{bases.index(a.removesuffix(SHIELD_SUFFIX)) % 10}" for a in agents}
 
 
 Record = dict[str, Any]
@@ -174,7 +173,7 @@ def rates_figure(records: list[Record], path: Path) -> Path:
             t = [r["time_s"] for r in sel if r["success"]]
             times.append(float(np.mean(t)) if t else math.nan)
         x = np.asarray(levels) + dx
-        fmt = "s--" if agent.endswith(_SHIELD) else "o-"
+        fmt = "s--" if agent.endswith(SHIELD_SUFFIX) else "o-"
         ax_s.errorbar(x, rates, yerr=[lows, highs], fmt=fmt, color=colors[agent], capsize=3, label=agent)
         ax_t.plot(x, times, fmt, color=colors[agent], label=agent)
     ax_s.set_ylim(-0.02, 1.05)
