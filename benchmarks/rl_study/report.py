@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.bench.registry import NAVIGATION, PATH_FOLLOWING
 from cuf_gym.envs.starts import DRAWN_KINDS
 from cuf_gym.plotting import new_figure, save_figure
 
-from .evaluate import RESULTS_DIR, TASK_SETS
+from .evaluate import RESULTS_DIR, SHIELDED, TASK_SETS
 from .plan import STEPS, VARIANTS, runs
 from .stats import iqm, performance_profile, probability_of_improvement, stratified_bootstrap_ci
 
@@ -236,6 +237,12 @@ def _mean_time(records: list[dict], family: str) -> float:
     return float(np.mean(times)) if times else float("nan")
 
 
+def _shielded(env_id: str) -> list[str]:
+    """The shielded families the test set evaluates (:data:`.evaluate.SHIELDED`) of the
+    variants trained on ``env_id``."""
+    return [f"{v}+shield" for v in SHIELDED if VARIANTS[v][0].env_id == env_id]
+
+
 def _targets(records: list[dict]) -> list[str]:
     """The study's targets, each with what the test set gave and whether it holds."""
     ref_ok, n_ref = _rate(records, "RobustFollower", "success")
@@ -248,8 +255,7 @@ def _targets(records: list[dict]) -> list[str]:
         "| target | agent | measured | holds |",
         "|---|---|---|---|",
     ]
-    shielded = ("ppo+shield", "ppo_no_lcu+shield", "ppo_lagrangian+shield", "ppo_shield+shield", "sac+shield")
-    for fam in shielded:
+    for fam in _shielded(PATH_FOLLOWING):
         ok, n = _rate(records, fam, "success")
         hits, _ = _rate(records, fam, "collision")
         if not n:
@@ -262,7 +268,7 @@ def _targets(records: list[dict]) -> list[str]:
         )
     plan_ok, n_plan = _rate(records, "PlanThenFollow[lcuf]", "success")
     plan_time = _mean_time(records, "PlanThenFollow[lcuf]")
-    for fam in ("nav_ppo+shield", "nav_ppo_no_lcu+shield"):
+    for fam in _shielded(NAVIGATION):
         ok, n = _rate(records, fam, "success")
         hits, _ = _rate(records, fam, "collision")
         if n and n_plan:
